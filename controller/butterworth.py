@@ -13,21 +13,68 @@ Discretisation: exact zero-order hold at the control step h (scipy.signal.cont2d
 method "zoh"): Ad = expm(A h), Bd = int_0^h expm(A s) ds B.  Chosen because the controller
 holds each sample for one step, so the filter output is exact at the sample instants for
 piecewise-constant input, and because y[k] = C x[k] does not depend on u[k] (no feed-through),
-which is what removes the algebraic loop.  :meth:`ButterworthFilter.step` follows dlsim's
-convention: it returns y[k] = C x[k], then advances x[k+1] = Ad x[k] + Bd u[k].
+which is what removes the algebraic loop.  The step follows dlsim's convention: the output
+y[k] = C x[k] is read *before* the step, then the state advances x[k+1] = Ad x[k] + Bd u[k].
+
+Code (one source for the compiled kernel and the readable reference, :mod:`controller.jit`): one
+filter of one scalar signal of one follower is a :class:`ButterworthState` x[k] = (y[k], y_dot[k]):
+
+    rec = params.record(dt)                   # once, at set-up: the entries of Ad, Bd
+    state = butterworth_start(u0)             # initial="first_sample": y = u0, y_dot = 0
+    each tick k:  y = state.y                 # y[k], the filtered signal (independent of u[k])
+                  state = butterworth_step(state, u, rec)   # x[k+1] from x[k] and u[k]
+
+The paper's zero initial state is ``ButterworthState(0.0, 0.0)``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import expm
 
 from controller.errors import ConfigError
+from controller.jit import jit
 
-__all__ = ["ButterworthParams", "ButterworthFilter", "continuous_state_space", "discrete_state_space"]
+__all__ = [
+    "ButterworthParams",
+    "ButterworthRecord",
+    "ButterworthState",
+    "continuous_state_space",
+    "discrete_state_space",
+    "butterworth_start",
+    "butterworth_step",
+]
+
+
+class ButterworthRecord(NamedTuple):
+    """The exact-ZOH matrices at one step, entry by entry (:meth:`ButterworthParams.record`).
+
+    Ad = [[ad00, ad01], [ad10, ad11]] (dimensionless, [s], [1/s], dimensionless) and
+    Bd = [bd0, bd1] (dimensionless, [1/s]) act on the state (y, y_dot):
+    x[k+1] = Ad x[k] + Bd u[k].
+    """
+
+    ad00: float
+    ad01: float
+    ad10: float
+    ad11: float
+    bd0: float
+    bd1: float
+
+
+class ButterworthState(NamedTuple):
+    """One filter's state x[k].
+
+    Attributes:
+        y: the output y[k] = C x[k] [unit of the input].
+        y_rate: its rate y_dot[k] [unit of the input / s].
+    """
+
+    y: float
+    y_rate: float
 
 
 @dataclass(frozen=True)
@@ -46,6 +93,18 @@ class ButterworthParams:
         for name, value in (("cutoff", self.cutoff), ("s_coefficient", self.s_coefficient)):
             if not (np.isfinite(value) and value > 0.0):
                 raise ConfigError(f"Butterworth {name} must be finite and > 0, got {value}")
+
+    def record(self, dt: float) -> ButterworthRecord:
+        """The entries of (Ad, Bd) of :func:`discrete_state_space` at step dt [s] > 0 (set-up)."""
+        ad, bd = discrete_state_space(self, dt)
+        return ButterworthRecord(
+            ad00=float(ad[0, 0]),
+            ad01=float(ad[0, 1]),
+            ad10=float(ad[1, 0]),
+            ad11=float(ad[1, 1]),
+            bd0=float(bd[0]),
+            bd1=float(bd[1]),
+        )
 
 
 def continuous_state_space(params: ButterworthParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -70,81 +129,25 @@ def discrete_state_space(params: ButterworthParams, dt: float) -> tuple[np.ndarr
     return phi[:2, :2].copy(), phi[:2, 2].copy()
 
 
-class ButterworthFilter:
-    """The BLF for a batch of signals (e.g. alpha of n followers), stepped at a fixed dt.
+@jit
+def butterworth_start(u: float) -> ButterworthState:
+    """The state at the first sample u0 (initial="first_sample", steady state): y = u0, y_dot = 0."""
+    return ButterworthState(u, 0.0)
 
-    Args:
-        params: filter parameters.
-        dt: control step [s], fixed for the filter's life.
-        shape: shape of one sample, e.g. (n,) or (n, k); None = taken from the first sample.
-        initial: "zero" (output and rate start at 0; the paper's zero initial states), or
-            "first_sample" (start in steady state at the first sample: y = u_0, y_dot = 0).
+
+@jit
+def butterworth_step(state: ButterworthState, u: float, rec: ButterworthRecord) -> ButterworthState:
+    """x[k+1] = Ad x[k] + Bd u[k] for the input sample u[k].
+
+    The output at step k is ``state.y`` read *before* this call (y[k] depends on u[0..k-1] only,
+    and on u[0] through the initial state with :func:`butterworth_start`).
+
+    Returns:
+        x[k+1].
     """
-
-    def __init__(
-        self,
-        params: ButterworthParams = ButterworthParams(),
-        dt: float = 0.01,
-        shape: tuple[int, ...] | None = None,
-        initial: Literal["zero", "first_sample"] = "zero",
-    ) -> None:
-        if initial not in ("zero", "first_sample"):
-            raise ConfigError(f"initial must be 'zero' or 'first_sample', got {initial!r}")
-        self.params = params
-        self.dt = float(dt)
-        self.initial = initial
-        ad, bd = discrete_state_space(params, self.dt)
-        self._a00, self._a01, self._a10, self._a11 = ad[0, 0], ad[0, 1], ad[1, 0], ad[1, 1]
-        self._b0, self._b1 = bd[0], bd[1]
-        self._y: np.ndarray | None = None
-        self._y_dot: np.ndarray | None = None
-        self._scratch: np.ndarray | None = None
-        if shape is not None:
-            self._allocate(tuple(shape))
-
-    def _allocate(self, shape: tuple[int, ...]) -> None:
-        self._y = np.zeros(shape)
-        self._y_dot = np.zeros(shape)
-        self._scratch = np.zeros(shape)
-
-    @property
-    def output(self) -> np.ndarray | None:
-        """C x, the value the next :meth:`step` returns (fixed by the inputs so far), a copy.
-
-        None before the first step.
-        """
-        return None if self._y is None else self._y.copy()
-
-    @property
-    def output_rate(self) -> np.ndarray | None:
-        """dy/dt at the same instant as :attr:`output` (the second state), a copy (None before the first step)."""
-        return None if self._y_dot is None else self._y_dot.copy()
-
-    def reset(self) -> None:
-        """Forget the state; the next :meth:`step` re-initialises it."""
-        self._y = self._y_dot = self._scratch = None
-
-    def step(self, u: np.ndarray) -> np.ndarray:
-        """Return y[k] = C x[k] for input sample u[k], then advance to x[k+1].
-
-        Args:
-            u: the sample u[k], same shape every call.
-
-        Returns:
-            y[k], a new array of u's shape.  It depends on u[0..k-1] only (and, with
-            initial="first_sample", on u[0] through the initial state).
-        """
-        u = np.asarray(u, dtype=float)
-        if self._y is None:
-            self._allocate(u.shape)
-            if self.initial == "first_sample":
-                self._y[...] = u
-        elif u.shape != self._y.shape:
-            raise ConfigError(f"filter input shape changed from {self._y.shape} to {u.shape}")
-        y = self._y.copy()
-        np.multiply(self._a10, self._y, out=self._scratch)
-        self._scratch += self._a11 * self._y_dot + self._b1 * u
-        self._y *= self._a00
-        self._y += self._a01 * self._y_dot + self._b0 * u
-        self._y_dot, self._scratch = self._scratch, self._y_dot
-        return y
+    y = state.y
+    y_rate = state.y_rate
+    return ButterworthState(
+        y * rec.ad00 + (rec.ad01 * y_rate + rec.bd0 * u),
+        rec.ad10 * y + (rec.ad11 * y_rate + rec.bd1 * u),
+    )

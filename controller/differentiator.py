@@ -39,70 +39,143 @@ z2_dot = -omega^2 (z1 - f) (transfer function f -> z2: omega^2 s / (s^2 + 2 zeta
 discretised by the same implicit Euler step (closed form).
 
 Bounded output: ``derivative_limit`` (None = off) clips the returned estimate, not the state.
+
+Code (one source for the compiled kernel and the readable reference, :mod:`controller.jit`): one
+differentiator of one scalar signal of one follower is a :class:`DifferentiatorState` (z1, z2); the
+per-tick functions are scalar and allocate nothing:
+
+    rec = params.record(dt)                          # once, at set-up: every dt-dependent constant
+    state = differentiator_start(f0)                 # initial="first_sample": z1 = f0, z2 = 0
+    state = differentiator_step(state, f, rec)       # each later sample f = f(t + dt)
+    rate = differentiator_output(state, rec)         # z2, clipped to +-derivative_limit
+
+The paper's zero initial state (z1 = z2 = 0 one step before the first sample) is
+``DifferentiatorState(0.0, 0.0)`` stepped with the first sample.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
+from controller.jit import jit
 
-__all__ = ["DifferentiatorParams", "FixedTimeDifferentiator", "implicit_sign_root"]
+__all__ = [
+    "URED",
+    "LINEAR",
+    "DifferentiatorParams",
+    "DifferentiatorRecord",
+    "DifferentiatorState",
+    "implicit_sign_root",
+    "differentiator_start",
+    "differentiator_step",
+    "differentiator_output",
+]
 
+URED = 0
+""":attr:`DifferentiatorRecord.kind` of ``kind="ured"``."""
+LINEAR = 1
+""":attr:`DifferentiatorRecord.kind` of ``kind="linear"``."""
+
+_KIND_CODES = {"ured": URED, "linear": LINEAR}
 _NEWTON_MAX_ITERATIONS = 60
 
 
-def implicit_sign_root(
-    w: np.ndarray,
-    a0: np.ndarray | float,
-    a1: np.ndarray | float,
-    a2: np.ndarray | float,
-    a3: np.ndarray | float,
-    a4: np.ndarray | float,
-) -> np.ndarray:
-    """Solve ``a2 e + sign(e) (a0 + a1 |e|^(1/2) + a3 |e|^(3/2) + a4 |e|^2) ∋ w`` for e, element-wise.
+@jit
+def implicit_sign_root(w: float, a0: float, a1: float, a2: float, a3: float, a4: float) -> float:
+    """Solve ``a2 e + sign(e) (a0 + a1 |e|^(1/2) + a3 |e|^(3/2) + a4 |e|^2) ∋ w`` for the scalar e.
 
-    sign(0) is the interval [-1, 1], so e = 0 whenever |w| <= a0.  Otherwise s = |e|^(1/2) > 0 is
-    the root of P(s) = a4 s^4 + a3 s^3 + a2 s^2 + a1 s - (|w| - a0), increasing and convex on
-    s >= 0; Newton's method from the upper bound min_j ((|w| - a0)/a_j)^(1/j) decreases
-    monotonically to it (the bound is within a factor 4 of the root).
+    sign(0) is the interval [-1, 1], so e = 0 whenever |w| <= a0 (and for w = NaN).  Otherwise
+    s = |e|^(1/2) > 0 is the root of P(s) = a4 s^4 + a3 s^3 + a2 s^2 + a1 s - (|w| - a0),
+    increasing and convex on s >= 0; Newton's method from the upper bound
+    min_j ((|w| - a0)/a_j)^(1/j) (over the a_j > 0) decreases monotonically to it (the bound is
+    within a factor 4 of the root).  Newton stops when its step is <= 1e-15 s + 1e-300, or after
+    60 steps.
 
     Args:
-        w: right-hand side, any shape.
-        a0..a4: coefficients >= 0 broadcastable to w, a2 > 0.
+        w: right-hand side.
+        a0..a4: coefficients >= 0, a2 > 0 (units such that every term has the unit of w).
 
     Returns:
-        e, shape of w.
+        e, with the sign of w.
     """
-    w = np.asarray(w, dtype=float)
-    shape = w.shape
-    a0, a1, a2, a3, a4 = (np.broadcast_to(np.asarray(a, dtype=float), shape) for a in (a0, a1, a2, a3, a4))
-    residual = np.abs(w) - a0
-    active = residual > 0.0
-    r = np.where(active, residual, 0.0)
-    with np.errstate(over="ignore", under="ignore"):  # tiny coefficients give inf bounds: harmless
-        s = np.sqrt(r / a2)
-        for coef, power in ((a1, 1.0), (a3, 3.0), (a4, 4.0)):
-            bound = np.full(shape, np.inf)
-            np.divide(r, coef, out=bound, where=coef > 0.0)
-            s = np.minimum(s, bound ** (1.0 / power))
-        # Each element iterates until its own step is negligible and is then frozen, so the
-        # result for one element never depends on the others (bitwise), e.g. across followers.
-        running = active.copy()
-        for _ in range(_NEWTON_MAX_ITERATIONS):
-            s2 = s * s
-            p = ((a4 * s + a3) * s + a2) * s2 + a1 * s - r
-            dp = ((4.0 * a4 * s + 3.0 * a3) * s + 2.0 * a2) * s + a1
-            step = np.zeros(shape)
-            np.divide(p, dp, out=step, where=running & (dp > 0.0))
-            s = np.where(running, np.maximum(s - step, 0.0), s)
-            running &= ~(np.abs(step) <= 1e-15 * s + 1e-300)
-            if not running.any():
-                break
-    return np.where(active, np.sign(w) * s * s, 0.0)
+    r = abs(w) - a0
+    if not r > 0.0:
+        return 0.0
+    s = math.sqrt(r / a2)
+    if a1 > 0.0:
+        bound = r / a1
+        if bound < s:
+            s = bound
+    if a3 > 0.0:
+        bound = (r / a3) ** (1.0 / 3.0)
+        if bound < s:
+            s = bound
+    if a4 > 0.0:
+        bound = (r / a4) ** 0.25
+        if bound < s:
+            s = bound
+    for _ in range(_NEWTON_MAX_ITERATIONS):
+        s2 = s * s
+        p = ((a4 * s + a3) * s + a2) * s2 + a1 * s - r
+        dp = ((4.0 * a4 * s + 3.0 * a3) * s + 2.0 * a2) * s + a1
+        step = p / dp if dp > 0.0 else 0.0
+        s = s - step
+        if s < 0.0:
+            s = 0.0
+        if abs(step) <= 1e-15 * s + 1e-300:
+            break
+    return math.copysign(s * s, w)
+
+
+class DifferentiatorRecord(NamedTuple):
+    """The constants of one differentiator at one step, for the compiled functions
+    (:meth:`DifferentiatorParams.record`).
+
+    Attributes:
+        kind: :data:`URED` or :data:`LINEAR`.
+        dt: h, the step [s].
+        k1: 1.5 sqrt(L) (URED) or 2 zeta omega (linear) [1/s^(1/2) or 1/s].
+        k2: 2.2 L (URED) or omega^2 (linear).
+        linear_denominator: 1 + h k1 + h^2 k2 (linear kind: e+ = w / it).
+        a0, a1, a2, a3, a4: coefficients of the implicit URED equation for e+ in
+            :func:`implicit_sign_root`: h^2 k2 mu1^2 / 2, h k1 mu1, 1 + 2 h^2 k2 mu1 mu2,
+            h k1 mu2, 3/2 h^2 k2 mu2^2.
+        mu1, mu2: the URED weights (phi1 of the module docstring).
+        has_limit: 1 if the output is clipped, else 0.
+        limit: derivative_limit [signal/s] (0.0 when has_limit is 0).
+    """
+
+    kind: int
+    dt: float
+    k1: float
+    k2: float
+    linear_denominator: float
+    a0: float
+    a1: float
+    a2: float
+    a3: float
+    a4: float
+    mu1: float
+    mu2: float
+    has_limit: int
+    limit: float
+
+
+class DifferentiatorState(NamedTuple):
+    """One differentiator's state at the last sample.
+
+    Attributes:
+        value: z1, the estimate of the signal [signal].
+        derivative: z2, the unclipped estimate of its derivative [signal/s].
+    """
+
+    value: float
+    derivative: float
 
 
 @dataclass(frozen=True)
@@ -146,7 +219,7 @@ class DifferentiatorParams:
         """k1: 1.5 sqrt(L) (URED) or 2 zeta omega (linear)."""
         if self.kind == "linear":
             return 2.0 * self.damping * self.bandwidth
-        return 1.5 * np.sqrt(self.lipschitz)
+        return 1.5 * math.sqrt(self.lipschitz)
 
     @property
     def k2(self) -> float:
@@ -155,90 +228,71 @@ class DifferentiatorParams:
             return self.bandwidth**2
         return 2.2 * self.lipschitz
 
-
-class FixedTimeDifferentiator:
-    """Differentiator for a batch of signals (shape (n,) or (n, k)), stepped at the control rate.
-
-    Args:
-        params: gains.
-        shape: shape of one sample; None = taken from the first sample.
-        initial: "zero" (z1 = z2 = 0 one step before the first sample, as in the paper), or
-            "first_sample" (z1 = first sample, z2 = 0; the first call returns 0).
-    """
-
-    def __init__(
-        self,
-        params: DifferentiatorParams = DifferentiatorParams(),
-        shape: tuple[int, ...] | None = None,
-        initial: Literal["zero", "first_sample"] = "zero",
-    ) -> None:
-        if initial not in ("zero", "first_sample"):
-            raise ConfigError(f"initial must be 'zero' or 'first_sample', got {initial!r}")
-        self.params = params
-        self.initial = initial
-        self._z1: np.ndarray | None = None
-        self._z2: np.ndarray | None = None
-        if shape is not None:
-            self._z1 = np.zeros(shape)
-            self._z2 = np.zeros(shape)
-
-    @property
-    def value(self) -> np.ndarray | None:
-        """z1, the estimate of the signal at the last sample (copy), None before the first step."""
-        return None if self._z1 is None else self._z1.copy()
-
-    @property
-    def derivative(self) -> np.ndarray | None:
-        """z2, the unclipped derivative estimate at the last sample (copy)."""
-        return None if self._z2 is None else self._z2.copy()
-
-    def reset(self) -> None:
-        """Forget the state; the next :meth:`step` re-initialises it per ``initial``."""
-        self._z1 = self._z2 = None
-
-    def step(self, signal: np.ndarray, dt: float) -> np.ndarray:
-        """Take the new sample f(t + dt), advance the state by dt [s] (implicit Euler), return z2.
-
-        Returns:
-            the derivative estimate at the new sample, shape of ``signal`` [signal/s], clipped to
-            +-derivative_limit if set.
-        """
-        f = np.asarray(signal, dtype=float)
-        if self._z1 is None:
-            self._z1 = np.zeros(f.shape)
-            self._z2 = np.zeros(f.shape)
-            if self.initial == "first_sample":
-                self._z1[...] = f
-                return self._output()
-        elif f.shape != self._z1.shape:
-            raise ConfigError(f"differentiator input shape changed from {self._z1.shape} to {f.shape}")
+    def record(self, dt: float) -> DifferentiatorRecord:
+        """The constants the compiled functions need at step dt [s] > 0 (set-up, not per tick)."""
         if not (np.isfinite(dt) and dt > 0.0):
-            raise ConfigError(f"differentiator step dt must be > 0, got {dt}")
-
-        p = self.params
+            raise ConfigError(f"differentiator step dt must be finite and > 0, got {dt}")
         h = float(dt)
-        k1, k2 = p.k1, p.k2
-        w = self._z1 + h * self._z2 - f
-        if p.kind == "linear":
-            e = w / (1.0 + h * k1 + h * h * k2)
-            phi1 = e
-        else:
-            e = implicit_sign_root(
-                w,
-                a0=0.5 * h * h * k2 * p.mu1**2,
-                a1=h * k1 * p.mu1,
-                a2=1.0 + 2.0 * h * h * k2 * p.mu1 * p.mu2,
-                a3=h * k1 * p.mu2,
-                a4=1.5 * h * h * k2 * p.mu2**2,
-            )
-            root = np.sqrt(np.abs(e))
-            phi1 = np.sign(e) * root * (p.mu1 + p.mu2 * np.abs(e))
-        z1_new = f + e
-        self._z2 = (z1_new - self._z1) / h + k1 * phi1
-        self._z1 = z1_new
-        return self._output()
+        k1, k2 = float(self.k1), float(self.k2)
+        mu1, mu2 = float(self.mu1), float(self.mu2)
+        limit = self.derivative_limit
+        return DifferentiatorRecord(
+            kind=_KIND_CODES[self.kind],
+            dt=h,
+            k1=k1,
+            k2=k2,
+            linear_denominator=1.0 + h * k1 + h * h * k2,
+            a0=0.5 * h * h * k2 * mu1**2,
+            a1=h * k1 * mu1,
+            a2=1.0 + 2.0 * h * h * k2 * mu1 * mu2,
+            a3=h * k1 * mu2,
+            a4=1.5 * h * h * k2 * mu2**2,
+            mu1=mu1,
+            mu2=mu2,
+            has_limit=0 if limit is None else 1,
+            limit=0.0 if limit is None else float(limit),
+        )
 
-    def _output(self) -> np.ndarray:
-        if self.params.derivative_limit is None:
-            return self._z2.copy()
-        return np.clip(self._z2, -self.params.derivative_limit, self.params.derivative_limit)
+
+@jit
+def differentiator_start(signal: float) -> DifferentiatorState:
+    """The state at the first sample f0 (initial="first_sample"): z1 = f0, z2 = 0."""
+    return DifferentiatorState(signal, 0.0)
+
+
+@jit
+def differentiator_step(state: DifferentiatorState, signal: float, rec: DifferentiatorRecord) -> DifferentiatorState:
+    """One implicit Euler step of length rec.dt to the new sample f+ = ``signal`` (module docstring).
+
+    w = z1 + h z2 - f+;  e+ solves e+ + h k1 phi1(e+) + h^2 k2 phi2(e+) ∋ w (linear kind:
+    e+ = w / (1 + h k1 + h^2 k2), phi1(e) = e);  z1+ = f+ + e+,  z2+ = (z1+ - z1)/h + k1 phi1(e+).
+
+    Returns:
+        the state at the new sample.
+    """
+    h = rec.dt
+    z1 = state.value
+    w = z1 + h * state.derivative - signal
+    if rec.kind == LINEAR:
+        e = w / rec.linear_denominator
+        phi1 = e
+    else:
+        e = implicit_sign_root(w, rec.a0, rec.a1, rec.a2, rec.a3, rec.a4)
+        magnitude = abs(e)
+        phi1 = math.sqrt(magnitude) * (rec.mu1 + rec.mu2 * magnitude)
+        if e < 0.0:
+            phi1 = -phi1
+    z1_new = signal + e
+    return DifferentiatorState(z1_new, (z1_new - z1) / h + rec.k1 * phi1)
+
+
+@jit
+def differentiator_output(state: DifferentiatorState, rec: DifferentiatorRecord) -> float:
+    """The derivative estimate z2 [signal/s], clipped to +-rec.limit if rec.has_limit (NaN passes)."""
+    z2 = state.derivative
+    if rec.has_limit == 1:
+        if z2 > rec.limit:
+            return rec.limit
+        if z2 < -rec.limit:
+            return -rec.limit
+    return z2

@@ -1,4 +1,4 @@
-"""Flight-path-angle subsystem: the backstepping chain (31)-(33) and the elevator system (34)-(36).
+"""Flight-path-angle subsystem: the backstepping chain (31)-(33).
 
 Each step is written ``x_j_dot = f_j + g_j x_{j+1}`` with the nominal drift f_j and gain g_j
 of :mod:`controller.nominal_model` (the paper's model (8) has g_j = 1 and leaves f_j to the
@@ -10,24 +10,55 @@ RBF; docs/controller.md explains why this airframe needs both):
                   - e5 (chi6 phi^T phi/2xi7^2 + chi7/2xi8^2),          q_bar = nu_5      (f_a = -gamma_dot)
     q:     nu_6 = -f_q - k35 e6 - k36 sig^r(e6) + q_bar_dot - e5
                   - e6 (chi8 phi^T phi/2xi9^2 + chi9/2xi10^2),
-           delta_bar = nu_6 / b - zeta_2                                   (b = qbar S c Cm_de/Iyy < 0)
+           delta_bar + zeta_2 = nu_6 / b                                   (b = qbar S c Cm_de/Iyy < 0)
 
 The adaptive laws pair as the control law does (notes: chi4, chi5 with e4; chi6, chi7 with
 e5; chi8, chi9 with e6; the printed e_i8 is a typo).  delta_bar is a physical deflection in the
 standard convention (+ trailing edge down); the elevator dynamic system (34)-(36) of
 :mod:`controller.saturation` keeps it inside +-delta_max, its cross term becoming -b e6 (the
-coupling b e6 e_delta that V_i6 receives when q_dot = f_q + b delta).
+coupling b e6 e_delta that V_i6 receives when q_dot = f_q + b delta).  Per follower, scalars.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
-import numpy as np
-
-from controller.adaptive import AdaptiveGains, adaptive_rate, damping_term, sig
+from controller.adaptive import AdaptiveGains, AdaptiveRecord, adaptive_step, damping_term, sig
 from controller.errors import ConfigError
+from controller.jit import jit
 from controller.saturation import ElevatorDynamicsParams
+
+__all__ = ["FlightPathLoopParams", "FlightPathLoopRecord", "FlightPathAdaptation", "alpha_command",
+           "pitch_rate_command", "desired_elevator", "step_flight_path_adaptation"]
+
+
+class FlightPathLoopRecord(NamedTuple):
+    k31: float
+    k32: float
+    k33: float
+    k34: float
+    k35: float
+    k36: float
+    chi4: AdaptiveRecord
+    chi5: AdaptiveRecord
+    chi6: AdaptiveRecord
+    chi7: AdaptiveRecord
+    chi8: AdaptiveRecord
+    chi9: AdaptiveRecord
+    cross_coupling: float
+
+
+class FlightPathAdaptation(NamedTuple):
+    """The flight-path loop's adaptive estimates of one follower (32)-(33)."""
+
+    chi_hat_4: float
+    chi_hat_5: float
+    chi_hat_6: float
+    chi_hat_7: float
+    chi_hat_8: float
+    chi_hat_9: float
 
 
 @dataclass(frozen=True)
@@ -59,58 +90,52 @@ class FlightPathLoopParams:
     def __post_init__(self) -> None:
         for name in ("k31", "k32", "k33", "k34", "k35", "k36", "cross_coupling"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
+            if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"flight-path loop {name} = {value!r}: must be finite and >= 0")
 
-
-@dataclass
-class FlightPathLoopState:
-    """Adaptive estimates chi_hat_4 .. chi_hat_9, shape (n,)."""
-
-    chi_hat_4: np.ndarray
-    chi_hat_5: np.ndarray
-    chi_hat_6: np.ndarray
-    chi_hat_7: np.ndarray
-    chi_hat_8: np.ndarray
-    chi_hat_9: np.ndarray
-
-    @classmethod
-    def zeros(cls, n: int) -> "FlightPathLoopState":
-        return cls(*(np.zeros(n) for _ in range(6)))
+    def record(self) -> FlightPathLoopRecord:
+        return FlightPathLoopRecord(
+            k31=float(self.k31), k32=float(self.k32), k33=float(self.k33), k34=float(self.k34),
+            k35=float(self.k35), k36=float(self.k36), chi4=self.chi4.record(), chi5=self.chi5.record(),
+            chi6=self.chi6.record(), chi7=self.chi7.record(), chi8=self.chi8.record(), chi9=self.chi9.record(),
+            cross_coupling=float(self.cross_coupling))
 
 
-def alpha_command(e4, drift, alpha_gain, gamma_command_rate, phi_sq, state: FlightPathLoopState,
-                  params: FlightPathLoopParams, r: float) -> np.ndarray:
-    """alpha_bar [rad] (31, first line), shape (n,)."""
-    nu = (-drift - params.k31 * e4 - params.k32 * sig(e4, r) + gamma_command_rate
-          - damping_term(e4, state.chi_hat_4, phi_sq, params.chi4)
-          - damping_term(e4, state.chi_hat_5, 1.0, params.chi5))
+@jit
+def alpha_command(e4: float, drift: float, alpha_gain: float, gamma_command_rate: float, phi_sq: float,
+                  a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+    """alpha_bar [rad] (31, first line): drift = f_g of gamma_dot = f_g + Z_alpha alpha [rad/s]."""
+    nu = (-drift - p.k31 * e4 - p.k32 * sig(e4, r) + gamma_command_rate
+          - damping_term(e4, a.chi_hat_4, phi_sq, p.chi4)
+          - damping_term(e4, a.chi_hat_5, 1.0, p.chi5))
     return nu / alpha_gain
 
 
-def pitch_rate_command(e4, e5, drift, alpha_gain, alpha_command_rate, phi_sq,
-                       state: FlightPathLoopState, params: FlightPathLoopParams, r: float) -> np.ndarray:
-    """q_bar [rad/s] (31, second line), shape (n,)."""
-    return (-drift - params.k33 * e5 - params.k34 * sig(e5, r) + alpha_command_rate - alpha_gain * e4
-            - damping_term(e5, state.chi_hat_6, phi_sq, params.chi6)
-            - damping_term(e5, state.chi_hat_7, 1.0, params.chi7))
+@jit
+def pitch_rate_command(e4: float, e5: float, drift: float, alpha_gain: float, alpha_command_rate: float,
+                       phi_sq: float, a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+    """q_bar [rad/s] (31, second line): drift = f_a = -gamma_dot [rad/s]."""
+    return (-drift - p.k33 * e5 - p.k34 * sig(e5, r) + alpha_command_rate - alpha_gain * e4
+            - damping_term(e5, a.chi_hat_6, phi_sq, p.chi6)
+            - damping_term(e5, a.chi_hat_7, 1.0, p.chi7))
 
 
-def elevator_command(e5, e6, drift, elevator_gain, pitch_rate_command_rate, zeta_2, phi_sq,
-                     state: FlightPathLoopState, params: FlightPathLoopParams, r: float) -> np.ndarray:
-    """delta_bar [rad, standard convention] (31, third line), shape (n,)."""
-    nu = (-drift - params.k35 * e6 - params.k36 * sig(e6, r) + pitch_rate_command_rate - e5
-          - damping_term(e6, state.chi_hat_8, phi_sq, params.chi8)
-          - damping_term(e6, state.chi_hat_9, 1.0, params.chi9))
-    return nu / elevator_gain - zeta_2
+@jit
+def desired_elevator(e5: float, e6: float, drift: float, elevator_gain: float, pitch_rate_command_rate: float,
+                     phi_sq: float, a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+    """nu_6 / b of (31, third line) [rad, standard convention]: the elevator the law wants
+    (delta_bar + zeta_2); drift = f_q [rad/s^2], elevator_gain = b [1/s^2]."""
+    nu = (-drift - p.k35 * e6 - p.k36 * sig(e6, r) + pitch_rate_command_rate - e5
+          - damping_term(e6, a.chi_hat_8, phi_sq, p.chi8)
+          - damping_term(e6, a.chi_hat_9, 1.0, p.chi9))
+    return nu / elevator_gain
 
 
-def step_adaptation(state: FlightPathLoopState, e4, e5, e6, phi_sq, dt: float,
-                    params: FlightPathLoopParams) -> None:
-    """Explicit-Euler step of chi_hat_4..9 (32)-(33), in place."""
-    state.chi_hat_4 = state.chi_hat_4 + dt * adaptive_rate(e4, state.chi_hat_4, phi_sq, params.chi4)
-    state.chi_hat_5 = state.chi_hat_5 + dt * adaptive_rate(e4, state.chi_hat_5, 1.0, params.chi5)
-    state.chi_hat_6 = state.chi_hat_6 + dt * adaptive_rate(e5, state.chi_hat_6, phi_sq, params.chi6)
-    state.chi_hat_7 = state.chi_hat_7 + dt * adaptive_rate(e5, state.chi_hat_7, 1.0, params.chi7)
-    state.chi_hat_8 = state.chi_hat_8 + dt * adaptive_rate(e6, state.chi_hat_8, phi_sq, params.chi8)
-    state.chi_hat_9 = state.chi_hat_9 + dt * adaptive_rate(e6, state.chi_hat_9, 1.0, params.chi9)
+@jit
+def step_flight_path_adaptation(a: FlightPathAdaptation, e4: float, e5: float, e6: float, phi_sq: float,
+                                dt: float, p: FlightPathLoopRecord) -> FlightPathAdaptation:
+    """Explicit-Euler step of chi_hat_4..9 (32)-(33)."""
+    return FlightPathAdaptation(
+        adaptive_step(e4, a.chi_hat_4, phi_sq, dt, p.chi4), adaptive_step(e4, a.chi_hat_5, 1.0, dt, p.chi5),
+        adaptive_step(e5, a.chi_hat_6, phi_sq, dt, p.chi6), adaptive_step(e5, a.chi_hat_7, 1.0, dt, p.chi7),
+        adaptive_step(e6, a.chi_hat_8, phi_sq, dt, p.chi8), adaptive_step(e6, a.chi_hat_9, 1.0, dt, p.chi9))

@@ -1,58 +1,77 @@
-"""One controller object for all followers, vectorised over followers.
+"""One controller for all followers: the per-tick kernel and the object that holds its state.
 
-Per control tick, in the order of the paper's Fig. 4:
+Per control tick, for each follower i, in the order of the paper's Fig. 4
+(:func:`controller_tick`):
 
-1. distributed observer: each follower updates its leader estimate from its in-neighbours'
-   broadcast estimates (and the leader's state if it hears the leader);
-2. position virtual control (23) from the follower's own state and own leader estimate;
-3. velocity loop (25) and thrust dynamic system (26)-(28);
-4. flight-path-angle loop (31)-(33) and elevator dynamic system (34)-(36);
+1. position virtual control from the follower's own measurements and its own estimate of the
+   leader: the paper's (23), or a comparison law (plain backstepping, APF), then the bound on
+   the relative velocity and g_ip^{-1} (18);
+2. distributed observer: the follower's leader estimate for the next tick, from its own and its
+   in-neighbours' broadcast estimates (and the leader's state if it hears the leader);
+3. velocity loop (25) and its input channel (IDSBC (26)-(28), or a comparison variant);
+4. flight-path-angle loop (31)-(33) and its input channel (IDSBC (34)-(36), or a variant);
 5. differentiators, Butterworth filters and adaptive laws advance one step.
 
-Follower i's commands depend only on its own measurements and its own observer estimate; the
-estimate depends only on what its graph neighbours send.  Arrays have shape (n,) unless noted.
-The elevator is a physical deflection in the standard convention (+ trailing edge down).
+Every equation is a function of its concept's module (docs/controller.md lists them); this module
+only wires them.  Follower i's commands depend on its own measurements, its own state and the
+estimates its in-neighbours broadcast; the APF baseline also senses the other UAVs' positions
+(local sensing, as that law needs).
+
+Compiled by numba (:mod:`controller.jit`); with ``NUMBA_DISABLE_JIT=1`` the same source runs as
+plain Python.  The elevator is a physical deflection in the standard convention (+ trailing edge
+down).
 """
 
 from __future__ import annotations
 
-import dataclasses
+import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
-from controller import flight_path_loop as fpl
-from controller import velocity_loop as vl
-from controller.butterworth import ButterworthFilter, ButterworthParams
-from controller.differentiator import DifferentiatorParams, FixedTimeDifferentiator
+from controller.butterworth import ButterworthParams, ButterworthRecord, ButterworthState, butterworth_start, \
+    butterworth_step
+from controller.differentiator import DifferentiatorParams, DifferentiatorRecord, DifferentiatorState, \
+    differentiator_output, differentiator_start, differentiator_step
 from controller.errors import ConfigError
-from controller.nominal_model import NominalAirframe
-from controller.observer import CommunicationGraph, DistributedLeaderObserver, ObserverEstimate, ObserverParams
-from controller.position_error import SlotGeometry
-from controller.position_apf import ApfParams, apf_virtual_control
-from controller.position_backstepping import BacksteppingParams, backstepping_virtual_control
-from controller.position_law import PositionLawParams, PositionLawResult, position_virtual_control
-from controller.saturation_asbc import AsbcChannel, AsbcParams
-from controller.saturation_dsbc import DsbcChannel, DsbcParams
-from controller.saturation_idsbc import IdsbcChannel
-from controller.saturation_none import InputLimits, NoSaturation
-from controller.prescribed_performance import PerformanceBoundParams
-from controller.rbf import PAPER_BASIS, RBFBasis, phi_norm_sq
-from controller.saturation import (
-    ElevatorDynamicsState,
-    ThrustDynamicsState,
-    elevator_error,
-    elevator_from_intermediate,
-    elevator_intermediate,
-    elevator_rate_command,
-    step_elevator_dynamics,
-    step_thrust_dynamics,
-    thrust_error,
-    thrust_from_intermediate,
-    thrust_intermediate,
-    thrust_rate_command,
-)
+from controller.flight_path_loop import FlightPathAdaptation, FlightPathLoopParams, FlightPathLoopRecord, \
+    alpha_command, desired_elevator, pitch_rate_command, step_flight_path_adaptation
+from controller.input_channel import CHANNEL_DTYPE, ChannelRecord, channel_compensation, channel_output, \
+    channel_record, channel_start, channel_step
+from controller.jit import jit
+from controller.nominal_model import NominalAirframe, NominalRecord, alpha_gain, elevator_gain, \
+    flight_path_rate, pitch_drift, speed_drift, thrust_gain
+from controller.observer import CommunicationGraph, GraphRecord, ObserverParams, ObserverRecord, \
+    observer_follower_step
+from controller.position_apf import ApfParams, ApfRecord, apf_position_command
+from controller.position_backstepping import BacksteppingParams, BacksteppingRecord, backstepping_position_command
+from controller.position_error import GeometryRecord, SlotGeometry
+from controller.position_law import FollowerKinematics, PositionLawParams, PositionLawRecord, paper_position_command
+from controller.prescribed_performance import PerformanceBoundParams, PerformanceBoundRecord
+from controller.saturation_asbc import AsbcParams
+from controller.saturation_dsbc import DsbcParams
+from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
+from controller.velocity_loop import VelocityAdaptation, VelocityLoopParams, VelocityLoopRecord, desired_thrust, \
+    step_velocity_adaptation
+
+__all__ = [
+    "DifferentiatorSet",
+    "ControllerParams",
+    "ControllerRecord",
+    "Measurements",
+    "LeaderBroadcast",
+    "Commands",
+    "FormationController",
+    "DIAGNOSTIC_FIELDS",
+    "DIAGNOSTICS_DTYPE",
+    "MEASUREMENT_FIELDS",
+    "controller_tick",
+]
+
+# Position laws (ControllerParams.position_law).
+PAPER, BACKSTEPPING, APF = 0, 1, 2
+_POSITION_LAWS = {"paper": PAPER, "backstepping": BACKSTEPPING, "apf": APF}
 
 
 def _linear(bandwidth: float, limit: float | None = None) -> DifferentiatorParams:
@@ -72,6 +91,25 @@ class DifferentiatorSet:
     pitch_rate: DifferentiatorParams = field(default_factory=lambda: _linear(10.0, 5.0))
     elevator: DifferentiatorParams = field(default_factory=lambda: _linear(15.0, 5.0))
 
+    def record(self, dt: float) -> DifferentiatorSetRecord:
+        return DifferentiatorSetRecord(*(getattr(self, name).record(dt) for name in DifferentiatorSetRecord._fields))
+
+
+class DifferentiatorSetRecord(NamedTuple):
+    """The six differentiators' records; index k of the (n, 6) state array is field k here."""
+
+    speed: DifferentiatorRecord
+    thrust: DifferentiatorRecord
+    flight_path: DifferentiatorRecord
+    alpha: DifferentiatorRecord
+    pitch_rate: DifferentiatorRecord
+    elevator: DifferentiatorRecord
+
+
+# Columns of the (n, 6) differentiator state and of the (n, 2) filter state.
+SPEED, THRUST, FLIGHT_PATH, ALPHA, PITCH_RATE, ELEVATOR = range(6)
+ALPHA_FILTER, ELEVATOR_FILTER = range(2)
+
 
 @dataclass(frozen=True)
 class ControllerParams:
@@ -81,8 +119,8 @@ class ControllerParams:
         k11=0.3, k12=0.2, k13=1.0, k14=0.2, k15=0.0, sig_mode="norm", max_relative_speed=3.0,
         mu_inverse="scale"))
     performance: PerformanceBoundParams = field(default_factory=lambda: PerformanceBoundParams(kappa=0.2))
-    velocity: vl.VelocityLoopParams = field(default_factory=vl.VelocityLoopParams)
-    flight_path: fpl.FlightPathLoopParams = field(default_factory=fpl.FlightPathLoopParams)
+    velocity: VelocityLoopParams = field(default_factory=VelocityLoopParams)
+    flight_path: FlightPathLoopParams = field(default_factory=FlightPathLoopParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
     differentiators: DifferentiatorSet = field(default_factory=DifferentiatorSet)
     rbf: RBFBasis = PAPER_BASIS
@@ -92,7 +130,7 @@ class ControllerParams:
     speed_command_limits: tuple[float, float] = (22.0, 38.0)
     flight_path_command_limit: float = 0.3
     input_margin: float = 0.005
-    """Desired thrust and elevator are held this fraction of their range inside the limits."""
+    """Desired thrust and elevator are held this fraction of their range inside the limits (IDSBC)."""
     position_law: Literal["paper", "backstepping", "apf"] = "paper"
     """"paper": (23); "backstepping": plain e_ip law, no collision avoidance (Fig. 14);
     "apf": artificial potential field with inter-UAV repulsion (Fig. 15)."""
@@ -104,8 +142,8 @@ class ControllerParams:
     elevator_saturation: Literal["idsbc", "dsbc", "asbc", "none"] = "idsbc"
     """Saturation handling of the elevator channel: the paper's IDSBC, ref. [27]'s DSBC, the
     auxiliary system of refs. [24, 25] (ASBC), or none (the desired input unlimited)."""
-    dsbc: DsbcParams = field(default_factory=DsbcParams)
-    asbc: AsbcParams = field(default_factory=AsbcParams)
+    dsbc: DsbcParams = field(default_factory=lambda: DsbcParams())
+    asbc: AsbcParams = field(default_factory=lambda: AsbcParams())
 
     def __post_init__(self) -> None:
         if self.initial_inputs not in ("trim", "zero"):
@@ -115,7 +153,7 @@ class ControllerParams:
         lo, hi = self.speed_command_limits
         if not 0.0 < lo < hi:
             raise ConfigError(f"speed_command_limits = {self.speed_command_limits!r}: need 0 < min < max")
-        if self.position_law not in ("paper", "backstepping", "apf"):
+        if self.position_law not in _POSITION_LAWS:
             raise ConfigError(f"position_law = {self.position_law!r}: must be paper, backstepping or apf")
         if self.thrust_saturation not in ("idsbc", "asbc", "none"):
             raise ConfigError(f"thrust_saturation = {self.thrust_saturation!r}: must be idsbc, asbc or none "
@@ -124,6 +162,376 @@ class ControllerParams:
             raise ConfigError(f"elevator_saturation = {self.elevator_saturation!r}: must be idsbc, dsbc, asbc or none")
         if not 0.0 < self.flight_path_command_limit < 1.5:
             raise ConfigError(f"flight_path_command_limit = {self.flight_path_command_limit!r}: must be in (0, 1.5) rad")
+        if not 0.0 <= self.input_margin < 0.5:
+            raise ConfigError(f"input_margin = {self.input_margin!r}: must be in [0, 0.5)")
+
+    def record(self, dt: float) -> ControllerRecord:
+        """The parameters as the kernel reads them, for control period ``dt`` [s]."""
+        thrust, elevator = self.velocity.thrust, self.flight_path.elevator
+        t_margin = self.input_margin * (thrust.t_max - thrust.t_min)
+        e_margin = self.input_margin * 2.0 * elevator.delta_max
+        return ControllerRecord(
+            dt=float(dt), r=float(self.r), position_law=_POSITION_LAWS[self.position_law],
+            position=self.position.record(), backstepping=self.backstepping.record(), apf=self.apf.record(),
+            performance=self.performance.record(), speed_command_min=float(self.speed_command_limits[0]),
+            speed_command_max=float(self.speed_command_limits[1]),
+            flight_path_command_limit=float(self.flight_path_command_limit),
+            velocity=self.velocity.record(), flight_path=self.flight_path.record(), rbf=self.rbf.record(),
+            butterworth=self.butterworth.record(dt), differentiators=self.differentiators.record(dt),
+            observer=self.observer.record(),
+            thrust_channel=channel_record(self.thrust_saturation, thrust, self.dsbc, self.asbc),
+            elevator_channel=channel_record(self.elevator_saturation, elevator, self.dsbc, self.asbc),
+            thrust_feasible_min=thrust.t_min + t_margin, thrust_feasible_max=thrust.t_max - t_margin,
+            elevator_feasible_min=-elevator.delta_max + e_margin, elevator_feasible_max=elevator.delta_max - e_margin)
+
+
+class ControllerRecord(NamedTuple):
+    """:class:`ControllerParams` as the kernel reads them (``ControllerParams.record(dt)``)."""
+
+    dt: float
+    r: float
+    position_law: int
+    position: PositionLawRecord
+    backstepping: BacksteppingRecord
+    apf: ApfRecord
+    performance: PerformanceBoundRecord
+    speed_command_min: float
+    speed_command_max: float
+    flight_path_command_limit: float
+    velocity: VelocityLoopRecord
+    flight_path: FlightPathLoopRecord
+    rbf: RBFRecord
+    butterworth: ButterworthRecord
+    differentiators: DifferentiatorSetRecord
+    observer: ObserverRecord
+    thrust_channel: ChannelRecord
+    elevator_channel: ChannelRecord
+    thrust_feasible_min: float
+    thrust_feasible_max: float
+    elevator_feasible_min: float
+    elevator_feasible_max: float
+
+
+class ControllerConstants(NamedTuple):
+    """What the kernel reads and never writes during a flight."""
+
+    params: ControllerRecord
+    nominal: NominalRecord
+    geometry: GeometryRecord
+    graph: GraphRecord
+    slot_offsets: np.ndarray   #: p_bar_id (n, 2) [m], LFRF
+
+
+# ------------------------------------------------------------------------------------------------
+# State and diagnostics of the kernel (structured arrays, one record per follower)
+# ------------------------------------------------------------------------------------------------
+
+MEASUREMENT_FIELDS = ("x", "z", "V", "gamma", "alpha", "q")
+"""The fields the kernel reads from a measurement array: x, z [m], V [m/s], gamma, alpha [rad],
+q [rad/s].  Any structured array with these float64 fields serves (the plant's state array too)."""
+
+MEASUREMENTS_DTYPE = np.dtype([(name, np.float64) for name in MEASUREMENT_FIELDS])
+
+ADAPTATION_DTYPE = np.dtype([(f"chi_hat_{k}", np.float64) for k in (1, 2, 4, 5, 6, 7, 8, 9)])
+"""chi_hat_1, 2 (velocity loop) and 4..9 (flight-path loop); chi_hat_3, 10 live in the IDSBC channels."""
+
+DIFFERENTIATOR_DTYPE = np.dtype([("value", np.float64), ("derivative", np.float64)])
+FILTER_DTYPE = np.dtype([("y", np.float64), ("y_rate", np.float64)])
+
+DIAGNOSTIC_FIELDS: tuple[tuple[str, str], ...] = (
+    ("thrust_cmd_n", "T_i for the next control period, from the thrust channel [N]"),
+    ("elevator_cmd_rad", "delta_ie for the next control period, from the elevator channel [rad]"),
+    ("thrust_desired_n", "T_bar + zeta_1 = g_iV^-1 nu before it is held inside the limits [N]"),
+    ("elevator_desired_rad", "delta_bar + zeta_2 = nu_6 / b before it is held inside the limits [rad]"),
+    ("thrust_bar_n", "T_bar, the thrust command of (25) [N]"),
+    ("elevator_bar_rad", "delta_bar, the elevator command of (31) [rad]"),
+    ("leader_x_est", "the follower's estimate of the leader's x at t [m]"),
+    ("leader_z_est", "... of the leader's z [m]"),
+    ("leader_vx_est", "... of the leader's x velocity [m/s]"),
+    ("leader_vz_est", "... of the leader's z velocity [m/s]"),
+    ("x_des", "p_id, x: the slot from the follower's leader estimate [m]"),
+    ("z_des", "p_id, z [m]"),
+    ("p_dot_des_x", "desired inertial velocity p_dot_id + u_i, x [m/s]"),
+    ("p_dot_des_z", "..., z [m/s]"),
+    ("u_x", "relative-velocity command u_i after the bound, x [m/s]"),
+    ("u_z", "..., z [m/s]"),
+    ("u_raw_x", "u_i as the law gives it (before the bound), x [m/s]"),
+    ("u_raw_z", "..., z [m/s]"),
+    ("speed_limited", "1 where max_relative_speed scaled u_i down"),
+    ("V_cmd_raw", "V_bar before the speed-command limits [m/s]"),
+    ("gamma_cmd_raw", "gamma_bar before the flight-path command limit [rad]"),
+    ("V_cmd", "V_bar [m/s]"),
+    ("gamma_cmd", "gamma_bar [rad]"),
+    ("alpha_cmd", "alpha_bar [rad]"),
+    ("q_cmd", "q_bar [rad/s]"),
+    ("e_V", "e_i2 = V - V_bar [m/s]"),
+    ("e_gamma", "e_i4 = gamma - gamma_bar [rad]"),
+    ("e_alpha", "e_i5 = alpha - alpha_bar [rad]"),
+    ("e_q", "e_i6 = q - q_bar [rad/s]"),
+    ("e_T", "e_iT = T - (T_bar + zeta_1) [N]"),
+    ("e_delta", "e_idelta = delta - (delta_bar + zeta_2) [rad]"),
+    ("l", "lateral error l_i (16) [m]"),
+    ("l_bound", "envelope c_i varpi_i [m]"),
+    ("inside_envelope", "1 where |l_i| < envelope_ratio_limit c_i varpi_i"),
+    ("eps", "transformed error eps_i [-]"),
+    ("rho", "rho_i (17) [1/m]"),
+    ("l1", "along-track error l1_i (19) [m]"),
+    ("f_ie", "scale factor f_ie (20) [-]"),
+    ("S_x", "position error term S_ie (19), x [m]"),
+    ("S_z", "..., z [m]"),
+    ("mu_det", "det mu_i [-]"),
+    ("lyapunov", "V_i1 = |S_ie|^2/2 + eps_i^2/2 (22) [m^2]"),
+    ("varpi", "varpi_i(t) [-]"),
+    ("zeta_1", "compensation of the thrust channel after the step [N]"),
+    ("zeta_2", "compensation of the elevator channel after the step [rad]"),
+    *((f"chi_hat_{k}", f"adaptive estimate chi_hat_{k} before the step") for k in range(1, 11)),
+)
+"""Every quantity one tick leaves for the log, with its meaning and unit."""
+
+DIAGNOSTICS_DTYPE = np.dtype([(name, np.float64) for name, _ in DIAGNOSTIC_FIELDS])
+
+
+class ControllerBuffers(NamedTuple):
+    """Everything the kernel writes: the controller's state and this tick's diagnostics."""
+
+    adaptation: np.ndarray       #: (n,) ADAPTATION_DTYPE
+    differentiators: np.ndarray  #: (n, 6) DIFFERENTIATOR_DTYPE, columns SPEED .. ELEVATOR
+    filters: np.ndarray          #: (n, 2) FILTER_DTYPE, columns ALPHA_FILTER, ELEVATOR_FILTER
+    thrust_channel: np.ndarray   #: (n,) CHANNEL_DTYPE
+    elevator_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
+    estimate: np.ndarray         #: (2, 2, n) leader estimates [level (position, velocity), axis (x, z), follower]
+    estimate_next: np.ndarray    #: (2, 2, n) the estimates for the next tick
+    ticks: np.ndarray            #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
+    diagnostics: np.ndarray      #: (n,) DIAGNOSTICS_DTYPE
+
+
+def _new_buffers(n: int) -> ControllerBuffers:
+    return ControllerBuffers(
+        adaptation=np.zeros(n, ADAPTATION_DTYPE), differentiators=np.zeros((n, 6), DIFFERENTIATOR_DTYPE),
+        filters=np.zeros((n, 2), FILTER_DTYPE), thrust_channel=np.zeros(n, CHANNEL_DTYPE),
+        elevator_channel=np.zeros(n, CHANNEL_DTYPE), estimate=np.zeros((2, 2, n)),
+        estimate_next=np.zeros((2, 2, n)), ticks=np.zeros(1, np.int64), diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE))
+
+
+# ------------------------------------------------------------------------------------------------
+# The kernel
+# ------------------------------------------------------------------------------------------------
+
+
+@jit
+def _clip(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)
+
+
+@jit
+def _differentiate(primed: bool, signal: float, state, rec: DifferentiatorRecord) -> float:
+    """One differentiator sample: the derivative estimate; ``state`` (a DIFFERENTIATOR_DTYPE record) advances."""
+    if primed:
+        s = differentiator_step(DifferentiatorState(state["value"], state["derivative"]), signal, rec)
+    else:
+        s = differentiator_start(signal)
+    state["value"] = s.value
+    state["derivative"] = s.derivative
+    return differentiator_output(s, rec)
+
+
+@jit
+def _filter(primed: bool, u: float, state, rec: ButterworthRecord) -> float:
+    """One Butterworth sample: y[k]; ``state`` (a FILTER_DTYPE record) advances."""
+    s = ButterworthState(state["y"], state["y_rate"]) if primed else butterworth_start(u)
+    y = s.y
+    s = butterworth_step(s, u, rec)
+    state["y"] = s.y
+    state["y_rate"] = s.y_rate
+    return y
+
+
+@jit
+def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> tuple[float, float]:
+    """Step 1 for follower i: (V_bar, gamma_bar) from the selected position law, inside the command
+    limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s]."""
+    P = K.params
+    m = meas[i]
+    kin = FollowerKinematics(m["x"] - d["x_des"], m["z"] - d["z_des"], d["leader_vx_est"], d["leader_vz_est"], m["V"], m["gamma"])
+    if P.position_law == PAPER:
+        c = paper_position_command(i, kin, t_rel, K.geometry, P.performance, P.position)
+    elif P.position_law == BACKSTEPPING:
+        c = backstepping_position_command(i, kin, t_rel, K.geometry, P.performance, P.backstepping)
+    else:
+        c = apf_position_command(i, meas["x"], meas["z"], kin, t_rel, K.geometry, P.performance, P.apf)
+    terms = c.terms
+    d["p_dot_des_x"] = c.p_dot_des_x
+    d["p_dot_des_z"] = c.p_dot_des_z
+    d["u_x"] = c.u_x
+    d["u_z"] = c.u_z
+    d["u_raw_x"] = c.u_raw_x
+    d["u_raw_z"] = c.u_raw_z
+    d["speed_limited"] = 1.0 if c.speed_limited else 0.0
+    d["V_cmd_raw"] = c.speed_command
+    d["gamma_cmd_raw"] = c.flight_path_command
+    d["l"] = terms.l
+    d["l_bound"] = terms.bound
+    d["inside_envelope"] = 1.0 if terms.inside_envelope else 0.0
+    d["eps"] = terms.eps
+    d["rho"] = terms.rho
+    d["l1"] = terms.l1
+    d["f_ie"] = terms.f_ie
+    d["S_x"] = terms.S_x
+    d["S_z"] = terms.S_z
+    d["mu_det"] = terms.mu_det
+    d["lyapunov"] = terms.lyapunov
+    d["varpi"] = c.varpi
+    limit = P.flight_path_command_limit
+    return (_clip(c.speed_command, P.speed_command_min, P.speed_command_max),
+            _clip(c.flight_path_command, -limit, limit))
+
+
+@jit
+def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants,
+                B: ControllerBuffers, d) -> None:
+    """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
+    state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
+    P = K.params
+    nom = K.nominal
+    dt = P.dt
+    r = P.r
+    diff = B.differentiators[i]
+    D = P.differentiators
+    V, gamma, alpha, q = m["V"], m["gamma"], m["alpha"], m["q"]
+    tch = B.thrust_channel[i]
+    ech = B.elevator_channel[i]
+    thrust = channel_output(tch, P.thrust_channel)
+    elevator = channel_output(ech, P.elevator_channel)
+    alpha_f = _filter(primed, alpha, B.filters[i, ALPHA_FILTER], P.butterworth)
+    elevator_f = _filter(primed, elevator, B.filters[i, ELEVATOR_FILTER], P.butterworth)
+    phi_sq = phi_norm_sq(V, alpha_f, gamma, thrust, elevator_f, q, P.rbf)
+    ad = B.adaptation[i]
+    va = VelocityAdaptation(ad["chi_hat_1"], ad["chi_hat_2"])
+    fa = FlightPathAdaptation(ad["chi_hat_4"], ad["chi_hat_5"], ad["chi_hat_6"], ad["chi_hat_7"], ad["chi_hat_8"], ad["chi_hat_9"])
+    zeta_1 = channel_compensation(tch, P.thrust_channel)
+    zeta_2 = channel_compensation(ech, P.elevator_channel)
+    d["chi_hat_1"] = va.chi_hat_1
+    d["chi_hat_2"] = va.chi_hat_2
+    d["chi_hat_3"] = tch["idsbc_chi_hat"]
+    d["chi_hat_4"] = fa.chi_hat_4
+    d["chi_hat_5"] = fa.chi_hat_5
+    d["chi_hat_6"] = fa.chi_hat_6
+    d["chi_hat_7"] = fa.chi_hat_7
+    d["chi_hat_8"] = fa.chi_hat_8
+    d["chi_hat_9"] = fa.chi_hat_9
+    d["chi_hat_10"] = ech["idsbc_chi_hat"]
+
+    # Velocity subsystem (24)-(28).  The law's command is T_bar = desired - zeta_1 (IDSBC); ASBC
+    # compensates the speed error instead (e2 - zeta); DSBC and none have no compensation.
+    e2 = V - speed_cmd
+    e2_law = e2 - zeta_1 if P.thrust_channel.compensates_error else e2
+    speed_cmd_rate = _differentiate(primed, speed_cmd, diff[SPEED], D.speed)
+    g_V = thrust_gain(alpha, nom)
+    thrust_desired = desired_thrust(e2_law, speed_drift(V, gamma, alpha, nom), g_V, speed_cmd_rate, phi_sq, va,
+                                    P.velocity, r)
+    thrust_target = thrust_desired
+    if P.thrust_channel.holds_feasible:
+        thrust_target = _clip(thrust_desired, P.thrust_feasible_min, P.thrust_feasible_max)
+    # Differentiate the unsaturated part nu / g_V only (docs/controller.md, "Derivative of the
+    # input commands"): T_bar also holds -zeta_1, whose rate depends on T_bar_f itself.
+    thrust_target_rate = _differentiate(primed, thrust_target, diff[THRUST], D.thrust)
+    e_T = thrust - thrust_target
+
+    # Flight-path-angle subsystem (29)-(36).
+    Z = alpha_gain(V, thrust, nom)
+    b = elevator_gain(V, nom)
+    gamma_rate = flight_path_rate(V, gamma, alpha, q, thrust, elevator, nom)
+    e4 = gamma - gamma_cmd
+    gamma_cmd_rate = _differentiate(primed, gamma_cmd, diff[FLIGHT_PATH], D.flight_path)
+    alpha_cmd = alpha_command(e4, gamma_rate - Z * alpha, Z, gamma_cmd_rate, phi_sq, fa, P.flight_path, r)
+    e5 = alpha - alpha_cmd
+    alpha_cmd_rate = _differentiate(primed, alpha_cmd, diff[ALPHA], D.alpha)
+    q_cmd = pitch_rate_command(e4, e5, -gamma_rate, Z, alpha_cmd_rate, phi_sq, fa, P.flight_path, r)
+    e6 = q - q_cmd
+    e6_law = e6 - zeta_2 if P.elevator_channel.compensates_error else e6
+    q_cmd_rate = _differentiate(primed, q_cmd, diff[PITCH_RATE], D.pitch_rate)
+    elevator_desired = desired_elevator(e5, e6_law, pitch_drift(V, alpha, q, nom), b, q_cmd_rate, phi_sq, fa,
+                                        P.flight_path, r)
+    elevator_target = elevator_desired
+    if P.elevator_channel.holds_feasible:
+        elevator_target = _clip(elevator_desired, P.elevator_feasible_min, P.elevator_feasible_max)
+    elevator_target_rate = _differentiate(primed, elevator_target, diff[ELEVATOR], D.elevator)
+    e_delta = elevator - elevator_target
+
+    d["V_cmd"] = speed_cmd
+    d["gamma_cmd"] = gamma_cmd
+    d["alpha_cmd"] = alpha_cmd
+    d["q_cmd"] = q_cmd
+    d["thrust_desired_n"] = thrust_desired
+    d["elevator_desired_rad"] = elevator_desired
+    d["thrust_bar_n"] = thrust_target - zeta_1 if P.thrust_channel.subtracts_compensation else thrust_target
+    d["elevator_bar_rad"] = elevator_target - zeta_2 if P.elevator_channel.subtracts_compensation else elevator_target
+    d["e_V"] = e2
+    d["e_T"] = e_T
+    d["e_gamma"] = e4
+    d["e_alpha"] = e5
+    d["e_q"] = e6
+    d["e_delta"] = e_delta
+
+    # Advance every state one period (explicit Euler).
+    channel_step(tch, thrust_target, thrust_target_rate, e2, g_V, dt, P.thrust_channel)
+    channel_step(ech, elevator_target, elevator_target_rate, P.flight_path.cross_coupling * e6, b, dt,
+                 P.elevator_channel)
+    va = step_velocity_adaptation(va, e2, phi_sq, dt, P.velocity)
+    fa = step_flight_path_adaptation(fa, e4, e5, e6, phi_sq, dt, P.flight_path)
+    ad["chi_hat_1"] = va.chi_hat_1
+    ad["chi_hat_2"] = va.chi_hat_2
+    ad["chi_hat_4"] = fa.chi_hat_4
+    ad["chi_hat_5"] = fa.chi_hat_5
+    ad["chi_hat_6"] = fa.chi_hat_6
+    ad["chi_hat_7"] = fa.chi_hat_7
+    ad["chi_hat_8"] = fa.chi_hat_8
+    ad["chi_hat_9"] = fa.chi_hat_9
+    d["zeta_1"] = channel_compensation(tch, P.thrust_channel)
+    d["zeta_2"] = channel_compensation(ech, P.elevator_channel)
+    d["thrust_cmd_n"] = channel_output(tch, P.thrust_channel)
+    d["elevator_cmd_rad"] = channel_output(ech, P.elevator_channel)
+
+
+@jit
+def controller_tick(t_rel: float, full: bool, meas, leader: np.ndarray, K: ControllerConstants,
+                    B: ControllerBuffers) -> None:
+    """One control tick for every follower (module docstring); the commands for the next period
+    are ``B.diagnostics.thrust_cmd_n`` and ``.elevator_cmd_rad``.
+
+    Args:
+        t_rel: time since reset [s].
+        full: True = the whole law; False = the inner loops alone, tracking the V_cmd and
+            gamma_cmd already in ``B.diagnostics`` (``update_inner``).
+        meas: (n,) structured array with the :data:`MEASUREMENT_FIELDS`.
+        leader: (2, 2) the leader's broadcast [level (position, velocity), axis (x, z)], read only
+            by the followers that hear the leader.
+    """
+    n = meas.shape[0]
+    primed = B.ticks[0] > 0
+    est = B.estimate
+    for i in range(n):
+        d = B.diagnostics[i]
+        d["leader_x_est"] = est[0, 0, i]
+        d["leader_z_est"] = est[0, 1, i]
+        d["leader_vx_est"] = est[1, 0, i]
+        d["leader_vz_est"] = est[1, 1, i]
+        d["x_des"] = est[0, 0, i] + K.slot_offsets[i, 0]
+        d["z_des"] = est[0, 1, i] + K.slot_offsets[i, 1]
+        if full:
+            speed_cmd, gamma_cmd = position_command(i, t_rel, meas, K, d)
+            observer_follower_step(i, est, leader, K.params.dt, K.graph, K.params.observer, B.estimate_next)
+        else:
+            speed_cmd, gamma_cmd = d["V_cmd"], d["gamma_cmd"]
+        inner_loops(i, primed, speed_cmd, gamma_cmd, meas[i], K, B, d)
+    if full:  # every follower has read its neighbours' estimates at t: publish those at t + dt
+        est[:, :, :] = B.estimate_next
+    B.ticks[0] += 1
+
+
+# ------------------------------------------------------------------------------------------------
+# The object
+# ------------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -145,6 +553,10 @@ class LeaderBroadcast:
     position: np.ndarray
     velocity: np.ndarray
 
+    def as_array(self) -> np.ndarray:
+        """(2, 2) [level (position, velocity), axis (x, z)], as :func:`controller_tick` reads it."""
+        return np.array([self.position, self.velocity], dtype=float).reshape(2, 2)
+
 
 @dataclass(frozen=True)
 class Commands:
@@ -154,36 +566,8 @@ class Commands:
     elevator_rad: np.ndarray
 
 
-@dataclass(frozen=True)
-class Diagnostics:
-    """Everything a log needs from one tick, arrays (n,) or (n, 2)."""
-
-    position: PositionLawResult | None
-    p_d: np.ndarray
-    leader_estimate: ObserverEstimate
-    speed_command: np.ndarray
-    flight_path_command: np.ndarray
-    alpha_command: np.ndarray
-    pitch_rate_command: np.ndarray
-    thrust_command: np.ndarray
-    elevator_command: np.ndarray
-    thrust_desired: np.ndarray
-    """T_bar + zeta_1 = g_iV^{-1} nu before it is held inside the limits [N]."""
-    elevator_desired: np.ndarray
-    """delta_bar + zeta_2 = nu_6 / b before it is held inside the limits [rad]."""
-    e_speed: np.ndarray
-    e_thrust: np.ndarray
-    e_gamma: np.ndarray
-    e_alpha: np.ndarray
-    e_q: np.ndarray
-    e_elevator: np.ndarray
-    zeta_1: np.ndarray
-    zeta_2: np.ndarray
-    chi_hat: dict[str, np.ndarray]
-
-
 class FormationController:
-    """The paper's distributed controller for n followers.
+    """The paper's distributed controller for n followers, around :func:`controller_tick`.
 
     Args:
         params: gains and options.
@@ -192,228 +576,101 @@ class FormationController:
         slot_offsets: p_bar_id, the slot each follower flies to, (n, 2) [m] in the LFRF.
         graph: directed communication graph (leader heard by some followers only).
         dt: control period [s].
+
+    :meth:`update` returns the diagnostics as the controller's own (n,) structured array
+    (:data:`DIAGNOSTICS_DTYPE`), overwritten by the next tick: copy what you keep.
     """
 
     def __init__(self, params: ControllerParams, nominal: NominalAirframe, geometry: SlotGeometry,
                  slot_offsets: np.ndarray, graph: CommunicationGraph, dt: float) -> None:
         n = geometry.n
-        slot_offsets = np.asarray(slot_offsets, dtype=float)
+        slot_offsets = np.ascontiguousarray(slot_offsets, dtype=float)
         if slot_offsets.shape != (n, 2) or graph.n != n:
             raise ConfigError(f"controller: geometry for {n} followers, slots {slot_offsets.shape}, "
                               f"graph for {graph.n}")
-        if not (np.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"controller dt = {dt!r}: must be > 0")
         self.params, self.nominal, self.geometry, self.graph = params, nominal, geometry, graph
-        self.slot_offsets = slot_offsets
         self.n, self.dt = n, float(dt)
-        self.observer = DistributedLeaderObserver(graph, params.observer)
-        d = params.differentiators
-        self._diff = {name: FixedTimeDifferentiator(getattr(d, name), shape=None, initial="first_sample")
-                      for name in ("speed", "thrust", "flight_path", "alpha", "pitch_rate", "elevator")}
-        self._alpha_filter = ButterworthFilter(params.butterworth, self.dt, initial="first_sample")
-        self._elevator_filter = ButterworthFilter(params.butterworth, self.dt, initial="first_sample")
-        self.velocity_state = vl.VelocityLoopState.zeros(n)
-        self.flight_path_state = fpl.FlightPathLoopState.zeros(n)
-        self.thrust_state = ThrustDynamicsState.zeros(n)
-        self.elevator_state = ElevatorDynamicsState.zeros(n)
-        self._t0 = 0.0
-        self._channels = self._variant_channels()
+        self.constants = ControllerConstants(params=params.record(self.dt), nominal=nominal.record(),
+                                             geometry=geometry.record(), graph=graph.record(),
+                                             slot_offsets=slot_offsets)
+        self.buffers = _new_buffers(n)
+        self.t0 = 0.0
+        self._meas = np.zeros(n, MEASUREMENTS_DTYPE)
 
-    def _variant_channels(self):
-        """Input channels for the comparison variants; None = the paper's IDSBC inline (below)."""
-        P, n = self.params, self.n
-        if P.thrust_saturation == "idsbc" and P.elevator_saturation == "idsbc":
-            return None
-        tp, ep = P.velocity.thrust, P.flight_path.elevator
-        thrust_limits = InputLimits(tp.t_min, tp.t_max)
-        elevator_limits = InputLimits(-ep.delta_max, ep.delta_max)
-
-        def make(kind, limits, idsbc_params):
-            if kind == "idsbc":
-                return IdsbcChannel(n, idsbc_params)
-            if kind == "none":
-                return NoSaturation(n, limits)
-            if kind == "asbc":
-                return AsbcChannel(n, dataclasses.replace(P.asbc, limits=limits))
-            return DsbcChannel(n, dataclasses.replace(P.dsbc, u_max=limits.upper))
-
-        return make(P.thrust_saturation, thrust_limits, tp), make(P.elevator_saturation, elevator_limits, ep)
-
-    # -- set-up ------------------------------------------------------------------------------
     def reset(self, t0: float, leader: LeaderBroadcast, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
         """Start at time t0 with every follower's leader estimate at the mission's leader state.
 
         ``thrust_n``, ``elevator_rad`` (n,): the inputs the aircraft fly at t0 (their trim); with
-        ``initial_inputs="zero"`` the dynamic systems start at T_f = delta_f = 0 instead (the
-        paper's zero initial inputs: T = T_mid, delta = 0).
+        ``initial_inputs="zero"`` the channels start from the middle of their ranges instead (the
+        paper's zero initial inputs: T_f = delta_f = 0, i.e. T = T_mid, delta = 0).
         """
-        n = self.n
-        self._t0 = float(t0)
-        self.observer.set_estimates(ObserverEstimate(np.tile(leader.position, (n, 1)),
-                                                     np.tile(leader.velocity, (n, 1))))
-        tp, ep = self.params.velocity.thrust, self.params.flight_path.elevator
-        if self.params.initial_inputs == "trim":
-            thrust_f = thrust_intermediate(np.asarray(thrust_n, dtype=float), tp)
-            delta_f = elevator_intermediate(np.asarray(elevator_rad, dtype=float), ep)
-        else:
-            thrust_f, delta_f = np.zeros(n), np.zeros(n)
-        self.thrust_state = ThrustDynamicsState(thrust_f, np.zeros(n), np.zeros(n))
-        self.elevator_state = ElevatorDynamicsState(delta_f, np.zeros(n), np.zeros(n))
-        self.velocity_state = vl.VelocityLoopState.zeros(n)
-        self.flight_path_state = fpl.FlightPathLoopState.zeros(n)
-        for d in self._diff.values():
-            d.reset()
-        self._alpha_filter.reset()
-        self._elevator_filter.reset()
-        if self._channels is not None:
-            thrust0 = thrust_from_intermediate(thrust_f, tp)
-            elevator0 = elevator_from_intermediate(delta_f, ep)
-            self._channels[0].reset(thrust0)
-            self._channels[1].reset(elevator0)
+        self.buffers = B = _new_buffers(self.n)
+        self.t0 = float(t0)
+        broadcast = leader.as_array()
+        B.estimate[:, :, :] = broadcast[:, :, None]
+        B.estimate_next[:, :, :] = B.estimate
+        P = self.constants.params
+        thrust0 = np.broadcast_to(np.asarray(thrust_n, dtype=float), (self.n,))
+        elevator0 = np.broadcast_to(np.asarray(elevator_rad, dtype=float), (self.n,))
+        if self.params.initial_inputs == "zero":
+            tp = self.params.velocity.thrust
+            thrust0 = np.full(self.n, 0.5 * (tp.t_min + tp.t_max))
+            elevator0 = np.zeros(self.n)
+        for i in range(self.n):
+            channel_start(B.thrust_channel[i], float(thrust0[i]), P.thrust_channel)
+            channel_start(B.elevator_channel[i], float(elevator0[i]), P.elevator_channel)
+            B.diagnostics[i]["thrust_cmd_n"] = channel_output(B.thrust_channel[i], P.thrust_channel)
+            B.diagnostics[i]["elevator_cmd_rad"] = channel_output(B.elevator_channel[i], P.elevator_channel)
+
+    # -- what the followers know of the leader -------------------------------------------------
+    @property
+    def leader_estimate(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (n, 2) [m], velocities (n, 2) [m/s]): each follower's leader estimate now (copies)."""
+        est = self.buffers.estimate
+        return est[0].T.copy(), est[1].T.copy()
+
+    def set_leader_estimate(self, position: np.ndarray, velocity: np.ndarray) -> None:
+        """Overwrite every follower's leader estimate (perturbation in tests), (n, 2) each."""
+        position = np.asarray(position, dtype=float)
+        velocity = np.asarray(velocity, dtype=float)
+        if position.shape != (self.n, 2) or velocity.shape != (self.n, 2):
+            raise ConfigError(f"leader estimates must have shape ({self.n}, 2), got {position.shape}, "
+                              f"{velocity.shape}")
+        self.buffers.estimate[0] = position.T
+        self.buffers.estimate[1] = velocity.T
 
     @property
     def thrust(self) -> np.ndarray:
-        """T_i from the thrust dynamic system (26) (or the variant's channel) [N]."""
-        if self._channels is not None:
-            return self._channels[0].output
-        return thrust_from_intermediate(self.thrust_state.thrust_f, self.params.velocity.thrust)
+        """T_i acting now (from the thrust channel) [N], a copy."""
+        return self.buffers.diagnostics["thrust_cmd_n"].copy()
 
     @property
     def elevator(self) -> np.ndarray:
-        """delta_ie from the elevator dynamic system (34) (or the variant's channel) [rad]."""
-        if self._channels is not None:
-            return self._channels[1].output
-        return elevator_from_intermediate(self.elevator_state.delta_f, self.params.flight_path.elevator)
+        """delta_ie acting now (from the elevator channel) [rad], a copy."""
+        return self.buffers.diagnostics["elevator_cmd_rad"].copy()
 
-    # -- one tick ----------------------------------------------------------------------------
-    def update(self, t: float, meas: Measurements, leader: LeaderBroadcast) -> tuple[Commands, Diagnostics]:
+    # -- one tick ------------------------------------------------------------------------------
+    def _load(self, meas: Measurements) -> np.ndarray:
+        for name in MEASUREMENT_FIELDS:
+            self._meas[name] = getattr(meas, name)
+        return self._meas
+
+    def _commands(self) -> Commands:
+        d = self.buffers.diagnostics
+        return Commands(thrust_n=d["thrust_cmd_n"].copy(), elevator_rad=d["elevator_cmd_rad"].copy())
+
+    def update(self, t: float, meas: Measurements, leader: LeaderBroadcast) -> tuple[Commands, np.ndarray]:
         """Advance every follower one control period from the measurements at time t."""
-        estimate = self.observer.estimate  # each follower's estimate of the leader at time t
-        p_d = estimate.position + self.slot_offsets
-        p = np.stack([meas.x, meas.z], axis=1)
-        pos = self._position_law(t - self._t0, p, p_d, estimate.velocity, meas.V, meas.gamma)
-        lo, hi = self.params.speed_command_limits
-        speed_cmd = np.clip(pos.speed_command, lo, hi)
-        limit = self.params.flight_path_command_limit
-        gamma_cmd = np.clip(pos.flight_path_command, -limit, limit)
-        # The neighbours' broadcasts of this tick advance every estimate to t + dt.
-        self.observer.step(leader.position, leader.velocity, self.dt)
-        return self._inner_loops(meas, speed_cmd, gamma_cmd, pos, p_d, estimate)
-
-    def _position_law(self, t, p, p_d, p_d_dot, V, gamma) -> PositionLawResult:
-        P = self.params
-        if P.position_law == "paper":
-            return position_virtual_control(t, p, p_d, p_d_dot, V, gamma, self.geometry, P.position, P.performance)
-        if P.position_law == "backstepping":
-            return backstepping_virtual_control(t, p, p_d, p_d_dot, V, gamma, self.geometry, P.backstepping,
-                                                P.performance)
-        # APF: each follower senses the others' positions within the influence distance (local
-        # sensing, not communication).
-        return apf_virtual_control(t, p, p_d, p_d_dot, V, gamma, self.geometry, P.apf, P.performance)
+        controller_tick(float(t) - self.t0, True, self._load(meas), leader.as_array(), self.constants, self.buffers)
+        return self._commands(), self.buffers.diagnostics
 
     def update_inner(self, meas: Measurements, speed_command: np.ndarray,
-                     flight_path_command: np.ndarray) -> tuple[Commands, Diagnostics]:
+                     flight_path_command: np.ndarray) -> tuple[Commands, np.ndarray]:
         """The velocity and flight-path loops alone, tracking given V_bar [m/s] and gamma_bar [rad]."""
-        estimate = self.observer.estimate
-        return self._inner_loops(meas, np.asarray(speed_command, dtype=float),
-                                 np.asarray(flight_path_command, dtype=float), None,
-                                 estimate.position + self.slot_offsets, estimate)
-
-    def _inner_loops(self, meas: Measurements, speed_cmd, gamma_cmd, pos, p_d, estimate):
-        P, nom, dt, r = self.params, self.nominal, self.dt, self.params.r
-        V, gamma, alpha, q = meas.V, meas.gamma, meas.alpha, meas.q
-        thrust, elevator = self.thrust, self.elevator
-        d = self._diff
-
-        alpha_f = self._alpha_filter.step(alpha)
-        elevator_f = self._elevator_filter.step(elevator)
-        phi_sq = phi_norm_sq(np.stack([V, alpha_f, gamma, thrust, elevator_f, q], axis=1), P.rbf)
-
-        # Velocity subsystem (24)-(28).  With a comparison variant (self._channels) the channel
-        # replaces the dynamic system (26)-(28); ASBC's zeta compensates the speed error instead.
-        ch = self._channels
-        zeta_1 = self.thrust_state.zeta_1 if ch is None else np.zeros(self.n)
-        e2 = V - speed_cmd
-        e2_law = e2 - ch[0].compensation if P.thrust_saturation == "asbc" else e2
-        speed_cmd_rate = d["speed"].step(speed_cmd, dt)
-        g_V = nom.thrust_gain(alpha)
-        thrust_cmd = vl.thrust_command(e2_law, nom.speed_drift(V, gamma, alpha), g_V, speed_cmd_rate,
-                                       zeta_1, phi_sq, self.velocity_state, P.velocity, r)
-        thrust_desired = thrust_cmd + zeta_1
-        if ch is None or P.thrust_saturation == "idsbc":
-            thrust_cmd = self._feasible(thrust_desired, P.velocity.thrust.t_min, P.velocity.thrust.t_max) - zeta_1
-        # Differentiate the unsaturated part nu / g_V only (docs/controller.md, "Derivative of the
-        # input commands"): T_bar also holds -zeta_1, whose rate depends on T_bar_f itself.
-        thrust_cmd_rate = d["thrust"].step(thrust_cmd + zeta_1, dt)
-        eT = thrust_error(thrust, thrust_cmd, zeta_1)
-        if ch is None:
-            thrust_rate = thrust_rate_command(eT, e2, g_V, thrust_cmd_rate, zeta_1, self.thrust_state.chi_hat_3,
-                                              P.velocity.thrust)
-
-        # Flight-path-angle subsystem (29)-(36).
-        Z = nom.alpha_gain(V, thrust)
-        b = nom.elevator_gain(V)
-        e4 = gamma - gamma_cmd
-        gamma_cmd_rate = d["flight_path"].step(gamma_cmd, dt)
-        alpha_cmd = fpl.alpha_command(e4, nom.flight_path_drift(V, gamma, alpha, q, thrust, elevator), Z,
-                                      gamma_cmd_rate, phi_sq, self.flight_path_state, P.flight_path, r)
-        e5 = alpha - alpha_cmd
-        alpha_cmd_rate = d["alpha"].step(alpha_cmd, dt)
-        alpha_drift = -nom.flight_path_rate(V, gamma, alpha, q, thrust, elevator)
-        q_cmd = fpl.pitch_rate_command(e4, e5, alpha_drift, Z, alpha_cmd_rate, phi_sq,
-                                       self.flight_path_state, P.flight_path, r)
-        e6 = q - q_cmd
-        e6_law = e6 - ch[1].compensation if P.elevator_saturation == "asbc" else e6
-        q_cmd_rate = d["pitch_rate"].step(q_cmd, dt)
-        zeta_2 = self.elevator_state.zeta_2 if ch is None else np.zeros(self.n)
-        elevator_cmd = fpl.elevator_command(e5, e6_law, nom.pitch_drift(V, alpha, q), b, q_cmd_rate, zeta_2,
-                                            phi_sq, self.flight_path_state, P.flight_path, r)
-        dmax = P.flight_path.elevator.delta_max
-        elevator_desired = elevator_cmd + zeta_2
-        if ch is None or P.elevator_saturation == "idsbc":
-            elevator_cmd = self._feasible(elevator_desired, -dmax, dmax) - zeta_2
-        elevator_cmd_rate = d["elevator"].step(elevator_cmd + zeta_2, dt)
-        e_delta = elevator_error(elevator, elevator_cmd, zeta_2)
-
-        chi_hat = self._chi_snapshot()
-        # Advance every state one period (explicit Euler).
-        if ch is None:
-            delta_rate = elevator_rate_command(e_delta, P.flight_path.cross_coupling * b * e6, elevator_cmd_rate,
-                                               zeta_2, self.elevator_state.chi_hat_10, P.flight_path.elevator)
-            self.thrust_state = step_thrust_dynamics(self.thrust_state, thrust_rate, eT, dt, P.velocity.thrust)
-            self.elevator_state = step_elevator_dynamics(self.elevator_state, delta_rate, e_delta, dt,
-                                                         P.flight_path.elevator)
-        else:
-            ch[0].step(thrust_cmd, dt, desired_rate=thrust_cmd_rate, error=e2, input_gain=g_V)
-            ch[1].step(elevator_cmd, dt, desired_rate=elevator_cmd_rate,
-                       error=P.flight_path.cross_coupling * e6, input_gain=b)
-        vl.step_adaptation(self.velocity_state, e2, phi_sq, dt, P.velocity)
-        fpl.step_adaptation(self.flight_path_state, e4, e5, e6, phi_sq, dt, P.flight_path)
-
-        commands = Commands(thrust_n=self.thrust, elevator_rad=self.elevator)
-        diag = Diagnostics(position=pos, p_d=p_d, leader_estimate=estimate, speed_command=speed_cmd,
-                           flight_path_command=gamma_cmd, alpha_command=alpha_cmd, pitch_rate_command=q_cmd,
-                           thrust_command=thrust_cmd, elevator_command=elevator_cmd,
-                           thrust_desired=thrust_desired, elevator_desired=elevator_desired, e_speed=e2,
-                           e_thrust=eT, e_gamma=e4, e_alpha=e5, e_q=e6, e_elevator=e_delta,
-                           zeta_1=self.thrust_state.zeta_1 if ch is None else ch[0].compensation,
-                           zeta_2=self.elevator_state.zeta_2 if ch is None else ch[1].compensation,
-                           chi_hat=chi_hat)
-        return commands, diag
-
-    def _feasible(self, desired: np.ndarray, lo: float, hi: float) -> np.ndarray:
-        """Desired input limited to the part of (lo, hi) the dynamic system can reach.
-
-        Beyond its limit an input cannot be tracked; asking for it only drives the dynamic
-        system's integrator (T_f, delta_f) and its compensator zeta towards infinity (windup,
-        docs/controller.md, "Feasible input commands").
-        """
-        margin = self.params.input_margin * (hi - lo)
-        return np.clip(desired, lo + margin, hi - margin)
-
-    def _chi_snapshot(self) -> dict[str, np.ndarray]:
-        v, f = self.velocity_state, self.flight_path_state
-        return {"chi_hat_1": v.chi_hat_1, "chi_hat_2": v.chi_hat_2, "chi_hat_3": self.thrust_state.chi_hat_3,
-                "chi_hat_4": f.chi_hat_4, "chi_hat_5": f.chi_hat_5, "chi_hat_6": f.chi_hat_6,
-                "chi_hat_7": f.chi_hat_7, "chi_hat_8": f.chi_hat_8, "chi_hat_9": f.chi_hat_9,
-                "chi_hat_10": self.elevator_state.chi_hat_10}
+        d = self.buffers.diagnostics
+        d["V_cmd"] = speed_command
+        d["gamma_cmd"] = flight_path_command
+        controller_tick(0.0, False, self._load(meas), np.zeros((2, 2)), self.constants, self.buffers)
+        return self._commands(), d

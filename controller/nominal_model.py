@@ -14,16 +14,50 @@ only have to cover the model error (realism, stall, the other plant).  See docs/
 "Nominal model".
 
 Everything here is numbers the testbed hands over; the controller never reads an aircraft
-file.  Arrays have shape (n,); angles in rad, SI units.
+file.  Per follower, scalars; angles in rad, SI units.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-
-import numpy as np
+from typing import NamedTuple
 
 from controller.errors import ConfigError
+from controller.jit import jit
+
+__all__ = [
+    "NominalAirframe",
+    "NominalRecord",
+    "dynamic_pressure_area",
+    "speed_drift",
+    "thrust_gain",
+    "flight_path_rate",
+    "alpha_gain",
+    "pitch_drift",
+    "elevator_gain",
+]
+
+
+class NominalRecord(NamedTuple):
+    """The nominal airframe as the kernels read it (SI)."""
+
+    mass_kg: float
+    iyy_kg_m2: float
+    wing_area_m2: float
+    chord_m: float
+    CL0: float
+    CL_alpha: float
+    CL_q: float
+    CL_de: float
+    CD_p: float
+    k_induced: float
+    Cm0: float
+    Cm_alpha: float
+    Cm_q: float
+    Cm_de: float
+    half_density: float     #: rho / 2 [kg/m^3]
+    gravity_mps2: float
 
 
 @dataclass(frozen=True)
@@ -53,53 +87,64 @@ class NominalAirframe:
     def __post_init__(self) -> None:
         for name in ("mass_kg", "iyy_kg_m2", "wing_area_m2", "chord_m", "density_kg_m3", "gravity_mps2"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
+            if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"nominal airframe {name} = {value!r}: must be finite and > 0")
         if not self.Cm_de < 0.0:
             raise ConfigError(f"nominal airframe Cm_de = {self.Cm_de!r}: must be < 0 "
                               "(standard elevator convention)")
 
-    # -- forces and moment ------------------------------------------------------------------
-    def qbar_s(self, V: np.ndarray) -> np.ndarray:
-        return 0.5 * self.density_kg_m3 * V * V * self.wing_area_m2
+    def record(self) -> NominalRecord:
+        return NominalRecord(
+            mass_kg=float(self.mass_kg), iyy_kg_m2=float(self.iyy_kg_m2), wing_area_m2=float(self.wing_area_m2),
+            chord_m=float(self.chord_m), CL0=float(self.CL0), CL_alpha=float(self.CL_alpha), CL_q=float(self.CL_q),
+            CL_de=float(self.CL_de), CD_p=float(self.CD_p), k_induced=float(self.k_induced), Cm0=float(self.Cm0),
+            Cm_alpha=float(self.Cm_alpha), Cm_q=float(self.Cm_q), Cm_de=float(self.Cm_de),
+            half_density=0.5 * self.density_kg_m3, gravity_mps2=float(self.gravity_mps2))
 
-    def lift(self, V, alpha, q, elevator) -> np.ndarray:
-        return self.qbar_s(V) * (self.CL0 + self.CL_alpha * alpha
-                                 + self.CL_q * self.chord_m * q / (2.0 * V) + self.CL_de * elevator)
 
-    def drag(self, V, alpha) -> np.ndarray:
-        cl = self.CL0 + self.CL_alpha * alpha
-        return self.qbar_s(V) * (self.CD_p + self.k_induced * cl * cl)
+@jit
+def dynamic_pressure_area(V: float, m: NominalRecord) -> float:
+    """qbar S = rho V^2 S / 2 [N]."""
+    return m.half_density * V * V * m.wing_area_m2
 
-    # -- velocity subsystem: V_dot = f1 + g_V T ----------------------------------------------
-    def speed_drift(self, V, gamma, alpha) -> np.ndarray:
-        """f_i1 = -D/m - g sin(gamma) [m/s^2]."""
-        return -self.drag(V, alpha) / self.mass_kg - self.gravity_mps2 * np.sin(gamma)
 
-    def thrust_gain(self, alpha) -> np.ndarray:
-        """g_iV = cos(alpha)/m [1/kg]."""
-        return np.cos(alpha) / self.mass_kg
+@jit
+def speed_drift(V: float, gamma: float, alpha: float, m: NominalRecord) -> float:
+    """f_i1 = -D/m - g sin(gamma) [m/s^2] (velocity subsystem V_dot = f_i1 + g_iV T)."""
+    cl = m.CL0 + m.CL_alpha * alpha
+    drag = dynamic_pressure_area(V, m) * (m.CD_p + m.k_induced * cl * cl)
+    return -drag / m.mass_kg - m.gravity_mps2 * math.sin(gamma)
 
-    # -- flight-path-angle subsystem ---------------------------------------------------------
-    def flight_path_rate(self, V, gamma, alpha, q, thrust, elevator) -> np.ndarray:
-        """gamma_dot of eq. (5) [rad/s]."""
-        return ((self.lift(V, alpha, q, elevator) - self.mass_kg * self.gravity_mps2 * np.cos(gamma)
-                 + thrust * np.sin(alpha)) / (self.mass_kg * V))
 
-    def alpha_gain(self, V, thrust) -> np.ndarray:
-        """Z_alpha = d(gamma_dot)/d(alpha) = (qbar S CL_alpha + T)/(m V) [1/s] (small alpha)."""
-        return (self.qbar_s(V) * self.CL_alpha + thrust) / (self.mass_kg * V)
+@jit
+def thrust_gain(alpha: float, m: NominalRecord) -> float:
+    """g_iV = cos(alpha)/m [1/kg]."""
+    return math.cos(alpha) / m.mass_kg
 
-    def flight_path_drift(self, V, gamma, alpha, q, thrust, elevator) -> np.ndarray:
-        """f of gamma_dot = f + Z_alpha alpha [rad/s]: eq. (5) less its linear alpha part."""
-        return self.flight_path_rate(V, gamma, alpha, q, thrust, elevator) - self.alpha_gain(V, thrust) * alpha
 
-    def pitch_drift(self, V, alpha, q) -> np.ndarray:
-        """f_i4: q_dot without the elevator, qbar S c (Cm0 + Cm_alpha alpha + Cm_q c q/2V)/Iyy [rad/s^2]."""
-        return (self.qbar_s(V) * self.chord_m
-                * (self.Cm0 + self.Cm_alpha * alpha + self.Cm_q * self.chord_m * q / (2.0 * V))
-                / self.iyy_kg_m2)
+@jit
+def flight_path_rate(V: float, gamma: float, alpha: float, q: float, thrust: float, elevator: float,
+                     m: NominalRecord) -> float:
+    """gamma_dot of eq. (5) [rad/s]: (L - m g cos(gamma) + T sin(alpha)) / (m V)."""
+    lift = dynamic_pressure_area(V, m) * (m.CL0 + m.CL_alpha * alpha + m.CL_q * m.chord_m * q / (2.0 * V)
+                                          + m.CL_de * elevator)
+    return (lift - m.mass_kg * m.gravity_mps2 * math.cos(gamma) + thrust * math.sin(alpha)) / (m.mass_kg * V)
 
-    def elevator_gain(self, V) -> np.ndarray:
-        """b = d(q_dot)/d(elevator) = qbar S c Cm_de / Iyy [1/s^2], negative."""
-        return self.qbar_s(V) * self.chord_m * self.Cm_de / self.iyy_kg_m2
+
+@jit
+def alpha_gain(V: float, thrust: float, m: NominalRecord) -> float:
+    """Z_alpha = d(gamma_dot)/d(alpha) = (qbar S CL_alpha + T)/(m V) [1/s] (small alpha)."""
+    return (dynamic_pressure_area(V, m) * m.CL_alpha + thrust) / (m.mass_kg * V)
+
+
+@jit
+def pitch_drift(V: float, alpha: float, q: float, m: NominalRecord) -> float:
+    """f_i4: q_dot without the elevator, qbar S c (Cm0 + Cm_alpha alpha + Cm_q c q/2V)/Iyy [rad/s^2]."""
+    return (dynamic_pressure_area(V, m) * m.chord_m
+            * (m.Cm0 + m.Cm_alpha * alpha + m.Cm_q * m.chord_m * q / (2.0 * V)) / m.iyy_kg_m2)
+
+
+@jit
+def elevator_gain(V: float, m: NominalRecord) -> float:
+    """b = d(q_dot)/d(elevator) = qbar S c Cm_de / Iyy [1/s^2], negative."""
+    return dynamic_pressure_area(V, m) * m.chord_m * m.Cm_de / m.iyy_kg_m2

@@ -1,8 +1,8 @@
 """Fixed-time distributed observer of the virtual leader (replaces the unavailable ref. [47]).
 
 Leader (Section 2.1, Section 4): a first-order integrator p_l_dot = v_l, with v_l of bounded
-derivative (|v_l_dot| <= a_bar; a_bar = 0.02 m/s^2 for v_l = [30, 0.1 sin(0.2 t)] m/s).
-Optionally the leader's acceleration is also broadcast and estimated (third level).
+derivative (|v_l_dot| <= a_bar; a_bar = 0.02 m/s^2 for v_l = [30, 0.1 sin(0.2 t)] m/s).  The
+leader broadcasts its position and velocity; each follower estimates both (two levels).
 
 Communication (Fig. 2): follower i hears the leader iff the pinning gain b_i > 0 and hears
 follower j iff a_ij > 0 (directed; ``adjacency[i, j] = a_ij``).  Every follower must be reached
@@ -13,16 +13,16 @@ the distributed fixed-time leader observers of Zuo, Tian, Defoort & Ding, "Fixed
 tracking for multiagent systems with high-order integrator dynamics", IEEE TAC 63(2):563-570,
 2018, and Trujillo, Aldana-Lopez, Gomez-Gutierrez, Defoort, Ruiz-Leon & Becerra, "Autonomous and
 non-autonomous fixed-time leader-follower consensus for second-order multi-agent systems",
-Nonlinear Dynamics 102:2669-2686, 2020).  For level k (0 = position, 1 = velocity, ...), per
-axis:
+Nonlinear Dynamics 102:2669-2686, 2020).  For level k (0 = position, 1 = velocity, the top),
+per axis:
 
     xi_ik   = sum_j a_ij (xhat_ik - xhat_jk) + b_i (xhat_ik - x_0k)
-    xhat_ik_dot = xhat_i(k+1) - Phi_k(xi_ik)        (no xhat_i(k+1) on the top level)
+    xhat_i0_dot = xhat_i1 - Phi_0(xi_i0),     xhat_i1_dot = -Phi_1(xi_i1)
     Phi_k(x) = alpha_k sig^(1/2)(x) + beta_k sig^(3/2)(x) + gamma_k sign(x)
 
 The sig^(1/2) / sig^(3/2) pair is the bi-limit homogeneous fixed-time choice (exponents p < 1 < q);
-the sign term on the top level dominates the leader's unknown next derivative
-(gamma_top > a_bar is needed), on lower levels it is optional.  Exponents 1/2 and 3/2 are
+the sign term on the top (velocity) level dominates the leader's unknown acceleration
+(gamma_1 > a_bar is needed), on the position level it is optional.  Exponents 1/2 and 3/2 are
 fixed here so that the implicit step below is a polynomial root.
 
 Discretisation (our choice): one step of h per control tick, *locally implicit*: follower i
@@ -30,16 +30,31 @@ treats its own new estimate implicitly and the neighbours' and leader's broadcas
 (sampled at the start of the tick, each advanced by its own broadcast rate, so that a moving
 leader is tracked without a one-tick lag) explicitly:
 
-    c_i = sum_j a_ij (xhat_jk + h xhat_j(k+1)) + b_i (x_0k + h x_0(k+1))   (rates omitted on the top level)
-    y_i = xhat_ik + h xhat_i(k+1),    d_i = sum_j a_ij + b_i
+    c_i = sum_j a_ij (xhat_j0 + h xhat_j1) + b_i (x_00 + h x_01)   (position level)
+    c_i = sum_j a_ij xhat_j1 + b_i x_01                            (velocity level: no rate)
+    y_i = xhat_i0 + h xhat_i1 (position), xhat_i1 (velocity),    d_i = sum_j a_ij + b_i
     xi_i+ + h d_i Phi(xi_i+)  ∋  d_i y_i - c_i,       xhat_ik+ = (xi_i+ + c_i) / d_i
 
 solved exactly by :func:`controller.differentiator.implicit_sign_root`.  For the linear part this
 is a weighted Jacobi contraction (row sums of (I + h k D)^{-1} (I + h k A) are <= 1 for any h),
 so it is stable at any step; the sign term gives no numerical chattering (Acary & Brogliato
-2010).  Distributed by construction: c_i is accumulated over the graph's edge list, so follower
-i's update reads only its own estimate, the estimates of j with a_ij > 0, and the leader only if
+2010).  Distributed by construction: c_i is accumulated over follower i's in-neighbour list, so
+its update reads only its own estimate, the estimates of j with a_ij > 0, and the leader only if
 b_i > 0 (a non-neighbour's value, even NaN, cannot enter).
+
+Code (one source for the compiled kernel and the readable reference, :mod:`controller.jit`):
+
+    graph_rec, gains_rec = graph.record(), params.record()          # once, at set-up
+    each tick: observer_follower_step(i, estimate, leader, dt, graph_rec, gains_rec, out)
+               for every follower i, then estimate, out = out, estimate
+
+with the broadcast arrays laid out as
+
+    estimate[level, axis, i]  float64 (2, 2, n): level POSITION (0, [m]) or VELOCITY (1, [m/s]),
+                              axis AXIS_X (0) or AXIS_Z (1), follower i (0-based);
+    leader[level, axis]       float64 (2, 2), the leader's broadcast, same levels and axes.
+
+:class:`DistributedLeaderObserver` is that loop in Python, for tests and analysis.
 
 Follower indices are 0-based in arrays and in :meth:`CommunicationGraph.reachable_from`, and
 1-based in error messages and in :meth:`CommunicationGraph.from_edges`, as in the paper.
@@ -49,26 +64,89 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Iterable
+from typing import Iterable, NamedTuple
 
 import numpy as np
 
 from controller.differentiator import implicit_sign_root
 from controller.errors import ConfigError
+from controller.jit import jit
 
 __all__ = [
+    "POSITION",
+    "VELOCITY",
+    "N_LEVELS",
+    "AXIS_X",
+    "AXIS_Z",
+    "N_AXES",
     "CommunicationGraph",
+    "GraphRecord",
     "ObserverLevelGains",
+    "ObserverLevelRecord",
     "ObserverParams",
+    "ObserverRecord",
     "ObserverEstimate",
+    "observer_follower_step",
     "DistributedLeaderObserver",
 ]
+
+POSITION = 0
+"""Level index of the position estimate [m] in the (2, 2, n) estimate array."""
+VELOCITY = 1
+"""Level index of the velocity estimate [m/s]."""
+N_LEVELS = 2
+AXIS_X = 0
+"""Axis index of the horizontal (x, along-track) component."""
+AXIS_Z = 1
+"""Axis index of the vertical (z) component."""
+N_AXES = 2
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
     return a
+
+
+class GraphRecord(NamedTuple):
+    """The communication graph as the compiled functions read it (:meth:`CommunicationGraph.record`).
+
+    Follower i's in-neighbours are ``indices[indptr[i]:indptr[i + 1]]`` with weights
+    ``weights[indptr[i]:indptr[i + 1]]`` (CSR by receiver).
+
+    Attributes:
+        indptr: int64 (n + 1,), row pointers.
+        indices: int64 (E,), senders j (0-based), increasing within each receiver's row.
+        weights: float64 (E,), a_ij > 0.
+        pinning: float64 (n,), b_i >= 0 (> 0 iff i hears the leader).
+        degree: float64 (n,), d_i = sum_j a_ij + b_i > 0.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+    pinning: np.ndarray
+    degree: np.ndarray
+
+
+class ObserverLevelRecord(NamedTuple):
+    """The gains of one level as floats (:meth:`ObserverLevelGains.record`), units as there."""
+
+    alpha: float
+    beta: float
+    gamma: float
+
+
+class ObserverRecord(NamedTuple):
+    """The observer's gains for the compiled functions (:meth:`ObserverParams.record`).
+
+    Attributes:
+        position: gains of the position level.
+        velocity: gains of the velocity level.
+    """
+
+    position: ObserverLevelRecord
+    velocity: ObserverLevelRecord
 
 
 @dataclass(frozen=True)
@@ -79,6 +157,7 @@ class CommunicationGraph:
         adjacency: (n, n), adjacency[i, j] = a_ij >= 0, > 0 iff follower i hears follower j;
             zero diagonal.
         pinning: (n,), b_i >= 0, > 0 iff follower i hears the leader.
+        in_degree: derived, (n,), d_i = sum_j a_ij + b_i (> 0 for every follower).
 
     Raises:
         ConfigError: on bad shapes, negative or non-finite weights, self-loops, or if some
@@ -89,7 +168,6 @@ class CommunicationGraph:
     pinning: np.ndarray
     in_degree: np.ndarray = field(init=False, repr=False, compare=False)
     _edges: tuple[np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
-    _pinned: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         a = np.asarray(self.adjacency, dtype=float)
@@ -116,7 +194,6 @@ class CommunicationGraph:
             )
         receivers, senders = np.nonzero(a > 0.0)
         object.__setattr__(self, "_edges", (receivers, senders, a[receivers, senders]))
-        object.__setattr__(self, "_pinned", np.flatnonzero(b > 0.0))
         object.__setattr__(self, "in_degree", _readonly(a.sum(axis=1) + b))
 
     @classmethod
@@ -172,19 +249,20 @@ class CommunicationGraph:
             raise ConfigError(f"follower index {j} is not in 0..{self.n - 1}")
         return tuple(sorted(self._reached_from([j]) - {j}))
 
-    def neighbourhood_sum(self, values: np.ndarray, leader: np.ndarray) -> np.ndarray:
-        """c_i = sum_j a_ij values_j + b_i leader, shape (n, ...), built edge by edge.
-
-        Args:
-            values: one row per follower, (n, ...).
-            leader: the leader's value, broadcastable to one row.
-        """
+    def record(self) -> GraphRecord:
+        """The graph as the compiled :func:`observer_follower_step` reads it (set-up, not per tick):
+        in-neighbour lists in CSR form, senders of each receiver in increasing order."""
         receivers, senders, weights = self._edges
-        out = np.zeros(values.shape)
-        np.add.at(out, receivers, weights.reshape((-1,) + (1,) * (values.ndim - 1)) * values[senders])
-        pinned = self._pinned
-        out[pinned] += self.pinning[pinned].reshape((-1,) + (1,) * (values.ndim - 1)) * np.asarray(leader, dtype=float)
-        return out
+        counts = np.bincount(receivers, minlength=self.n)
+        indptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        return GraphRecord(
+            indptr=indptr,
+            indices=np.ascontiguousarray(senders, dtype=np.int64),
+            weights=np.ascontiguousarray(weights, dtype=np.float64),
+            pinning=np.array(self.pinning, dtype=np.float64),
+            degree=np.array(self.in_degree, dtype=np.float64),
+        )
 
 
 @dataclass(frozen=True)
@@ -204,6 +282,10 @@ class ObserverLevelGains:
         if not all(np.isfinite(v) and v >= 0.0 for v in values) or self.alpha + self.beta <= 0.0:
             raise ConfigError(f"observer gains must be finite, >= 0, alpha + beta > 0, got {values}")
 
+    def record(self) -> ObserverLevelRecord:
+        """The three gains as floats, for the compiled functions."""
+        return ObserverLevelRecord(alpha=float(self.alpha), beta=float(self.beta), gamma=float(self.gamma))
+
 
 @dataclass(frozen=True)
 class ObserverParams:
@@ -214,35 +296,85 @@ class ObserverParams:
             10 m and 30 m/s) on the chain leader -> 1 -> 2 -> 3, 4 hears 2, every follower is
             within 1e-3 m by 3.4 s at h = 0.01 s; the small sign term absorbs the O(h^2)
             mismatch between the leader's exact motion and the Euler prediction.
-        velocity: level 1.  alpha 2, beta 1, gamma 0.1 m/s^2 (> 5x the paper leader's
-            0.02 m/s^2 acceleration bound).
-        acceleration: level 2, or None (default) to observe position and velocity only; the top
-            level's gamma must exceed the bound on the leader's jerk.
+        velocity: level 1, the top.  alpha 2, beta 1, gamma 0.1 m/s^2 (> 5x the paper leader's
+            0.02 m/s^2 acceleration bound; it must exceed the bound on the leader's acceleration).
     """
 
     position: ObserverLevelGains = ObserverLevelGains(alpha=2.0, beta=1.0, gamma=0.05)
     velocity: ObserverLevelGains = ObserverLevelGains(alpha=2.0, beta=1.0, gamma=0.1)
-    acceleration: ObserverLevelGains | None = None
 
-    @property
-    def levels(self) -> tuple[ObserverLevelGains, ...]:
-        """Gains from position upwards."""
-        base = (self.position, self.velocity)
-        return base if self.acceleration is None else base + (self.acceleration,)
+    def record(self) -> ObserverRecord:
+        """The gains for :func:`observer_follower_step` (set-up, not per tick)."""
+        return ObserverRecord(position=self.position.record(), velocity=self.velocity.record())
 
 
 @dataclass(frozen=True)
 class ObserverEstimate:
-    """Every follower's estimate of the leader, each (n, 2) [m, m/s, m/s^2]; acceleration None
-    unless observed."""
+    """Every follower's estimate of the leader, each (n, 2) [m, m/s], columns (x, z)."""
 
     position: np.ndarray
     velocity: np.ndarray
-    acceleration: np.ndarray | None = None
+
+
+@jit
+def _level_update(own: float, c: float, d: float, h: float, gains: ObserverLevelRecord) -> float:
+    """xhat+ = (xi+ + c) / d with xi+ + h d Phi(xi+) ∋ d own - c (module docstring), one level and axis."""
+    hd = h * d
+    xi = implicit_sign_root(d * own - c, hd * gains.gamma, hd * gains.alpha, 1.0, hd * gains.beta, 0.0)
+    return (xi + c) / d
+
+
+@jit
+def observer_follower_step(
+    i: int,
+    estimate: np.ndarray,
+    leader: np.ndarray,
+    dt: float,
+    graph: GraphRecord,
+    rec: ObserverRecord,
+    out: np.ndarray,
+) -> None:
+    """Advance follower i's estimate of the leader by dt [s] from the values broadcast at this tick.
+
+    Reads ``estimate[:, :, i]``, ``estimate[:, :, j]`` for the in-neighbours j of i only, and
+    ``leader`` only if b_i > 0; writes ``out[:, :, i]`` only (module docstring for the scheme).
+
+    Args:
+        i: the follower, 0-based.
+        estimate: float64 (2, 2, n) [level, axis, follower], every follower's estimate broadcast at
+            the start of the tick ([m] on level POSITION, [m/s] on level VELOCITY).
+        leader: float64 (2, 2) [level, axis], the leader's position [m] and velocity [m/s].
+        dt: step h [s] > 0.
+        graph: :meth:`CommunicationGraph.record`.
+        rec: :meth:`ObserverParams.record`.
+        out: float64 (2, 2, n), receives follower i's estimate at t + dt; must not be ``estimate``
+            (the other followers of this tick still read the broadcast values).
+    """
+    h = dt
+    d = graph.degree[i]
+    b = graph.pinning[i]
+    first = graph.indptr[i]
+    stop = graph.indptr[i + 1]
+    for axis in range(N_AXES):
+        own_position = estimate[POSITION, axis, i] + h * estimate[VELOCITY, axis, i]
+        own_velocity = estimate[VELOCITY, axis, i]
+        c_position = 0.0
+        c_velocity = 0.0
+        for edge in range(first, stop):
+            j = graph.indices[edge]
+            a_ij = graph.weights[edge]
+            c_position += a_ij * (estimate[POSITION, axis, j] + h * estimate[VELOCITY, axis, j])
+            c_velocity += a_ij * estimate[VELOCITY, axis, j]
+        if b > 0.0:
+            c_position += b * (leader[POSITION, axis] + h * leader[VELOCITY, axis])
+            c_velocity += b * leader[VELOCITY, axis]
+        out[POSITION, axis, i] = _level_update(own_position, c_position, d, h, rec.position)
+        out[VELOCITY, axis, i] = _level_update(own_velocity, c_velocity, d, h, rec.velocity)
 
 
 class DistributedLeaderObserver:
-    """The observer state for n followers, stepped once per control tick.
+    """The observer of n followers in Python, for tests and analysis: each :meth:`step` calls
+    :func:`observer_follower_step` for every follower (no arithmetic of its own).
 
     Args:
         graph: communication graph.
@@ -258,80 +390,45 @@ class DistributedLeaderObserver:
     ) -> None:
         self.graph = graph
         self.params = params
-        n = graph.n
-        self._levels = params.levels
-        self._x = [np.zeros((n, 2)) for _ in self._levels]
+        self._graph_record = graph.record()
+        self._record = params.record()
+        self._estimate = np.zeros((N_LEVELS, N_AXES, graph.n))
+        self._next = np.zeros_like(self._estimate)
+        self._leader = np.zeros((N_LEVELS, N_AXES))
         if initial is not None:
             self.set_estimates(initial)
-        d = graph.in_degree[:, None]
-        self._d = d
-
-    @property
-    def order(self) -> int:
-        """Number of observed levels (2: position and velocity, 3: with acceleration)."""
-        return len(self._levels)
 
     @property
     def estimate(self) -> ObserverEstimate:
-        """Current estimates (copies)."""
-        acc = self._x[2].copy() if self.order == 3 else None
-        return ObserverEstimate(self._x[0].copy(), self._x[1].copy(), acc)
+        """Current estimates (copies, (n, 2) each)."""
+        return ObserverEstimate(self._estimate[POSITION].T.copy(), self._estimate[VELOCITY].T.copy())
 
     def set_estimates(self, estimate: ObserverEstimate) -> None:
         """Overwrite the estimates (initialisation, or perturbation in tests)."""
-        values = [estimate.position, estimate.velocity] + ([estimate.acceleration] if self.order == 3 else [])
-        for k, v in enumerate(values):
-            v = np.asarray(v, dtype=float)
-            if v.shape != (self.graph.n, 2):
-                raise ConfigError(f"estimate level {k} must have shape ({self.graph.n}, 2), got {v.shape}")
-            self._x[k] = v.copy()
+        for level, values in ((POSITION, estimate.position), (VELOCITY, estimate.velocity)):
+            v = np.asarray(values, dtype=float)
+            if v.shape != (self.graph.n, N_AXES):
+                raise ConfigError(f"estimate level {level} must have shape ({self.graph.n}, {N_AXES}), got {v.shape}")
+            self._estimate[level] = v.T
 
-    def step(
-        self,
-        leader_position: np.ndarray,
-        leader_velocity: np.ndarray,
-        dt: float,
-        leader_acceleration: np.ndarray | None = None,
-    ) -> ObserverEstimate:
+    def step(self, leader_position: np.ndarray, leader_velocity: np.ndarray, dt: float) -> ObserverEstimate:
         """Advance every follower's estimate by dt [s] from the values broadcast at this tick.
 
         Args:
             leader_position: p_l (2,) [m], read only by pinned followers.
             leader_velocity: v_l (2,) [m/s], read only by pinned followers.
             dt: step [s] > 0.
-            leader_acceleration: (2,) [m/s^2], required iff the observer has three levels.
 
         Returns:
             the estimates at t + dt.
         """
         if not (np.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"observer step dt must be > 0, got {dt}")
-        leader = [np.asarray(leader_position, dtype=float), np.asarray(leader_velocity, dtype=float)]
-        if self.order == 3:
-            if leader_acceleration is None:
-                raise ConfigError("this observer estimates the acceleration: pass leader_acceleration")
-            leader.append(np.asarray(leader_acceleration, dtype=float))
-        h = float(dt)
-        d = self._d
-        top = self.order - 1
-        new = []
-        for k, gains in enumerate(self._levels):
-            if k < top:
-                own = self._x[k] + h * self._x[k + 1]
-                leader_pred = leader[k] + h * leader[k + 1]
-            else:
-                own = self._x[k]
-                leader_pred = leader[k]
-            c = self.graph.neighbourhood_sum(own, leader_pred)
-            hd = h * d
-            xi = implicit_sign_root(
-                d * own - c,
-                a0=hd * gains.gamma,
-                a1=hd * gains.alpha,
-                a2=1.0,
-                a3=hd * gains.beta,
-                a4=0.0,
+        self._leader[POSITION] = leader_position
+        self._leader[VELOCITY] = leader_velocity
+        for i in range(self.graph.n):
+            observer_follower_step(
+                i, self._estimate, self._leader, float(dt), self._graph_record, self._record, self._next
             )
-            new.append((xi + c) / d)
-        self._x = new
+        self._estimate, self._next = self._next, self._estimate
         return self.estimate

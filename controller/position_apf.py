@@ -12,9 +12,10 @@ and the velocity command is the negative gradient, on top of the slot's own moti
     u_i = -k_att e_ip + sum_{j != i, d_ij < rho_0} k_rep (1/d_ij - 1/rho_0) (1/d_ij^2) (p_i - p_j)/d_ij
     p_dot_des_i = p_dot_id + u_i,  [V_bar_i, gamma_bar_i] = g_ip^{-1} p_dot_des_i           (18)
 
-Follower i needs only the positions of the UAVs within rho_0 (local sensing).  The same
-``max_relative_speed`` bound (direction kept) and the same PositionLawResult as
-:mod:`controller.position_law` (logged Section 3.1 terms from ``geometry``, NaN without).
+Follower i needs only the positions of the UAVs within rho_0 (local sensing, not communication:
+the distributed property concerns what a follower *hears*; the APF baseline also *sees*).  The
+same ``max_relative_speed`` bound (direction kept) and the same logged Section 3.1 terms as
+:mod:`controller.position_law`.
 d_ij is floored at ``min_distance`` so that coincident points give a finite command.
 
 Defaults (k_att 0.5 1/s, k_rep 200 m^4/s, rho_0 6 m) are ours, chosen for the paper's two-UAV
@@ -34,18 +35,31 @@ example (Section 4, Fig. 15: starts [0, -10], [0, 10], slots [20, -5], [20, 5]):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
 
 from controller.errors import ConfigError
-from controller.position_error import SlotGeometry
-from controller.position_backstepping import result_from_relative_velocity
-from controller.position_law import PositionLawResult, check_law_options
-from controller.prescribed_performance import PerformanceBoundParams
+from controller.jit import jit
+from controller.position_error import GeometryRecord
+from controller.position_law import FollowerKinematics, PositionCommand, check_law_options, \
+    command_from_relative_velocity, section_terms, speed_bound
+from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
 
-__all__ = ["ApfParams", "repulsion", "apf_virtual_control", "head_on_equilibrium"]
+__all__ = ["ApfParams", "ApfRecord", "repulsion", "apf_relative_velocity", "apf_position_command",
+           "head_on_equilibrium"]
+
+
+class ApfRecord(NamedTuple):
+    k_att: float
+    k_rep: float
+    rho_0: float
+    min_distance: float
+    max_relative_speed: float   #: +inf = unbounded
+    envelope_ratio_limit: float
 
 
 @dataclass(frozen=True)
@@ -76,48 +90,53 @@ class ApfParams:
             raise ConfigError(f"min_distance {self.min_distance} must be < rho_0 {self.rho_0}")
         check_law_options(None, None, self.max_relative_speed, self.envelope_ratio_limit)
 
-
-def repulsion(p: np.ndarray, params: ApfParams) -> np.ndarray:
-    """sum_j k_rep (1/d - 1/rho_0) (1/d^2) (p_i - p_j)/d over d_ij < rho_0, (n, 2) [m/s].
-
-    Args:
-        p: positions of all UAVs, (n, 2) [m] (inertial or LFRF: only differences enter).
-    """
-    p = np.asarray(p, dtype=float)
-    diff = p[:, None, :] - p[None, :, :]  # p_i - p_j, (n, n, 2)
-    d = np.linalg.norm(diff, axis=2)
-    np.fill_diagonal(d, np.inf)
-    d_used = np.maximum(d, params.min_distance)
-    active = d < params.rho_0
-    magnitude = np.where(active, params.k_rep * (1.0 / d_used - 1.0 / params.rho_0) / d_used**2, 0.0)
-    return np.einsum("ij,ijk->ik", magnitude / d_used, diff)
+    def record(self) -> ApfRecord:
+        return ApfRecord(float(self.k_att), float(self.k_rep), float(self.rho_0), float(self.min_distance),
+                         speed_bound(self.max_relative_speed), float(self.envelope_ratio_limit))
 
 
-def apf_virtual_control(
-    t: float,
-    p: np.ndarray,
-    p_d: np.ndarray,
-    p_d_dot: np.ndarray,
-    speed: np.ndarray,
-    flight_path_angle: np.ndarray,
-    geometry: SlotGeometry | None = None,
-    params: ApfParams = ApfParams(),
-    performance: PerformanceBoundParams = PerformanceBoundParams(),
-) -> PositionLawResult:
-    """Evaluate the APF law for all followers (same arguments and result as eq. 23's function).
+@jit
+def repulsion(i: int, x: np.ndarray, z: np.ndarray, p: ApfRecord) -> tuple[float, float]:
+    """sum_j k_rep (1/d - 1/rho_0) (1/d^2) (p_i - p_j)/d over the UAVs j != i with d_ij < rho_0 [m/s].
 
     Args:
-        t: time since the start of the manoeuvre [s] (only for the logged varpi terms).
-        p: p_i of every follower, (n, 2) [m]; each uses the others' within rho_0.
-        p_d: p_id(t), (n, 2) [m]; p_d_dot: p_dot_id(t), (n, 2) [m/s].
-        speed: V_i, (n,) [m/s], > 0; flight_path_angle: gamma_i, (n,) [rad].
-        geometry: b_i, c_i for the logged terms; None = NaN.
+        i: the follower.
+        x, z: sensed positions of all UAVs, (n,) each [m] (inertial or LFRF: only differences enter).
     """
-    p = np.asarray(p, dtype=float)
-    e = p - np.asarray(p_d, dtype=float)
-    u_raw = -params.k_att * e + repulsion(p, params)
-    return result_from_relative_velocity(t, e, p_d_dot, u_raw, params.max_relative_speed, speed,
-                                         flight_path_angle, geometry, performance, params.envelope_ratio_limit)
+    r_x = 0.0
+    r_z = 0.0
+    for j in range(x.shape[0]):
+        if j == i:
+            continue
+        dx = x[i] - x[j]
+        dz = z[i] - z[j]
+        d = math.sqrt(dx * dx + dz * dz)
+        if d < p.rho_0:
+            d_used = max(d, p.min_distance)
+            magnitude = p.k_rep * (1.0 / d_used - 1.0 / p.rho_0) / (d_used * d_used)
+            r_x += magnitude / d_used * dx
+            r_z += magnitude / d_used * dz
+    return r_x, r_z
+
+
+@jit
+def apf_relative_velocity(i: int, x: np.ndarray, z: np.ndarray, e_x: float, e_z: float,
+                          p: ApfRecord) -> tuple[float, float]:
+    """u_i = -k_att e_ip + repulsion [m/s] (before any bound); x, z as in :func:`repulsion`."""
+    r_x, r_z = repulsion(i, x, z, p)
+    return -p.k_att * e_x + r_x, -p.k_att * e_z + r_z
+
+
+@jit
+def apf_position_command(i: int, x: np.ndarray, z: np.ndarray, kin: FollowerKinematics, t: float,
+                         geometry: GeometryRecord, performance: PerformanceBoundRecord, p: ApfRecord) -> PositionCommand:
+    """The APF law for follower i, sensing the positions x, z (n,) [m] of all UAVs (the Section 3.1
+    terms for the log only)."""
+    varpi = performance_bound(t, performance)
+    varpi_dot = performance_bound_rate(t, performance)
+    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    u_raw_x, u_raw_z = apf_relative_velocity(i, x, z, kin.e_x, kin.e_z, p)
+    return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)
 
 
 def head_on_equilibrium(half_gap: float, params: ApfParams = ApfParams()) -> tuple[float, float]:

@@ -14,35 +14,37 @@ With ``sig_mode="norm"`` the closed loop of a kinematic point (p_dot = p_dot_des
 follower on the straight line to its slot with ||e|| obeying d||e||/dt = -k1 ||e|| - k2 ||e||^r,
 solved by ||e(t)||^(1-r) = (||e0||^(1-r) + k2/k1) exp(-(1-r) k1 t) - k2/k1 (finite time).
 
-The result is a :class:`~controller.position_law.PositionLawResult`, so the formation controller
-and the log read the same fields; the geometric terms of Section 3.1 (l, l1, bound, eps, rho,
-f_ie, S_ie, mu, lyapunov, inside_envelope) are computed from ``geometry`` as in eq. (23) for
-logging only -- the law does not use them (NaN when no geometry is given).  ``lyapunov`` is the
-paper's V_i1 (22) on the same state, for comparison with the run of the full law.
+Only u_i differs between the position laws: the formation controller bounds it, adds p_dot_id
+and applies g_ip^{-1} the same way for all three, and logs the geometric terms of Section 3.1
+(:func:`controller.position_law.section_terms`) for every law -- this one does not use them;
+``lyapunov`` is then the paper's V_i1 (22) on the same state, for comparison with the full law.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
-from controller.position_error import SlotGeometry, along_track_error, position_error_jacobian, scale_factor
-from controller.position_law import PositionLawResult, SigMode, check_law_options, sig_vector
-from controller.prescribed_performance import (
-    PerformanceBoundParams,
-    envelope,
-    lateral_error,
-    performance_bound,
-    performance_bound_rate,
-    transformation_gain,
-    transformed_error,
-)
+from controller.jit import jit
+from controller.position_error import GeometryRecord
+from controller.position_law import FollowerKinematics, PositionCommand, SigMode, check_law_options, \
+    command_from_relative_velocity, section_terms, sig_vector, speed_bound
+from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
 
-__all__ = ["BacksteppingParams", "backstepping_virtual_control", "logged_terms", "bound_relative_velocity",
-           "result_from_relative_velocity"]
+__all__ = ["BacksteppingParams", "BacksteppingRecord", "backstepping_relative_velocity",
+           "backstepping_position_command"]
 
+
+class BacksteppingRecord(NamedTuple):
+    k1: float
+    k2: float
+    r: float
+    sig_norm: bool
+    max_relative_speed: float   #: +inf = unbounded
+    envelope_ratio_limit: float
 
 
 @dataclass(frozen=True)
@@ -71,100 +73,24 @@ class BacksteppingParams:
             raise ConfigError(f"backstepping gains must be finite and >= 0, got {gains}")
         check_law_options(self.r, self.sig_mode, self.max_relative_speed, self.envelope_ratio_limit)
 
-
-def bound_relative_velocity(u: np.ndarray, max_speed: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """(u scaled to norm <= max_speed with its direction kept, which rows were scaled), (n, 2), (n,)."""
-    if max_speed is None:
-        return u.copy(), np.zeros(u.shape[0], dtype=bool)
-    norm = np.linalg.norm(u, axis=1)
-    limited = norm > max_speed
-    scale = np.ones_like(norm)
-    np.divide(max_speed, norm, out=scale, where=limited)
-    return u * scale[:, None], limited
+    def record(self) -> BacksteppingRecord:
+        return BacksteppingRecord(float(self.k1), float(self.k2), float(self.r), self.sig_mode == "norm",
+                                  speed_bound(self.max_relative_speed), float(self.envelope_ratio_limit))
 
 
-def logged_terms(t: float, e: np.ndarray, geometry: SlotGeometry | None, performance: PerformanceBoundParams,
-                 envelope_ratio_limit: float) -> dict[str, np.ndarray | float]:
-    """The Section 3.1 terms of a PositionLawResult for e_ip (n, 2), computed as in eq. (23).
-
-    Returns the fields l, l1, varpi, varpi_dot, bound, inside_envelope, eps, rho, f_ie, S_ie, mu,
-    mu_det, lyapunov; NaN-filled (inside_envelope True) when ``geometry`` is None.
-    """
-    n = e.shape[0]
-    varpi = float(performance_bound(t, performance))
-    varpi_dot = float(performance_bound_rate(t, performance))
-    if geometry is None:
-        nan = np.full(n, np.nan)
-        return {"l": nan, "l1": nan.copy(), "varpi": varpi, "varpi_dot": varpi_dot, "bound": nan.copy(),
-                "inside_envelope": np.ones(n, dtype=bool), "eps": nan.copy(), "rho": nan.copy(),
-                "f_ie": nan.copy(), "S_ie": np.full((n, 2), np.nan), "mu": np.full((n, 2, 2), np.nan),
-                "mu_det": nan.copy(), "lyapunov": nan.copy()}
-    if geometry.n != n:
-        raise ConfigError(f"geometry for {geometry.n} followers, positions for {n}")
-    l = lateral_error(e, geometry.b_lateral)
-    bound = envelope(geometry.c, varpi)
-    inside = np.abs(l) < envelope_ratio_limit * bound
-    l_used = np.clip(l, -envelope_ratio_limit * bound, envelope_ratio_limit * bound)
-    eps = transformed_error(l_used, bound)
-    l1 = along_track_error(e, geometry)
-    f = scale_factor(l1, geometry)
-    S = f[:, None] * e
-    mu = position_error_jacobian(e, geometry)
-    return {"l": l, "l1": l1, "varpi": varpi, "varpi_dot": varpi_dot, "bound": bound, "inside_envelope": inside,
-            "eps": eps, "rho": transformation_gain(l_used, bound), "f_ie": f, "S_ie": S, "mu": mu,
-            "mu_det": mu[:, 0, 0] * mu[:, 1, 1] - mu[:, 0, 1] * mu[:, 1, 0],
-            "lyapunov": 0.5 * np.einsum("ij,ij->i", S, S) + 0.5 * eps * eps}
+@jit
+def backstepping_relative_velocity(e_x: float, e_z: float, p: BacksteppingRecord) -> tuple[float, float]:
+    """u_i = -k1 e_ip - k2 sig^r(e_ip) [m/s] for e_ip = p_i - p_id [m] (before any bound)."""
+    s_x, s_z = sig_vector(e_x, e_z, p.r, p.sig_norm)
+    return -p.k1 * e_x - p.k2 * s_x, -p.k1 * e_z - p.k2 * s_z
 
 
-def result_from_relative_velocity(
-    t: float,
-    e: np.ndarray,
-    p_d_dot: np.ndarray,
-    u_raw: np.ndarray,
-    max_relative_speed: float | None,
-    speed: np.ndarray,
-    flight_path_angle: np.ndarray,
-    geometry: SlotGeometry | None,
-    performance: PerformanceBoundParams,
-    envelope_ratio_limit: float,
-) -> PositionLawResult:
-    """PositionLawResult for a relative-velocity command u_raw (n, 2): bound, add p_dot_id, apply g_ip^-1."""
-    u, limited = bound_relative_velocity(u_raw, max_relative_speed)
-    p_dot_des = np.asarray(p_d_dot, dtype=float) + u
-    return PositionLawResult(
-        p_dot_des=p_dot_des,
-        speed_command=p_dot_des[:, 0] / np.cos(np.asarray(flight_path_angle, dtype=float)),
-        flight_path_command=p_dot_des[:, 1] / np.asarray(speed, dtype=float),
-        relative_velocity=u,
-        relative_velocity_unbounded=u_raw,
-        speed_limited=limited,
-        e_ip=e,
-        **logged_terms(t, e, geometry, performance, envelope_ratio_limit),
-    )
-
-
-def backstepping_virtual_control(
-    t: float,
-    p: np.ndarray,
-    p_d: np.ndarray,
-    p_d_dot: np.ndarray,
-    speed: np.ndarray,
-    flight_path_angle: np.ndarray,
-    geometry: SlotGeometry | None = None,
-    params: BacksteppingParams = BacksteppingParams(),
-    performance: PerformanceBoundParams = PerformanceBoundParams(),
-) -> PositionLawResult:
-    """Evaluate the plain backstepping law for all followers (same arguments as eq. 23's function).
-
-    Args:
-        t: time since the start of the manoeuvre [s] (only for the logged varpi terms).
-        p: p_i, (n, 2) [m]; p_d: p_id(t), (n, 2) [m]; p_d_dot: p_dot_id(t), (n, 2) [m/s].
-        speed: V_i, (n,) [m/s], > 0; flight_path_angle: gamma_i, (n,) [rad].
-        geometry: b_i, c_i for the logged terms; None = NaN.
-        params: gains and options.
-        performance: varpi_i(t) for the logged terms.
-    """
-    e = np.asarray(p, dtype=float) - np.asarray(p_d, dtype=float)
-    u_raw = -params.k1 * e - params.k2 * sig_vector(e, params.r, params.sig_mode)
-    return result_from_relative_velocity(t, e, p_d_dot, u_raw, params.max_relative_speed, speed,
-                                         flight_path_angle, geometry, performance, params.envelope_ratio_limit)
+@jit
+def backstepping_position_command(i: int, kin: FollowerKinematics, t: float, geometry: GeometryRecord,
+                                  performance: PerformanceBoundRecord, p: BacksteppingRecord) -> PositionCommand:
+    """The plain backstepping law for follower i (the Section 3.1 terms for the log only)."""
+    varpi = performance_bound(t, performance)
+    varpi_dot = performance_bound_rate(t, performance)
+    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    u_raw_x, u_raw_z = backstepping_relative_velocity(kin.e_x, kin.e_z, p)
+    return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)

@@ -26,21 +26,28 @@ Hence for ``tau_i > 5.008`` (with c_i = 0.5 m: every ||b_i|| > 4.15 m; Table 1 h
 tau_i = 22-30) mu_i is singular on two values of l1 < 0 and
 ``V_Sie = |S_ie|^2 / 2`` has a spurious local minimum on the approach line, at about
 l1 = -2.6 to -2.8 m for Table 1 (see :func:`jacobian_singular_points`).
+
+:class:`SlotGeometry` and :func:`jacobian_singular_points` work at set-up on all followers' arrays;
+the per-tick terms are per follower and take scalars.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
 
-from controller.elementary import tanh
 from controller.errors import ConfigError
+from controller.jit import jit
 from controller.prescribed_performance import lateral_unit_vector, sech_squared
 
 __all__ = [
     "SlotGeometry",
+    "GeometryRecord",
+    "MuMatrix",
     "scale_factor_shape",
     "along_track_unit_vector",
     "along_track_error",
@@ -48,13 +55,32 @@ __all__ = [
     "scale_factor_slope",
     "position_error_term",
     "position_error_jacobian",
-    "position_error_jacobian_determinant",
+    "jacobian_determinant",
     "jacobian_singular_points",
     "TANH_CRITICAL_POINT",
 ]
 
 # Minimiser of h(x) = 1 + tanh x + x sech^2 x, i.e. the root of x tanh x = 1 on x < 0.
 TANH_CRITICAL_POINT: float = -1.199678640257734
+
+
+class GeometryRecord(NamedTuple):
+    """The constants of Section 3.1 for every follower, as the kernels read them (row i = follower i)."""
+
+    b_lateral: np.ndarray   #: b'_i (n, 2), eq. (17)
+    b_along: np.ndarray     #: b1'_i = -b_i / ||b_i|| (n, 2), eq. (21)
+    c: np.ndarray           #: c_i (n,) [m]
+    tau: np.ndarray         #: tau_i (n,), eq. (20)
+    m_l: np.ndarray         #: m_li (n,), eq. (20)
+
+
+class MuMatrix(NamedTuple):
+    """mu_i (2 x 2): ``m_rs = d S_ie[r] / d p_i[s]``."""
+
+    m00: float
+    m01: float
+    m10: float
+    m11: float
 
 
 def _followers(mask: np.ndarray) -> str:
@@ -149,56 +175,58 @@ class SlotGeometry:
         """Number of followers."""
         return self.b.shape[0]
 
+    def record(self) -> GeometryRecord:
+        """The per-follower constants as the kernels read them (C-contiguous copies)."""
+        return GeometryRecord(
+            b_lateral=np.ascontiguousarray(self.b_lateral), b_along=np.ascontiguousarray(self.b_along),
+            c=np.ascontiguousarray(self.c), tau=np.ascontiguousarray(self.tau), m_l=np.ascontiguousarray(self.m_l))
+
 
 def along_track_unit_vector(b: np.ndarray) -> np.ndarray:
-    """b1'_i = [b1_i[2], -b1_i[1]] / ||b1_i|| = -b_i / ||b_i|| (after eq. 21), shape (n, 2)."""
+    """b1'_i = [b1_i[2], -b1_i[1]] / ||b1_i|| = -b_i / ||b_i|| (after eq. 21), shape (n, 2) (set-up)."""
     b = np.asarray(b, dtype=float)
     b1 = np.stack((b[:, 1], -b[:, 0]), axis=1)
     return np.stack((b1[:, 1], -b1[:, 0]), axis=1) / np.linalg.norm(b1, axis=1, keepdims=True)
 
 
-def along_track_error(e: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """l1_i = b1'_i . e_ip (after eq. 19) [m], shape (n,); l1_i(0) = -||b_i||."""
-    return np.einsum("ij,ij->i", e, geometry.b_along)
+@jit
+def along_track_error(e_x: float, e_z: float, b_along_x: float, b_along_z: float) -> float:
+    """l1_i = b1'_i . e_ip (after eq. 19) [m]; l1_i(0) = -||b_i||."""
+    return e_x * b_along_x + e_z * b_along_z
 
 
-def scale_factor(l1: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """f_ie(l1_i) = tau_i tanh(l1_i) + m_li (eq. 20), shape (n,), in (1, 2 m_li - 1)."""
-    return geometry.tau * tanh(l1) + geometry.m_l
+@jit
+def scale_factor(l1: float, tau: float, m_l: float) -> float:
+    """f_ie(l1_i) = tau_i tanh(l1_i) + m_li (eq. 20), in (1, 2 m_li - 1)."""
+    return tau * math.tanh(l1) + m_l
 
 
-def scale_factor_slope(l1: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """d f_ie / d l1 = tau_i / cosh^2(l1_i) [1/m], shape (n,)."""
-    return geometry.tau * sech_squared(l1)
+@jit
+def scale_factor_slope(l1: float, tau: float) -> float:
+    """d f_ie / d l1 = tau_i / cosh^2(l1_i) [1/m]."""
+    return tau * sech_squared(l1)
 
 
-def position_error_term(e: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """S_ie = f_ie(l1_i) e_ip (eq. 19) [m], shape (n, 2).
-
-    Args:
-        e: e_ip = p_i - p_id, shape (n, 2) [m].
-    """
-    return scale_factor(along_track_error(e, geometry), geometry)[:, None] * e
+@jit
+def position_error_term(e_x: float, e_z: float, f_ie: float) -> tuple[float, float]:
+    """S_ie = f_ie(l1_i) e_ip (eq. 19) [m], as (x, z)."""
+    return f_ie * e_x, f_ie * e_z
 
 
-def position_error_jacobian(e: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """mu_i = tau_i sech^2(l1_i) e_ip b1'_i^T + f_ie(l1_i) I (eqs. 21, 37), shape (n, 2, 2).
-
-    ``mu_i[:, r, s] = d S_ie[r] / d p_i[s]``, so that ``dS_ie/dt = mu_i (p_dot_i - p_dot_id)``.
-    """
-    l1 = along_track_error(e, geometry)
-    mu = scale_factor_slope(l1, geometry)[:, None, None] * e[:, :, None] * geometry.b_along[:, None, :]
-    f = scale_factor(l1, geometry)
-    mu[:, 0, 0] += f
-    mu[:, 1, 1] += f
-    return mu
+@jit
+def position_error_jacobian(e_x: float, e_z: float, l1: float, b_along_x: float, b_along_z: float, tau: float,
+                            f_ie: float) -> MuMatrix:
+    """mu_i = tau_i sech^2(l1_i) e_ip b1'_i^T + f_ie(l1_i) I (eqs. 21, 37), so that
+    dS_ie/dt = mu_i (p_dot_i - p_dot_id)."""
+    slope = scale_factor_slope(l1, tau)
+    return MuMatrix(slope * e_x * b_along_x + f_ie, slope * e_x * b_along_z,
+                    slope * e_z * b_along_x, slope * e_z * b_along_z + f_ie)
 
 
-def position_error_jacobian_determinant(e: np.ndarray, geometry: SlotGeometry) -> np.ndarray:
-    """det mu_i = f_ie (f_ie + tau_i sech^2(l1_i) l1_i) (matrix determinant lemma), shape (n,)."""
-    l1 = along_track_error(e, geometry)
-    f = scale_factor(l1, geometry)
-    return f * (f + scale_factor_slope(l1, geometry) * l1)
+@jit
+def jacobian_determinant(mu: MuMatrix) -> float:
+    """det mu_i; by the matrix determinant lemma f_ie (f_ie + tau_i sech^2(l1_i) l1_i)."""
+    return mu.m00 * mu.m11 - mu.m01 * mu.m10
 
 
 def jacobian_singular_points(geometry: SlotGeometry) -> np.ndarray:
@@ -214,7 +242,7 @@ def jacobian_singular_points(geometry: SlotGeometry) -> np.ndarray:
     for i, tau in enumerate(geometry.tau):
 
         def g(x: float, tau: float = float(tau)) -> float:
-            return 1.0 + tau * (1.0 + np.tanh(x) + x * sech_squared(x))
+            return 1.0 + tau * (1.0 + math.tanh(x) + x * sech_squared(x))
 
         if g(TANH_CRITICAL_POINT) >= 0.0:
             continue

@@ -24,24 +24,34 @@ The cross terms of (37) after substituting (23), ``-S^T mu b'^T (...)/rho`` and
 ``-eps rho b' mu^{-1} K(S)``, are dropped in the paper's (38).  The first is always <= 0.  With
 ``sig_mode="norm"`` the second equals ``-eps rho k(|S|) l f/(f + tau sech^2(l1) l1)`` and is <= 0
 wherever det mu > 0; with element-wise sig its sign is not fixed.  See :func:`position_lyapunov_rate`.
+
+Per follower, scalars.  The three position laws (this one, :mod:`controller.position_backstepping`
+and :mod:`controller.position_apf`) share :func:`section_terms` (the Section 3.1 terms, which the
+baselines compute for the log only), :func:`bound_relative_velocity` and :func:`virtual_commands`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
+from controller.adaptive import sig
 from controller.errors import ConfigError
+from controller.jit import jit
 from controller.position_error import (
-    SlotGeometry,
+    GeometryRecord,
+    MuMatrix,
     along_track_error,
+    jacobian_determinant,
     position_error_jacobian,
+    position_error_term,
     scale_factor,
 )
 from controller.prescribed_performance import (
-    PerformanceBoundParams,
+    PerformanceBoundRecord,
     envelope,
     lateral_error,
     performance_bound,
@@ -51,13 +61,19 @@ from controller.prescribed_performance import (
 )
 
 __all__ = [
-    "SigMode",
     "PositionLawParams",
-    "PositionLawResult",
-    "sig",
+    "PositionLawRecord",
+    "PositionTerms",
+    "FollowerKinematics",
+    "PositionCommand",
+    "paper_position_command",
+    "command_from_relative_velocity",
+    "check_law_options",
     "sig_vector",
-    "position_virtual_control",
-    "position_lyapunov",
+    "section_terms",
+    "paper_relative_velocity",
+    "bound_relative_velocity",
+    "virtual_commands",
     "position_lyapunov_rate",
 ]
 
@@ -78,6 +94,26 @@ def check_law_options(r: float | None, sig_mode: str | None, max_relative_speed:
         raise ConfigError(f"max_relative_speed must be None or > 0, got {max_relative_speed}")
     if not 0.0 < envelope_ratio_limit < 1.0:
         raise ConfigError(f"envelope_ratio_limit must be in (0, 1), got {envelope_ratio_limit}")
+
+
+def speed_bound(max_relative_speed: float | None) -> float:
+    """``max_relative_speed`` as the kernels read it: +inf for None (unbounded)."""
+    return math.inf if max_relative_speed is None else float(max_relative_speed)
+
+
+class PositionLawRecord(NamedTuple):
+    """Eq. (23)'s gains and options as the kernels read them."""
+
+    k11: float
+    k12: float
+    k13: float
+    k14: float
+    k15: float
+    r: float
+    sig_norm: bool              #: sig_mode == "norm"
+    mu_exact: bool              #: mu_inverse == "exact"
+    max_relative_speed: float   #: +inf = unbounded
+    envelope_ratio_limit: float
 
 
 @dataclass(frozen=True)
@@ -120,203 +156,172 @@ class PositionLawParams:
             raise ConfigError(f"position-law gains {bad} must be finite and >= 0, got {gains}")
         check_law_options(self.r, self.sig_mode, self.max_relative_speed, self.envelope_ratio_limit)
 
-
-@dataclass(frozen=True)
-class PositionLawResult:
-    """Output and intermediate terms of eq. (23) at one instant, for n followers.
-
-    Attributes:
-        p_dot_des: desired inertial velocity p_dot_id + u_i, (n, 2) [m/s].
-        speed_command: V_bar_i = p_bar_i2[1] = p_dot_des_x / cos gamma_i, (n,) [m/s].
-        flight_path_command: gamma_bar_i = p_bar_i2[2] = p_dot_des_z / V_i, (n,) [rad].
-        relative_velocity: u_i after ``max_relative_speed``, (n, 2) [m/s].
-        relative_velocity_unbounded: u_i of (23) as printed, (n, 2) [m/s].
-        speed_limited: True where ``max_relative_speed`` scaled u_i down, (n,).
-        e_ip: p_i - p_id, (n, 2) [m].
-        l: lateral error l_i (16), (n,) [m].
-        l1: along-track error l1_i (19), (n,) [m].
-        varpi, varpi_dot: varpi_i(t) [-] and its rate [1/s] (scalars, common to all followers).
-        bound: envelope c_i varpi_i, (n,) [m].
-        inside_envelope: |l_i| < envelope_ratio_limit * c_i varpi_i, (n,).
-        eps: transformed error eps_i, (n,) [-].
-        rho: rho_i (17), (n,) [1/m].
-        f_ie: scale factor (20), (n,) [-].
-        S_ie: position error term (19), (n, 2) [m].
-        mu: Jacobian mu_i (after 23), (n, 2, 2) [-].
-        mu_det: det mu_i, (n,); the command is singular where it crosses 0.
-        lyapunov: V_i1 = |S_ie|^2 / 2 + eps_i^2 / 2 (22), (n,) [m^2].
-    """
-
-    p_dot_des: np.ndarray
-    speed_command: np.ndarray
-    flight_path_command: np.ndarray
-    relative_velocity: np.ndarray
-    relative_velocity_unbounded: np.ndarray
-    speed_limited: np.ndarray
-    e_ip: np.ndarray
-    l: np.ndarray
-    l1: np.ndarray
-    varpi: float
-    varpi_dot: float
-    bound: np.ndarray
-    inside_envelope: np.ndarray
-    eps: np.ndarray
-    rho: np.ndarray
-    f_ie: np.ndarray
-    S_ie: np.ndarray
-    mu: np.ndarray
-    mu_det: np.ndarray
-    lyapunov: np.ndarray
+    def record(self) -> PositionLawRecord:
+        return PositionLawRecord(
+            k11=float(self.k11), k12=float(self.k12), k13=float(self.k13), k14=float(self.k14),
+            k15=float(self.k15), r=float(self.r), sig_norm=self.sig_mode == "norm",
+            mu_exact=self.mu_inverse == "exact", max_relative_speed=speed_bound(self.max_relative_speed),
+            envelope_ratio_limit=float(self.envelope_ratio_limit))
 
 
-def sig(x: np.ndarray, power: float) -> np.ndarray:
-    """sig^k(x) = sign(x) |x|^k, element-wise (Section 2 notation)."""
-    return np.sign(x) * np.abs(x) ** power
+class PositionTerms(NamedTuple):
+    """The Section 3.1 terms of one follower at one instant (eqs. 14-22)."""
+
+    e_x: float              #: e_ip = p_i - p_id, x [m]
+    e_z: float              #: e_ip, z [m]
+    l: float                #: lateral error l_i (16) [m]
+    l1: float               #: along-track error l1_i (19) [m]
+    bound: float            #: envelope c_i varpi_i [m]
+    inside_envelope: bool   #: |l_i| < envelope_ratio_limit c_i varpi_i
+    l_used: float           #: l_i clipped to +-envelope_ratio_limit c_i varpi_i [m]
+    eps: float              #: transformed error eps_i [-]
+    rho: float              #: rho_i (17) [1/m]
+    f_ie: float             #: scale factor (20) [-]
+    S_x: float              #: position error term S_ie (19), x [m]
+    S_z: float              #: S_ie, z [m]
+    mu: MuMatrix            #: Jacobian mu_i (21)
+    mu_det: float           #: det mu_i; (23) is singular where it crosses 0
+    lyapunov: float         #: V_i1 = |S_ie|^2 / 2 + eps_i^2 / 2 (22) [m^2]
 
 
-def sig_vector(v: np.ndarray, power: float, mode: SigMode) -> np.ndarray:
-    """sig^k of row vectors v (n, 2): element-wise, or ``v ||v||^(k-1)`` (0 at v = 0) for "norm"."""
-    if mode == "elementwise":
-        return sig(v, power)
-    norm = np.linalg.norm(v, axis=1, keepdims=True)
-    scale = np.zeros_like(norm)
-    np.power(norm, power - 1.0, out=scale, where=norm > 0.0)
-    return v * scale
+class FollowerKinematics(NamedTuple):
+    """What a position law reads of one follower at one instant."""
+
+    e_x: float          #: e_ip = p_i - p_id, x [m]
+    e_z: float          #: e_ip, z [m]
+    p_d_dot_x: float    #: p_dot_id, x [m/s] (the follower's estimate of the leader's velocity)
+    p_d_dot_z: float    #: p_dot_id, z [m/s]
+    V: float            #: airspeed [m/s]
+    gamma: float        #: flight-path angle [rad]
 
 
-def _solve_2x2(m: np.ndarray, det: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """m^{-1} v for stacks m (n, 2, 2), v (n, 2), by the adjugate (no singularity guard)."""
-    x0 = m[:, 1, 1] * v[:, 0] - m[:, 0, 1] * v[:, 1]
-    x1 = m[:, 0, 0] * v[:, 1] - m[:, 1, 0] * v[:, 0]
-    return np.stack((x0, x1), axis=1) / det[:, None]
+class PositionCommand(NamedTuple):
+    """A position law's output for one follower, with every intermediate term."""
+
+    terms: PositionTerms
+    u_raw_x: float              #: u_i as the law gives it, x [m/s]
+    u_raw_z: float
+    u_x: float                  #: u_i after ``max_relative_speed``, x [m/s]
+    u_z: float
+    speed_limited: bool         #: the bound scaled u_i down
+    p_dot_des_x: float          #: p_dot_id + u_i, x [m/s]
+    p_dot_des_z: float
+    speed_command: float        #: V_bar = p_dot_des_x / cos gamma [m/s] (before the command limits)
+    flight_path_command: float  #: gamma_bar = p_dot_des_z / V [rad] (before the command limit)
+    varpi: float                #: varpi_i(t) [-]
+    varpi_dot: float            #: its rate [1/s]
 
 
-def position_virtual_control(
-    t: float,
-    p: np.ndarray,
-    p_d: np.ndarray,
-    p_d_dot: np.ndarray,
-    speed: np.ndarray,
-    flight_path_angle: np.ndarray,
-    geometry: SlotGeometry,
-    params: PositionLawParams = PositionLawParams(),
-    performance: PerformanceBoundParams = PerformanceBoundParams(),
-) -> PositionLawResult:
-    """Evaluate the position virtual control (23) for all followers.
+@jit
+def sig_vector(v_x: float, v_z: float, power: float, norm_mode: bool) -> tuple[float, float]:
+    """sig^k of a planar vector: element-wise, or ``v ||v||^(k-1)`` (0 at v = 0) in norm mode."""
+    if not norm_mode:
+        return sig(v_x, power), sig(v_z, power)
+    norm = math.sqrt(v_x * v_x + v_z * v_z)
+    scale = norm ** (power - 1.0) if norm > 0.0 else 0.0
+    return v_x * scale, v_z * scale
 
-    Args:
-        t: time since the start of the formation manoeuvre [s] (varpi_i(0) = varpi_0).
-        p: p_i = [x_i, z_i], (n, 2) [m], inertial.
-        p_d: p_id(t) = p_l(t) + p_bar_id, (n, 2) [m] (leader from the distributed observer).
-        p_d_dot: p_dot_id(t), (n, 2) [m/s].
-        speed: V_i, (n,) [m/s], > 0.
-        flight_path_angle: gamma_i, (n,) [rad], |gamma_i| < pi/2.
-        geometry: b_i, c_i and the f_ie shape from Algorithm 1.
-        params: gains and options of (23).
-        performance: varpi_i(t) parameters.
 
-    Returns:
-        PositionLawResult with the command and every intermediate term.
-    """
-    e = np.asarray(p, dtype=float) - np.asarray(p_d, dtype=float)
-    varpi = float(performance_bound(t, performance))
-    varpi_dot = float(performance_bound_rate(t, performance))
-
-    l = lateral_error(e, geometry.b_lateral)
-    bound = envelope(geometry.c, varpi)
-    ratio_limit = params.envelope_ratio_limit
-    inside = np.abs(l) < ratio_limit * bound
-    l_used = np.clip(l, -ratio_limit * bound, ratio_limit * bound)
+@jit
+def section_terms(e_x: float, e_z: float, i: int, geometry: GeometryRecord, varpi: float,
+                  envelope_ratio_limit: float) -> PositionTerms:
+    """Eqs. (16)-(22) for follower i at position error e_ip [m] and varpi_i(t)."""
+    bl_x, bl_z = geometry.b_lateral[i, 0], geometry.b_lateral[i, 1]
+    ba_x, ba_z = geometry.b_along[i, 0], geometry.b_along[i, 1]
+    tau = geometry.tau[i]
+    l = lateral_error(e_x, e_z, bl_x, bl_z)
+    bound = envelope(geometry.c[i], varpi)
+    limit = envelope_ratio_limit * bound
+    inside = abs(l) < limit
+    l_used = min(max(l, -limit), limit)
     eps = transformed_error(l_used, bound)
     rho = transformation_gain(l_used, bound)
+    l1 = along_track_error(e_x, e_z, ba_x, ba_z)
+    f = scale_factor(l1, tau, geometry.m_l[i])
+    S_x, S_z = position_error_term(e_x, e_z, f)
+    mu = position_error_jacobian(e_x, e_z, l1, ba_x, ba_z, tau, f)
+    return PositionTerms(e_x, e_z, l, l1, bound, inside, l_used, eps, rho, f, S_x, S_z, mu,
+                         jacobian_determinant(mu), 0.5 * (S_x * S_x + S_z * S_z) + 0.5 * eps * eps)
 
-    l1 = along_track_error(e, geometry)
-    f = scale_factor(l1, geometry)
-    S = f[:, None] * e
-    mu = position_error_jacobian(e, geometry)
-    mu_det = mu[:, 0, 0] * mu[:, 1, 1] - mu[:, 0, 1] * mu[:, 1, 0]
 
-    drive_S = (
-        params.k11 * S
-        + params.k12 * sig_vector(S, params.r, params.sig_mode)
-        + params.k15 * sig_vector(S, 3.0, params.sig_mode)
-    )
-    drive_eps = params.k13 * eps + params.k14 * sig(eps, params.r) - rho * l_used * varpi_dot / varpi
-    if params.mu_inverse == "exact":
-        u_S = _solve_2x2(mu, mu_det, drive_S)
+@jit
+def paper_relative_velocity(terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, varpi: float,
+                            varpi_dot: float, p: PositionLawRecord) -> tuple[float, float]:
+    """u_i of eq. (23) as printed (before any bound) [m/s]:
+
+        u_i = -mu_i^{-1} (k11 S + k12 sig^r(S) + k15 sig^3(S))
+              - (k13 eps + k14 sig^r(eps) - rho l varpi_dot / varpi) / rho * b'_i
+    """
+    S_x, S_z = terms.S_x, terms.S_z
+    sig_r_x, sig_r_z = sig_vector(S_x, S_z, p.r, p.sig_norm)
+    sig_3_x, sig_3_z = sig_vector(S_x, S_z, 3.0, p.sig_norm)
+    drive_x = p.k11 * S_x + p.k12 * sig_r_x + p.k15 * sig_3_x
+    drive_z = p.k11 * S_z + p.k12 * sig_r_z + p.k15 * sig_3_z
+    drive_eps = (p.k13 * terms.eps + p.k14 * sig(terms.eps, p.r)
+                 - terms.rho * terms.l_used * varpi_dot / varpi)
+    mu = terms.mu
+    if p.mu_exact:
+        u_S_x = (mu.m11 * drive_x - mu.m01 * drive_z) / terms.mu_det
+        u_S_z = (mu.m00 * drive_z - mu.m10 * drive_x) / terms.mu_det
     else:
-        u_S = drive_S / f[:, None]
-    u_raw = -u_S - (drive_eps / rho)[:, None] * geometry.b_lateral
-
-    if params.max_relative_speed is None:
-        u = u_raw
-        limited = np.zeros(e.shape[0], dtype=bool)
-    else:
-        norm = np.linalg.norm(u_raw, axis=1)
-        limited = norm > params.max_relative_speed
-        scale = np.ones_like(norm)
-        np.divide(params.max_relative_speed, norm, out=scale, where=limited)
-        u = u_raw * scale[:, None]
-
-    p_dot_des = np.asarray(p_d_dot, dtype=float) + u
-    speed_command = p_dot_des[:, 0] / np.cos(flight_path_angle)
-    flight_path_command = p_dot_des[:, 1] / np.asarray(speed, dtype=float)
-
-    return PositionLawResult(
-        p_dot_des=p_dot_des,
-        speed_command=speed_command,
-        flight_path_command=flight_path_command,
-        relative_velocity=u,
-        relative_velocity_unbounded=u_raw,
-        speed_limited=limited,
-        e_ip=e,
-        l=l,
-        l1=l1,
-        varpi=varpi,
-        varpi_dot=varpi_dot,
-        bound=bound,
-        inside_envelope=inside,
-        eps=eps,
-        rho=rho,
-        f_ie=f,
-        S_ie=S,
-        mu=mu,
-        mu_det=mu_det,
-        lyapunov=0.5 * np.einsum("ij,ij->i", S, S) + 0.5 * eps * eps,
-    )
+        u_S_x = drive_x / terms.f_ie
+        u_S_z = drive_z / terms.f_ie
+    k_eps = drive_eps / terms.rho
+    return -u_S_x - k_eps * b_lateral_x, -u_S_z - k_eps * b_lateral_z
 
 
-def position_lyapunov(
-    t: float,
-    p: np.ndarray,
-    p_d: np.ndarray,
-    geometry: SlotGeometry,
-    performance: PerformanceBoundParams = PerformanceBoundParams(),
-) -> np.ndarray:
-    """V_i1 = S_ie^T S_ie / 2 + eps_i^2 / 2 (eq. 22) [m^2], shape (n,); |l_i| < c_i varpi_i(t)."""
-    e = np.asarray(p, dtype=float) - np.asarray(p_d, dtype=float)
-    S = scale_factor(along_track_error(e, geometry), geometry)[:, None] * e
-    bound = envelope(geometry.c, performance_bound(t, performance))
-    eps = transformed_error(lateral_error(e, geometry.b_lateral), bound)
-    return 0.5 * np.einsum("ij,ij->i", S, S) + 0.5 * eps * eps
+@jit
+def bound_relative_velocity(u_x: float, u_z: float, max_speed: float) -> tuple[float, float, bool]:
+    """(u scaled to norm <= max_speed with its direction kept, whether it was scaled) [m/s]."""
+    norm = math.sqrt(u_x * u_x + u_z * u_z)
+    if norm > max_speed:
+        scale = max_speed / norm
+        return u_x * scale, u_z * scale, True
+    return u_x, u_z, False
 
 
-def position_lyapunov_rate(
-    result: PositionLawResult,
-    p_dot: np.ndarray,
-    p_d_dot: np.ndarray,
-    geometry: SlotGeometry,
-) -> np.ndarray:
-    """dV_i1/dt = S_ie^T mu_i (p_dot_i - p_dot_id) + eps_i eps_dot_i (eq. 37) [m^2/s], shape (n,).
+@jit
+def virtual_commands(p_dot_des_x: float, p_dot_des_z: float, V: float, gamma: float) -> tuple[float, float]:
+    """[V_bar_i, gamma_bar_i] = g_ip^{-1} p_dot_des_i, g_ip = diag(cos gamma_i, V_i) (18) [m/s, rad]."""
+    return p_dot_des_x / math.cos(gamma), p_dot_des_z / V
+
+
+@jit
+def position_lyapunov_rate(terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, u_x: float,
+                           u_z: float, varpi: float, varpi_dot: float) -> float:
+    """dV_i1/dt = S_ie^T mu_i (p_dot_i - p_dot_id) + eps_i eps_dot_i (eq. 37) [m^2/s].
 
     Args:
-        result: the law evaluated at the same instant (supplies S, mu, eps, rho, l, varpi).
-        p_dot: actual inertial velocity of each follower, (n, 2) [m/s].
-        p_d_dot: p_dot_id, (n, 2) [m/s].
+        terms: the Section 3.1 terms at the same instant.
+        u_x, u_z: p_dot_i - p_dot_id, the actual relative velocity [m/s].
     """
-    u = np.asarray(p_dot, dtype=float) - np.asarray(p_d_dot, dtype=float)
-    s_rate = np.einsum("ni,nij,nj->n", result.S_ie, result.mu, u)
-    eps_rate = result.rho * (
-        np.einsum("ij,ij->i", geometry.b_lateral, u) - result.l * result.varpi_dot / result.varpi
-    )
-    return s_rate + result.eps * eps_rate
+    mu = terms.mu
+    s_rate = (terms.S_x * (mu.m00 * u_x + mu.m01 * u_z) + terms.S_z * (mu.m10 * u_x + mu.m11 * u_z))
+    l_dot = b_lateral_x * u_x + b_lateral_z * u_z
+    eps_rate = terms.rho * (l_dot - terms.l * varpi_dot / varpi)
+    return s_rate + terms.eps * eps_rate
+
+
+@jit
+def command_from_relative_velocity(terms: PositionTerms, u_raw_x: float, u_raw_z: float, max_speed: float,
+                                   kin: FollowerKinematics, varpi: float, varpi_dot: float) -> PositionCommand:
+    """Bound u_i (direction kept), add p_dot_id and apply g_ip^{-1} (18): what every position law
+    does with its relative-velocity command."""
+    u_x, u_z, limited = bound_relative_velocity(u_raw_x, u_raw_z, max_speed)
+    p_dot_des_x = kin.p_d_dot_x + u_x
+    p_dot_des_z = kin.p_d_dot_z + u_z
+    speed, flight_path = virtual_commands(p_dot_des_x, p_dot_des_z, kin.V, kin.gamma)
+    return PositionCommand(terms, u_raw_x, u_raw_z, u_x, u_z, limited, p_dot_des_x, p_dot_des_z, speed, flight_path,
+                           varpi, varpi_dot)
+
+
+@jit
+def paper_position_command(i: int, kin: FollowerKinematics, t: float, geometry: GeometryRecord,
+                           performance: PerformanceBoundRecord, p: PositionLawRecord) -> PositionCommand:
+    """The position virtual control (23) for follower i at time t [s] since the manoeuvre began."""
+    varpi = performance_bound(t, performance)
+    varpi_dot = performance_bound_rate(t, performance)
+    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    u_raw_x, u_raw_z = paper_relative_velocity(terms, geometry.b_lateral[i, 0], geometry.b_lateral[i, 1], varpi,
+                                               varpi_dot, p)
+    return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)

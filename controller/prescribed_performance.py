@@ -20,20 +20,25 @@ The ratio ``varpi_dot / varpi`` is unchanged by the constant ``c_i``, so (17) an
 position law (23) keep their printed form with ``varpi_i`` replaced by the envelope
 ``c_i varpi_i`` only inside ``eps_i`` and ``rho_i``.
 
-All arrays are per follower: shape ``(n,)`` for scalars, ``(n, 2)`` for planar vectors
-``[x, z]`` (metres, inertial or LFRF axes, which are parallel).
+The functions here are per follower and take scalars (metres, seconds); only
+:func:`lateral_unit_vector`, used once at set-up by :class:`controller.position_error.SlotGeometry`,
+works on the (n, 2) array of all b_i.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
+from controller.jit import jit
 
 __all__ = [
     "PerformanceBoundParams",
+    "PerformanceBoundRecord",
     "performance_bound",
     "performance_bound_rate",
     "envelope",
@@ -47,6 +52,14 @@ __all__ = [
     "transformation_gain",
     "transformed_error_rate",
 ]
+
+
+class PerformanceBoundRecord(NamedTuple):
+    """varpi_i(t) as the kernels read it."""
+
+    varpi_0: float
+    varpi_inf: float
+    kappa: float
 
 
 @dataclass(frozen=True)
@@ -69,7 +82,7 @@ class PerformanceBoundParams:
 
     def __post_init__(self) -> None:
         values = (self.varpi_0, self.varpi_inf, self.kappa)
-        if not all(np.isfinite(v) for v in values):
+        if not all(math.isfinite(v) for v in values):
             raise ConfigError(f"performance bound parameters must be finite, got {values}")
         if not 1.0 > self.varpi_0 > self.varpi_inf > 0.0:
             raise ConfigError(
@@ -79,45 +92,54 @@ class PerformanceBoundParams:
         if self.kappa <= 0.0:
             raise ConfigError(f"performance bound decay rate kappa must be > 0, got {self.kappa}")
 
-
-def performance_bound(t: float | np.ndarray, params: PerformanceBoundParams) -> float | np.ndarray:
-    """varpi_i(t), dimensionless (Section 3.1).  ``t`` in seconds, scalar or any shape."""
-    return (params.varpi_0 - params.varpi_inf) * np.exp(-params.kappa * np.asarray(t, dtype=float)) + params.varpi_inf
+    def record(self) -> PerformanceBoundRecord:
+        return PerformanceBoundRecord(float(self.varpi_0), float(self.varpi_inf), float(self.kappa))
 
 
-def performance_bound_rate(t: float | np.ndarray, params: PerformanceBoundParams) -> float | np.ndarray:
+@jit
+def performance_bound(t: float, p: PerformanceBoundRecord) -> float:
+    """varpi_i(t), dimensionless (Section 3.1); ``t`` [s] since the start of the manoeuvre."""
+    return (p.varpi_0 - p.varpi_inf) * math.exp(-p.kappa * t) + p.varpi_inf
+
+
+@jit
+def performance_bound_rate(t: float, p: PerformanceBoundRecord) -> float:
     """d varpi_i / dt [1/s] (negative for every t)."""
-    return -params.kappa * (params.varpi_0 - params.varpi_inf) * np.exp(-params.kappa * np.asarray(t, dtype=float))
+    return -p.kappa * (p.varpi_0 - p.varpi_inf) * math.exp(-p.kappa * t)
 
 
-def envelope(c: np.ndarray, varpi: float | np.ndarray) -> np.ndarray:
-    """The lateral bound c_i varpi_i(t) [m] used in place of varpi_i (module docstring), shape (n,)."""
-    return np.asarray(c, dtype=float) * varpi
+@jit
+def envelope(c: float, varpi: float) -> float:
+    """The lateral bound c_i varpi_i(t) [m] used in place of varpi_i (module docstring)."""
+    return c * varpi
 
 
-def f_tran(eps: np.ndarray) -> np.ndarray:
+@jit
+def f_tran(eps: float) -> float:
     """f_tran(eps) = (e^eps - e^-eps)/(e^eps + e^-eps) = tanh(eps) (Section 3.1)."""
-    return np.tanh(eps)
+    return math.tanh(eps)
 
 
-def f_tran_inverse(x: np.ndarray) -> np.ndarray:
+@jit
+def f_tran_inverse(x: float) -> float:
     """f_tran^{-1}(x) = 1/2 ln((1 + x)/(1 - x)) = artanh(x), defined for |x| < 1."""
-    return np.arctanh(x)
+    return math.atanh(x)
 
 
-def sech_squared(x: np.ndarray) -> np.ndarray:
+@jit
+def sech_squared(x: float) -> float:
     """sech^2(x) = 1/cosh^2(x), the derivative of tanh, without overflow for large |x|.
 
     Written as 4 u / (1 + u)^2 with u = exp(-2|x|), which underflows quietly to 0 instead of
     letting cosh overflow to inf.
     """
-    with np.errstate(under="ignore"):
-        u = np.exp(-2.0 * np.abs(x))
-        return 4.0 * u / (1.0 + u) ** 2
+    u = math.exp(-2.0 * abs(x))
+    v = 1.0 + u
+    return 4.0 * u / (v * v)
 
 
 def lateral_unit_vector(b: np.ndarray) -> np.ndarray:
-    """b'_i = [b_i[2], -b_i[1]] / ||b_i|| (eq. 17), shape (n, 2), unit normal to b_i.
+    """b'_i = [b_i[2], -b_i[1]] / ||b_i|| (eq. 17), shape (n, 2), unit normal to b_i (set-up).
 
     Args:
         b: b_i = p_i(0) - p_id in the LFRF (eq. 14), shape (n, 2) [m], nonzero rows.
@@ -127,30 +149,29 @@ def lateral_unit_vector(b: np.ndarray) -> np.ndarray:
     return np.stack((b[..., 1], -b[..., 0]), axis=-1) / norm
 
 
-def lateral_error(e: np.ndarray, b_lateral: np.ndarray) -> np.ndarray:
-    """l_i = b'_i . a_i (eq. 16) [m], shape (n,).
-
-    Args:
-        e: a_i = e_ip = p_i - p_id, shape (n, 2) [m].
-        b_lateral: b'_i from :func:`lateral_unit_vector`, shape (n, 2).
-    """
-    return np.einsum("ij,ij->i", e, b_lateral)
+@jit
+def lateral_error(e_x: float, e_z: float, b_lateral_x: float, b_lateral_z: float) -> float:
+    """l_i = b'_i . a_i (eq. 16) [m] for a_i = e_ip = p_i - p_id [m] and the unit normal b'_i."""
+    return e_x * b_lateral_x + e_z * b_lateral_z
 
 
-def transformed_error(l: np.ndarray, bound: np.ndarray) -> np.ndarray:
-    """eps_i = f_tran^{-1}(l_i / (c_i varpi_i)) (Section 3.1), shape (n,).
+@jit
+def transformed_error(l: float, bound: float) -> float:
+    """eps_i = f_tran^{-1}(l_i / (c_i varpi_i)) (Section 3.1).
 
-    Defined for |l_i| < bound_i; the position law clips the ratio first and flags it.
+    Defined for |l_i| < bound; the position law clips the ratio first and flags it.
     """
     return f_tran_inverse(l / bound)
 
 
-def lateral_error_from_transformed(eps: np.ndarray, bound: np.ndarray) -> np.ndarray:
+@jit
+def lateral_error_from_transformed(eps: float, bound: float) -> float:
     """l_i = c_i varpi_i f_tran(eps_i), the inverse of :func:`transformed_error` [m]."""
     return bound * f_tran(eps)
 
 
-def transformation_gain(l: np.ndarray, bound: np.ndarray) -> np.ndarray:
+@jit
+def transformation_gain(l: float, bound: float) -> float:
     """rho_i = 1/2 (1/(W_i + l_i) + 1/(W_i - l_i)) with W_i = c_i varpi_i (eq. 17) [1/m].
 
     Equal to W_i / (W_i^2 - l_i^2) = d eps_i / d l_i (the chain-rule factor of eq. 17),
@@ -159,14 +180,9 @@ def transformation_gain(l: np.ndarray, bound: np.ndarray) -> np.ndarray:
     return bound / (bound * bound - l * l)
 
 
-def transformed_error_rate(
-    l: np.ndarray,
-    l_dot: np.ndarray,
-    bound: np.ndarray,
-    varpi: float | np.ndarray,
-    varpi_dot: float | np.ndarray,
-) -> np.ndarray:
-    """eps_dot_i = rho_i (l_dot_i - l_i varpi_dot_i / varpi_i) (eq. 17) [1/s], shape (n,).
+@jit
+def transformed_error_rate(l: float, l_dot: float, bound: float, varpi: float, varpi_dot: float) -> float:
+    """eps_dot_i = rho_i (l_dot_i - l_i varpi_dot_i / varpi_i) (eq. 17) [1/s].
 
     ``l_dot_i = b'_i (p_dot_i - p_dot_id)``; the c_i of the envelope cancels in the ratio.
     """

@@ -18,37 +18,55 @@ Elevator:
     chi_10_dot = g37 (e_delta^2 / (2 xi_11^2) - h37 chi_10)                                 (36)
     e_delta = delta - delta_bar - zeta_2                                                    (30)
 
+One set of functions for both inputs: the elevator system (34)-(36) is (26)-(28) with the limits
+(-delta_max, delta_max) and the gains renamed (k37, k38, k39, g37, h37, xi11 for k23, k24, k25,
+g23, h23, xi4): with symmetric limits T_mid = 0 and T_half = delta_max, so the generalised thrust
+map (26) is exactly (34).  Both :meth:`ThrustDynamicsParams.record` and
+:meth:`ElevatorDynamicsParams.record` therefore give an :class:`IdsbcRecord` in the thrust form,
+and the ``thrust_*`` functions below, called with the elevator's record, are (30), (34)-(36)
+(the tests check them against the printed elevator forms).  The elevator's cross term ``e_6``
+of (35) enters as ``g_speed * e_speed`` with whatever gain the caller passes (b e_i6 in the
+controller).
+
 Corrections to the printed text (recorded in docs/controller.md): (27) the cross term is
 ``-g_iV e_i2`` (as used in eq. 48), not ``-g_iV^{-1} e_i2``; (28) the denominator is ``2 xi_4^2``
 (printed as an epsilon); in (27) and (35) ``T_bar_dot_o`` / ``delta_bar_dot_o`` are the
 differentiator estimates of the derivatives of the *commands* T_bar and delta_bar.
 
 Open interval: tanh(x) rounds to exactly +-1.0 in float64 for |x| > ~19.06, which would put T on
-T_min/T_max.  Both maps therefore clip their result to the closed interval
-[nextafter(lo, +inf), nextafter(hi, -inf)], so T is strictly inside (T_min, T_max) and delta
-strictly inside (-delta_max, delta_max) for every finite input (NaN stays NaN).
+T_min/T_max.  The map therefore clips its result to the closed interval
+[nextafter(lo, +inf), nextafter(hi, -inf)] (precomputed in the record), so T is strictly inside
+(T_min, T_max) and delta strictly inside (-delta_max, delta_max) for every finite input (NaN
+stays NaN).
 
 Note: T_f(0) = 0 (the paper's zero initial inputs) means T(0) = T_mid = 60 N for (0, 120) N;
 use :func:`thrust_intermediate` to start from a trim thrust instead.
 
 Discretisation: explicit Euler at the control step, every right-hand side evaluated at the
-state at the start of the step.
+state at the start of the step (:func:`step_thrust_dynamics`).
+
+Everything here is per follower, on scalars, ``@jit`` (:mod:`controller.jit`); the channel
+interface built on it is :mod:`controller.saturation_idsbc`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from controller.elementary import tanh
 from controller.errors import ConfigError
+from controller.jit import jit
+from controller.prescribed_performance import sech_squared
+from controller.saturation_none import clip_to_interval
 
 __all__ = [
     "ThrustDynamicsParams",
     "ElevatorDynamicsParams",
-    "ThrustDynamicsState",
-    "ElevatorDynamicsState",
+    "IdsbcRecord",
+    "IdsbcState",
     "thrust_from_intermediate",
     "thrust_sensitivity",
     "thrust_intermediate",
@@ -56,27 +74,43 @@ __all__ = [
     "thrust_rate_command",
     "thrust_deviation",
     "step_thrust_dynamics",
-    "elevator_from_intermediate",
-    "elevator_sensitivity",
-    "elevator_intermediate",
-    "elevator_error",
-    "elevator_rate_command",
-    "elevator_deviation",
-    "step_elevator_dynamics",
 ]
-
-
-def _sech_squared(x: np.ndarray) -> np.ndarray:
-    """sech^2 x = 4u/(1+u)^2, u = exp(-2|x|): no cosh overflow for large |x|."""
-    with np.errstate(under="ignore"):
-        u = np.exp(-2.0 * np.abs(x))
-        return 4.0 * u / (1.0 + u) ** 2
 
 
 def _check_positive(values: dict[str, float]) -> None:
     bad = {k: v for k, v in values.items() if not (np.isfinite(v) and v > 0.0)}
     if bad:
         raise ConfigError(f"parameters must be finite and > 0: {bad}")
+
+
+class IdsbcRecord(NamedTuple):
+    """One improved dynamic system (26)-(28) or (34)-(36) as the kernels read it, thrust form.
+
+    Units: u is the input (N for thrust, rad for the elevator).  Elevator names in brackets.
+    """
+
+    lower: float            #: T_min [-delta_max]  [u]
+    upper: float            #: T_max [delta_max]  [u]
+    mid: float              #: T_mid = (T_max + T_min)/2  [0]  [u]
+    half: float             #: T_half = (T_max - T_min)/2  [delta_max]  [u]
+    open_lower: float       #: nextafter(lower, +inf): the smallest value the map (26) returns [u]
+    open_upper: float       #: nextafter(upper, -inf): the largest value the map (26) returns [u]
+    k23: float              #: decay of zeta_1 [k37]  [1/s]
+    k24: float              #: error gain of (27) [k38]  [1/s]
+    k25: float              #: gain of T_f_dot = k25 T_bar_f [k39]  [-]
+    g23: float              #: learning rate of chi_3 (28) [g37]
+    h23: float              #: leakage of chi_3 (28) [h37]  [-]
+    two_xi_squared: float   #: 2 xi_4^2 [2 xi_11^2]
+
+
+def _idsbc_record(lower: float, upper: float, k23: float, k24: float, k25: float, g23: float, h23: float,
+                  xi: float) -> IdsbcRecord:
+    return IdsbcRecord(
+        lower=float(lower), upper=float(upper), mid=0.5 * (upper + lower), half=0.5 * (upper - lower),
+        open_lower=float(np.nextafter(lower, np.inf)), open_upper=float(np.nextafter(upper, -np.inf)),
+        k23=float(k23), k24=float(k24), k25=float(k25), g23=float(g23), h23=float(h23),
+        two_xi_squared=2.0 * xi**2,
+    )
 
 
 @dataclass(frozen=True)
@@ -116,6 +150,10 @@ class ThrustDynamicsParams:
         """(T_max - T_min)/2 [N]."""
         return 0.5 * (self.t_max - self.t_min)
 
+    def record(self) -> IdsbcRecord:
+        """The record of (26)-(28) for the kernels."""
+        return _idsbc_record(self.t_min, self.t_max, self.k23, self.k24, self.k25, self.g23, self.h23, self.xi4)
+
 
 @dataclass(frozen=True)
 class ElevatorDynamicsParams:
@@ -150,202 +188,96 @@ class ElevatorDynamicsParams:
             }
         )
 
+    def record(self) -> IdsbcRecord:
+        """The record of (34)-(36) in the thrust form (module docstring): limits +-delta_max,
+        k37, k38, k39, g37, h37, xi11 in the places of k23, k24, k25, g23, h23, xi4."""
+        return _idsbc_record(-self.delta_max, self.delta_max, self.k37, self.k38, self.k39, self.g37, self.h37,
+                             self.xi11)
 
-@dataclass(frozen=True)
-class ThrustDynamicsState:
-    """State of the thrust dynamic system, each shape (n,).
 
-    Attributes:
-        thrust_f: T_if, the intermediate signal of (26) [N].
-        zeta_1: zeta_i1, the auxiliary compensation state [N].
-        chi_hat_3: chi_hat_i3, the adaptive estimate of chi_i3 = omega_bar_iT^2 (28).
+class IdsbcState(NamedTuple):
+    """State of one follower's improved dynamic system (thrust: elevator names in brackets)."""
+
+    intermediate: float   #: T_if [delta_ief], the intermediate signal of (26) [(34)]  [N or rad]
+    zeta: float           #: zeta_i1 [zeta_i2], the auxiliary compensation state  [N or rad]
+    chi_hat: float        #: chi_hat_i3 [chi_hat_i10], the adaptive estimate of (28) [(36)]
+
+
+@jit
+def thrust_from_intermediate(thrust_f: float, rec: IdsbcRecord) -> float:
+    """T = T_mid + T_half tanh(T_f / T_half) (eq. 26; eq. 34 with the elevator record) [N or rad],
+    strictly inside (T_min, T_max): clipped to [open_lower, open_upper]."""
+    return clip_to_interval(rec.mid + rec.half * math.tanh(thrust_f / rec.half), rec.open_lower, rec.open_upper)
+
+
+@jit
+def thrust_sensitivity(thrust_f: float, rec: IdsbcRecord) -> float:
+    """dT/dT_f = sech^2(T_f / T_half) (= cosh^-2(2 T_f / T_max) for T_min = 0), in [0, 1] [-]."""
+    return sech_squared(thrust_f / rec.half)
+
+
+@jit
+def thrust_intermediate(thrust: float, rec: IdsbcRecord) -> float:
+    """Inverse of (26) / (34): T_f = T_half artanh((T - T_mid)/T_half) [N or rad], T in (T_min, T_max).
+
+    On a limit the result is +-inf, beyond the limits NaN (as numpy's arctanh), compiled or not.
     """
-
-    thrust_f: np.ndarray
-    zeta_1: np.ndarray
-    chi_hat_3: np.ndarray
-
-    @classmethod
-    def zeros(cls, n: int) -> ThrustDynamicsState:
-        """All states zero (Section 4); note T(0) is then the mid-range thrust."""
-        return cls(np.zeros(n), np.zeros(n), np.zeros(n))
+    x = (thrust - rec.mid) / rec.half
+    if x == 1.0 or x == -1.0:
+        return x * math.inf
+    if not abs(x) < 1.0:
+        return math.nan
+    return rec.half * math.atanh(x)
 
 
-@dataclass(frozen=True)
-class ElevatorDynamicsState:
-    """State of the elevator dynamic system, each shape (n,).
-
-    Attributes:
-        delta_f: delta_ief, the intermediate signal of (34) [rad].
-        zeta_2: zeta_i2, the auxiliary compensation state [rad].
-        chi_hat_10: chi_hat_i10, the adaptive estimate of chi_i10 = omega_bar_idelta^2 (36).
-    """
-
-    delta_f: np.ndarray
-    zeta_2: np.ndarray
-    chi_hat_10: np.ndarray
-
-    @classmethod
-    def zeros(cls, n: int) -> ElevatorDynamicsState:
-        """All states zero (Section 4)."""
-        return cls(np.zeros(n), np.zeros(n), np.zeros(n))
-
-
-def _open_interval(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    return np.clip(x, np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf))
-
-
-def thrust_from_intermediate(thrust_f: np.ndarray, params: ThrustDynamicsParams) -> np.ndarray:
-    """T = T_mid + T_half tanh(T_f / T_half) (eq. 26) [N], strictly inside (T_min, T_max)."""
-    with np.errstate(over="ignore"):  # |T_f| / T_half may overflow to inf; tanh(inf) = 1
-        t = params.t_mid + params.t_half * tanh(np.asarray(thrust_f, dtype=float) / params.t_half)
-    return _open_interval(t, params.t_min, params.t_max)
-
-
-def thrust_sensitivity(thrust_f: np.ndarray, params: ThrustDynamicsParams) -> np.ndarray:
-    """dT/dT_f = sech^2(T_f / T_half) (= cosh^-2(2 T_f / T_max) for T_min = 0), in [0, 1]."""
-    with np.errstate(over="ignore"):
-        return _sech_squared(np.asarray(thrust_f, dtype=float) / params.t_half)
-
-
-def thrust_intermediate(thrust: np.ndarray, params: ThrustDynamicsParams) -> np.ndarray:
-    """Inverse of (26): T_f = T_half artanh((T - T_mid)/T_half) [N], for T in (T_min, T_max)."""
-    return params.t_half * np.arctanh((np.asarray(thrust, dtype=float) - params.t_mid) / params.t_half)
-
-
-def thrust_error(thrust: np.ndarray, thrust_command: np.ndarray, zeta_1: np.ndarray) -> np.ndarray:
-    """e_iT = T_i - T_bar_i - zeta_i1 (eq. 24) [N]."""
+@jit
+def thrust_error(thrust: float, thrust_command: float, zeta_1: float) -> float:
+    """e_iT = T_i - T_bar_i - zeta_i1 (eq. 24) [N]; e_idelta of (30) with the elevator's values [rad]."""
     return thrust - thrust_command - zeta_1
 
 
-def thrust_rate_command(
-    e_thrust: np.ndarray,
-    e_speed: np.ndarray,
-    g_speed: np.ndarray,
-    thrust_command_rate: np.ndarray,
-    zeta_1: np.ndarray,
-    chi_hat_3: np.ndarray,
-    params: ThrustDynamicsParams,
-) -> np.ndarray:
-    """T_bar_if of eq. (27) with the corrected cross term -g_iV e_i2 [N/s], shape (n,).
+@jit
+def thrust_rate_command(e_thrust: float, e_speed: float, g_speed: float, thrust_command_rate: float,
+                        zeta_1: float, chi_hat_3: float, rec: IdsbcRecord) -> float:
+    """T_bar_if of eq. (27) with the corrected cross term -g_iV e_i2 [N/s]; delta_bar_ief of (35)
+    with the elevator record [rad/s].
 
     Args:
-        e_thrust: e_iT (24) [N].
-        e_speed: e_i2 = V_i - V_bar_i [m/s].
-        g_speed: g_iV = cos(alpha_i) / m_i [1/kg].
-        thrust_command_rate: differentiator estimate of dT_bar_i/dt [N/s].
-        zeta_1, chi_hat_3: current states.
+        e_thrust: e_iT (24) [N] (elevator: e_idelta (30) [rad]).
+        e_speed: e_i2 = V_i - V_bar_i [m/s] (elevator: the error of the cross term, e_i6 [rad/s]).
+        g_speed: g_iV = cos(alpha_i) / m_i [1/kg] (elevator: the cross term's gain, 1 as (35) is
+            printed, the elevator gain b [1/s^2] as the controller passes it).
+        thrust_command_rate: differentiator estimate of dT_bar_i/dt [N/s] (d delta_bar_ie/dt [rad/s]).
+        zeta_1, chi_hat_3: current states (elevator: zeta_2, chi_hat_10).
     """
     return (
-        -params.k24 * e_thrust
+        -rec.k24 * e_thrust
         - g_speed * e_speed
         + thrust_command_rate
-        - params.k23 * zeta_1
-        - e_thrust * chi_hat_3 / (2.0 * params.xi4**2)
+        - rec.k23 * zeta_1
+        - e_thrust * chi_hat_3 / rec.two_xi_squared
     )
 
 
-def thrust_deviation(thrust_f: np.ndarray, thrust_rate: np.ndarray, params: ThrustDynamicsParams) -> np.ndarray:
-    """Delta_T = T_dot - T_bar_f with T_dot = sech^2(T_f/T_half) k25 T_bar_f [N/s]."""
-    return (params.k25 * thrust_sensitivity(thrust_f, params) - 1.0) * thrust_rate
+@jit
+def thrust_deviation(thrust_f: float, thrust_rate: float, rec: IdsbcRecord) -> float:
+    """Delta_T = T_dot - T_bar_f with T_dot = sech^2(T_f/T_half) k25 T_bar_f [N/s] (Delta_delta [rad/s])."""
+    return (rec.k25 * thrust_sensitivity(thrust_f, rec) - 1.0) * thrust_rate
 
 
-def step_thrust_dynamics(
-    state: ThrustDynamicsState,
-    thrust_rate: np.ndarray,
-    e_thrust: np.ndarray,
-    dt: float,
-    params: ThrustDynamicsParams,
-) -> ThrustDynamicsState:
-    """One explicit-Euler step of (T_f, zeta_1, chi_hat_3) over dt [s].
+@jit
+def step_thrust_dynamics(state: IdsbcState, thrust_rate: float, e_thrust: float, dt: float,
+                         rec: IdsbcRecord) -> IdsbcState:
+    """One explicit-Euler step of (T_f, zeta_1, chi_hat_3) of (26)-(28) over dt [s] ((34)-(36) likewise).
 
     Args:
         state: state at the start of the step.
-        thrust_rate: T_bar_if from :func:`thrust_rate_command` [N/s], shape (n,).
-        e_thrust: e_iT at the start of the step [N], shape (n,).
+        thrust_rate: T_bar_if from :func:`thrust_rate_command` [N/s].
+        e_thrust: e_iT at the start of the step [N].
     """
-    deviation = thrust_deviation(state.thrust_f, thrust_rate, params)
-    return ThrustDynamicsState(
-        thrust_f=state.thrust_f + dt * params.k25 * thrust_rate,
-        zeta_1=state.zeta_1 + dt * (-params.k23 * state.zeta_1 + deviation),
-        chi_hat_3=state.chi_hat_3
-        + dt * params.g23 * (e_thrust * e_thrust / (2.0 * params.xi4**2) - params.h23 * state.chi_hat_3),
-    )
-
-
-def elevator_from_intermediate(delta_f: np.ndarray, params: ElevatorDynamicsParams) -> np.ndarray:
-    """delta = delta_max tanh(delta_f / delta_max) (eq. 34) [rad], strictly inside +-delta_max."""
-    with np.errstate(over="ignore"):  # |delta_f| / delta_max may overflow to inf; tanh(inf) = 1
-        d = params.delta_max * tanh(np.asarray(delta_f, dtype=float) / params.delta_max)
-    return _open_interval(d, -params.delta_max, params.delta_max)
-
-
-def elevator_sensitivity(delta_f: np.ndarray, params: ElevatorDynamicsParams) -> np.ndarray:
-    """d delta / d delta_f = sech^2(delta_f / delta_max), in [0, 1]."""
-    with np.errstate(over="ignore"):
-        return _sech_squared(np.asarray(delta_f, dtype=float) / params.delta_max)
-
-
-def elevator_intermediate(delta: np.ndarray, params: ElevatorDynamicsParams) -> np.ndarray:
-    """Inverse of (34): delta_f = delta_max artanh(delta / delta_max) [rad], |delta| < delta_max."""
-    return params.delta_max * np.arctanh(np.asarray(delta, dtype=float) / params.delta_max)
-
-
-def elevator_error(delta: np.ndarray, delta_command: np.ndarray, zeta_2: np.ndarray) -> np.ndarray:
-    """e_idelta = delta_ie - delta_bar_ie - zeta_i2 (eq. 30) [rad]."""
-    return delta - delta_command - zeta_2
-
-
-def elevator_rate_command(
-    e_delta: np.ndarray,
-    e_pitch_rate: np.ndarray,
-    delta_command_rate: np.ndarray,
-    zeta_2: np.ndarray,
-    chi_hat_10: np.ndarray,
-    params: ElevatorDynamicsParams,
-) -> np.ndarray:
-    """delta_bar_ief of eq. (35) [rad/s], shape (n,).
-
-    Args:
-        e_delta: e_idelta (30) [rad].
-        e_pitch_rate: e_i6 = q_i - q_bar_i [rad/s].
-        delta_command_rate: differentiator estimate of d delta_bar_ie / dt [rad/s].
-        zeta_2, chi_hat_10: current states.
-    """
-    return (
-        -params.k38 * e_delta
-        - e_pitch_rate
-        + delta_command_rate
-        - params.k37 * zeta_2
-        - e_delta * chi_hat_10 / (2.0 * params.xi11**2)
-    )
-
-
-def elevator_deviation(
-    delta_f: np.ndarray, delta_rate: np.ndarray, params: ElevatorDynamicsParams
-) -> np.ndarray:
-    """Delta_delta = delta_dot - delta_bar_f with delta_dot = sech^2(delta_f/delta_max) k39 delta_bar_f."""
-    return (params.k39 * elevator_sensitivity(delta_f, params) - 1.0) * delta_rate
-
-
-def step_elevator_dynamics(
-    state: ElevatorDynamicsState,
-    delta_rate: np.ndarray,
-    e_delta: np.ndarray,
-    dt: float,
-    params: ElevatorDynamicsParams,
-) -> ElevatorDynamicsState:
-    """One explicit-Euler step of (delta_f, zeta_2, chi_hat_10) over dt [s].
-
-    Args:
-        state: state at the start of the step.
-        delta_rate: delta_bar_ief from :func:`elevator_rate_command` [rad/s], shape (n,).
-        e_delta: e_idelta at the start of the step [rad], shape (n,).
-    """
-    deviation = elevator_deviation(state.delta_f, delta_rate, params)
-    return ElevatorDynamicsState(
-        delta_f=state.delta_f + dt * params.k39 * delta_rate,
-        zeta_2=state.zeta_2 + dt * (-params.k37 * state.zeta_2 + deviation),
-        chi_hat_10=state.chi_hat_10
-        + dt * params.g37 * (e_delta * e_delta / (2.0 * params.xi11**2) - params.h37 * state.chi_hat_10),
+    deviation = thrust_deviation(state.intermediate, thrust_rate, rec)
+    return IdsbcState(
+        intermediate=state.intermediate + dt * rec.k25 * thrust_rate,
+        zeta=state.zeta + dt * (-rec.k23 * state.zeta + deviation),
+        chi_hat=state.chi_hat + dt * rec.g23 * (e_thrust * e_thrust / rec.two_xi_squared - rec.h23 * state.chi_hat),
     )

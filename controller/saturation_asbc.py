@@ -18,8 +18,8 @@ k > 1/2 and sigma > 0 small.  The gain g is our addition, so that zeta carries t
 Only abstract pages were reachable from here: the form is **unverified against the full text,
 and we give no equation number**.
 
-How zeta is used: :attr:`AsbcChannel.compensation` is zeta; the next law uses the compensated
-error ``e - zeta``.  In the Lyapunov argument of the published form, V = e^2/2 + zeta^2/2 with
+How zeta is used: :func:`asbc_compensation` is zeta; the next law uses the compensated error
+``e - zeta``.  In the Lyapunov argument of the published form, V = e^2/2 + zeta^2/2 with
 the law acting on e, the -|e g Delta u| term cancels the cross term e g Delta u and the
 -(g Delta u)^2/2 term the rest of zeta g Delta u (test below).  For the compensated-error use
 the continuous ``form="linear"`` is the consistent one (below).
@@ -44,23 +44,54 @@ g v = -k_e (e - zeta) - k zeta (+ the drift), the compensated error z = e - zeta
 z_dot = -k_e z exactly, through saturation: the saturation never enters the error the law sees.
 
 Discretisation: explicit Euler, right-hand side at the start of the step, Delta u from this
-step's desired input.
+step's desired input.  The channel functions (``asbc_*``) are per follower, on scalars, ``@jit``,
+with the interface of :mod:`controller.saturation_none`; the channel's limits enter through
+``AsbcParams.record(limits)``, the form as the integer code ``ASBC_CHEN2011`` / ``ASBC_LINEAR``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
-from controller.saturation_none import InputLimits, as_inputs, check_dt
+from controller.jit import jit
+from controller.saturation_none import InputLimits, clip_to_interval
 
-__all__ = ["AsbcParams", "AsbcChannel", "auxiliary_rate"]
+__all__ = [
+    "AsbcParams",
+    "AsbcRecord",
+    "AsbcState",
+    "ASBC_CHEN2011",
+    "ASBC_LINEAR",
+    "hard_saturation",
+    "auxiliary_rate",
+    "asbc_start",
+    "asbc_output",
+    "asbc_compensation",
+    "asbc_step",
+]
 
 Form = Literal["chen2011", "linear"]
 _FORMS = ("chen2011", "linear")
+
+ASBC_CHEN2011 = 0
+"""Record code of ``form="chen2011"``: the published switched system."""
+ASBC_LINEAR = 1
+"""Record code of ``form="linear"``: zeta_dot = -k zeta + g Delta u for every zeta."""
+_FORM_CODES = {"chen2011": ASBC_CHEN2011, "linear": ASBC_LINEAR}
+
+
+class AsbcRecord(NamedTuple):
+    """The auxiliary system as the kernels read it."""
+
+    lower: float    #: lower limit of sat(.) [input unit]
+    upper: float    #: upper limit of sat(.) [input unit]
+    k: float        #: decay rate k of zeta [1/s]
+    sigma: float    #: threshold sigma of the switch of "chen2011" [unit of e]
+    form: int       #: ASBC_CHEN2011 or ASBC_LINEAR
 
 
 @dataclass(frozen=True)
@@ -69,6 +100,7 @@ class AsbcParams:
 
     Attributes:
         limits: the hard limits of sat(.) [input unit]; paper thrust (0, 120) N, elevator +-0.8 rad.
+            The controller replaces them by its channel's limits (:meth:`record` with ``limits``).
         k: decay rate k of zeta [1/s], > 1/2 (Chen, Ge, Ren need K - 1/2 > 0); not given; 1.0
             as the paper's k_i23, the decay of its own zeta (eq. 26).
         sigma: threshold sigma of the switch of "chen2011" [unit of e]; small, > 0; 1e-3.
@@ -89,82 +121,72 @@ class AsbcParams:
         if self.form not in _FORMS:
             raise ConfigError(f"ASBC form = {self.form!r}: must be one of {_FORMS}")
 
+    def record(self, limits: InputLimits | None = None) -> AsbcRecord:
+        """The record for the kernels, with the channel's ``limits`` (None = this object's ``limits``)."""
+        lim = self.limits if limits is None else limits
+        return AsbcRecord(lower=float(lim.lower), upper=float(lim.upper), k=float(self.k),
+                          sigma=float(self.sigma), form=_FORM_CODES[self.form])
 
-def auxiliary_rate(zeta: np.ndarray, error: np.ndarray, delta_u: np.ndarray, input_gain: np.ndarray,
-                   params: AsbcParams) -> np.ndarray:
-    """zeta_dot of the auxiliary system (module docstring), shape (n,) [unit of e / s].
+
+class AsbcState(NamedTuple):
+    """State of one follower's ASBC channel."""
+
+    applied: float   #: the applied input sat(v) of the last step [input unit]
+    zeta: float      #: the auxiliary state zeta [unit of e]
+    delta_u: float   #: the last Delta u = sat(v) - v [input unit]
+
+
+@jit
+def hard_saturation(v: float, rec: AsbcRecord) -> float:
+    """sat(v): v clipped onto [lower, upper] [input unit] (NaN stays NaN)."""
+    return clip_to_interval(v, rec.lower, rec.upper)
+
+
+@jit
+def auxiliary_rate(zeta: float, error: float, delta_u: float, input_gain: float, rec: AsbcRecord) -> float:
+    """zeta_dot of the auxiliary system (module docstring) [unit of e / s].
 
     Args:
-        zeta: auxiliary state, (n,).
-        error: e, the tracking error of the driven state, (n,).
-        delta_u: Delta u = sat(v) - v, (n,) [input unit].
-        input_gain: g, (n,) [unit of e_dot per input unit].
-        params: k, sigma and the form.
+        zeta: auxiliary state [unit of e].
+        error: e, the tracking error of the driven state [unit of e].
+        delta_u: Delta u = sat(v) - v [input unit].
+        input_gain: g [unit of e_dot per input unit].
+        rec: k, sigma and the form.
     """
-    zeta = np.asarray(zeta, dtype=float)
-    gdu = np.asarray(input_gain, dtype=float) * np.asarray(delta_u, dtype=float)
-    if params.form == "linear":
-        return -params.k * zeta + gdu
-    outside = np.abs(zeta) >= params.sigma
-    safe = np.where(outside, zeta, 1.0)
-    outer = -params.k * zeta - (np.abs(np.asarray(error, dtype=float) * gdu) + 0.5 * gdu * gdu) / safe + gdu
-    return np.where(outside, outer, 0.0)
+    gdu = input_gain * delta_u
+    if rec.form == ASBC_LINEAR:
+        return -rec.k * zeta + gdu
+    if not abs(zeta) >= rec.sigma:
+        return 0.0
+    return -rec.k * zeta - (abs(error * gdu) + 0.5 * gdu * gdu) / zeta + gdu
 
 
-class AsbcChannel:
-    """ASBC for n followers: applied u = sat(v); auxiliary state zeta of Chen, Ge, Ren (2011).
+@jit
+def asbc_start(initial_input: float, rec: AsbcRecord) -> AsbcState:
+    """Applied input sat(initial_input); zeta = 0 (the usual start), Delta u = 0."""
+    return AsbcState(hard_saturation(initial_input, rec), 0.0, 0.0)
 
-    Args:
-        n: number of followers.
-        params: AsbcParams.
 
-    State: :attr:`zeta`, (n,) [unit of e]; :attr:`delta_u`, the last Delta u, (n,).
+@jit
+def asbc_output(state: AsbcState, rec: AsbcRecord) -> float:
+    """The applied input sat(v), inside [lower, upper] [input unit]."""
+    return state.applied
+
+
+@jit
+def asbc_compensation(state: AsbcState, rec: AsbcRecord) -> float:
+    """zeta: the next law uses the compensated error e - zeta [unit of e]."""
+    return state.zeta
+
+
+@jit
+def asbc_step(state: AsbcState, desired: float, desired_rate: float, error: float, input_gain: float,
+              dt: float, rec: AsbcRecord) -> AsbcState:
+    """u = sat(desired), Delta u = u - desired, one explicit-Euler step of zeta over dt [s].
+
+    ``desired_rate`` is accepted and unused (ASBC has no input dynamics).
     """
-
-    name = "asbc"
-
-    def __init__(self, n: int, params: AsbcParams = AsbcParams()) -> None:
-        if n < 1:
-            raise ConfigError(f"n = {n}: need at least one follower")
-        self.n, self.params, self.limits = int(n), params, params.limits
-        self.zeta = np.zeros(self.n)
-        self.delta_u = np.zeros(self.n)
-        self._u = np.zeros(self.n)
-
-    def reset(self, initial_input: np.ndarray, zeta: np.ndarray | None = None) -> None:
-        """Applied input sat(initial_input); zeta = ``zeta`` (default 0, the usual start)."""
-        self._u = self.limits.clip(as_inputs(initial_input, self.n, 0.0, "initial_input"))
-        self.zeta = as_inputs(zeta, self.n, 0.0, "zeta")
-        self.delta_u = np.zeros(self.n)
-
-    @property
-    def output(self) -> np.ndarray:
-        """The applied input sat(v), inside [lower, upper], (n,)."""
-        return self._u.copy()
-
-    @property
-    def compensation(self) -> np.ndarray:
-        """zeta: the next law uses the compensated error e - zeta, (n,)."""
-        return self.zeta.copy()
-
-    def step(
-        self,
-        desired: np.ndarray,
-        dt: float,
-        *,
-        desired_rate: np.ndarray | None = None,
-        error: np.ndarray | None = None,
-        input_gain: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """u = sat(desired), Delta u = u - desired, one Euler step of zeta; returns u, (n,).
-
-        ``desired_rate`` is accepted and unused (ASBC has no input dynamics).
-        """
-        dt = check_dt(dt)
-        v = as_inputs(desired, self.n, 0.0, "desired")
-        self._u = self.limits.clip(v)
-        self.delta_u = self._u - v
-        rate = auxiliary_rate(self.zeta, as_inputs(error, self.n, 0.0, "error"), self.delta_u,
-                              as_inputs(input_gain, self.n, 1.0, "input_gain"), self.params)
-        self.zeta = self.zeta + dt * rate
-        return self.output
+    applied = hard_saturation(desired, rec)
+    delta_u = applied - desired
+    zeta = state.zeta + dt * auxiliary_rate(state.zeta, error, delta_u, input_gain, rec)
+    return AsbcState(applied, zeta, delta_u)

@@ -44,30 +44,54 @@ numerically in ``tests/unit/controller/test_variants.py``):
        |u(t)| <= u_bar(t) = u_M tanh((|v0| e^{-ct} + omega_bar (1 - e^{-ct}) / c) / u_M),
 
    a bound that starts at |u(0)| and grows with time (:func:`reachable_input_bound`, exact
-   for the Euler-discretised system as :func:`reachable_input_bound_discrete`).
+   for the Euler-discretised system as :func:`reachable_input_bound_discrete`; both are numpy
+   analysis helpers over arrays of times or steps, not kernels).
 
-Limits: symmetric only, (-u_M, u_M); asymmetric limits raise ConfigError.  No compensation
-signal (``compensation`` is 0): the model error sat(v) - g(v) is left to the robust terms in the
-published designs.  Discretisation: explicit Euler, right-hand side at the start of the step.
+Limits: symmetric only, (-u_M, u_M): the channel's limits enter through
+``DsbcParams.record(limits)`` (u_M = limits.upper); asymmetric limits raise ConfigError.  No
+compensation signal (:func:`dsbc_compensation` is 0): the model error sat(v) - g(v) is left to
+the robust terms in the published designs.  Discretisation: explicit Euler, right-hand side at
+the start of the step.  The channel functions (``dsbc_*``) are per follower, on scalars,
+``@jit``, with the interface of :mod:`controller.saturation_none`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
-from controller.saturation_none import InputLimits, as_inputs, check_dt
+from controller.jit import jit
+from controller.saturation_none import InputLimits, clip_to_interval
 
 __all__ = [
     "DsbcParams",
-    "DsbcChannel",
+    "DsbcRecord",
+    "DsbcState",
     "saturation_model",
     "saturation_model_inverse",
+    "dsbc_intermediate_law",
+    "dsbc_step_intermediate",
+    "dsbc_start",
+    "dsbc_output",
+    "dsbc_compensation",
+    "dsbc_step",
     "reachable_input_bound",
     "reachable_input_bound_discrete",
 ]
+
+
+class DsbcRecord(NamedTuple):
+    """The DSBC input dynamic system as the kernels read it [u: the input unit]."""
+
+    u_max: float        #: the symmetric limit u_M [u]
+    open_lower: float   #: nextafter(-u_M, 0): the smallest value g(v) returns [u]
+    open_upper: float   #: nextafter(u_M, 0): the largest value g(v) returns [u]
+    c: float            #: leak rate c of v_dot = -c v + omega [1/s]
+    k: float            #: gain k of the intermediate law (*) [1/s]
 
 
 @dataclass(frozen=True)
@@ -75,7 +99,8 @@ class DsbcParams:
     """Parameters of the DSBC input dynamic system (module docstring).
 
     Attributes:
-        u_max: the symmetric limit u_M [input unit]; paper elevator 0.8 rad.
+        u_max: the symmetric limit u_M [input unit]; paper elevator 0.8 rad.  The controller
+            replaces it by its channel's limit (:meth:`record` with ``limits``).
         c: leak rate c of v_dot = -c v + omega [1/s]; not given; 1.0.
         k: gain k of the intermediate law (*) [1/s]; not given; 5.0, as the paper's k_i24
             (the same role in eq. 27).
@@ -98,108 +123,116 @@ class DsbcParams:
             raise ConfigError(f"DSBC handles symmetric limits only, got ({limits.lower}, {limits.upper})")
         return cls(u_max=limits.upper, c=c, k=k)
 
+    def record(self, limits: InputLimits | None = None) -> DsbcRecord:
+        """The record for the kernels, with u_M = ``limits.upper`` (the channel's limits; None =
+        this object's ``u_max``).
 
-def saturation_model(v: np.ndarray, u_max: float) -> np.ndarray:
-    """g(v) = u_M tanh(v / u_M), clipped to the open interval (-u_M, u_M) (tanh rounds to 1)."""
-    with np.errstate(over="ignore"):
-        u = u_max * np.tanh(np.asarray(v, dtype=float) / u_max)
-    return np.clip(u, np.nextafter(-u_max, 0.0), np.nextafter(u_max, 0.0))
+        Raises:
+            ConfigError: ``limits`` not symmetric (DSBC handles (-u_M, u_M) only).
+        """
+        u_max = self.u_max if limits is None else DsbcParams.from_limits(limits, self.c, self.k).u_max
+        return DsbcRecord(u_max=float(u_max), open_lower=float(np.nextafter(-u_max, 0.0)),
+                          open_upper=float(np.nextafter(u_max, 0.0)), c=float(self.c), k=float(self.k))
 
 
-def saturation_model_inverse(u: np.ndarray, u_max: float) -> np.ndarray:
-    """v = u_M artanh(u / u_M) for |u| < u_M."""
-    return u_max * np.arctanh(np.asarray(u, dtype=float) / u_max)
+class DsbcState(NamedTuple):
+    """State of one follower's DSBC dynamic system."""
+
+    intermediate: float   #: v, the intermediate signal of u = g(v) [input unit]
 
 
-def reachable_input_bound(t: np.ndarray, v0: float, omega_bar: float, params: DsbcParams) -> np.ndarray:
+@jit
+def saturation_model(v: float, rec: DsbcRecord) -> float:
+    """g(v) = u_M tanh(v / u_M) [input unit], clipped to the open interval (-u_M, u_M) (tanh rounds to 1)."""
+    return clip_to_interval(rec.u_max * math.tanh(v / rec.u_max), rec.open_lower, rec.open_upper)
+
+
+@jit
+def saturation_model_inverse(u: float, rec: DsbcRecord) -> float:
+    """v = u_M artanh(u / u_M) for |u| < u_M [input unit]; +-inf on a limit, NaN beyond (as numpy)."""
+    x = u / rec.u_max
+    if x == 1.0 or x == -1.0:
+        return x * math.inf
+    if not abs(x) < 1.0:
+        return math.nan
+    return rec.u_max * math.atanh(x)
+
+
+@jit
+def dsbc_intermediate_law(state: DsbcState, desired: float, desired_rate: float, error: float,
+                          input_gain: float, rec: DsbcRecord) -> float:
+    """omega = c v - k (v - u_d) + u_d_dot - g e (*) [input unit / s]."""
+    v = state.intermediate
+    return rec.c * v - rec.k * (v - desired) + desired_rate - input_gain * error
+
+
+@jit
+def dsbc_step_intermediate(state: DsbcState, omega: float, dt: float, rec: DsbcRecord) -> DsbcState:
+    """The dynamic system driven by a given intermediate signal omega [input unit / s]: one
+    explicit-Euler step v += dt (-c v + omega) over dt [s]."""
+    v = state.intermediate
+    return DsbcState(v + dt * (-rec.c * v + omega))
+
+
+@jit
+def dsbc_start(initial_input: float, rec: DsbcRecord) -> DsbcState:
+    """v = u_M artanh(u0 / u_M): the system delivers ``initial_input``.
+
+    Raises:
+        ConfigError: ``initial_input`` not strictly inside (-u_M, u_M).
+    """
+    if abs(initial_input) >= rec.u_max:
+        raise ConfigError("DSBC initial input must lie strictly inside +-u_max")
+    return DsbcState(saturation_model_inverse(initial_input, rec))
+
+
+@jit
+def dsbc_output(state: DsbcState, rec: DsbcRecord) -> float:
+    """u = u_M tanh(v / u_M), strictly inside (-u_M, u_M) [input unit]."""
+    return saturation_model(state.intermediate, rec)
+
+
+@jit
+def dsbc_compensation(state: DsbcState, rec: DsbcRecord) -> float:
+    """DSBC has no compensation signal: 0."""
+    return 0.0
+
+
+@jit
+def dsbc_step(state: DsbcState, desired: float, desired_rate: float, error: float, input_gain: float,
+              dt: float, rec: DsbcRecord) -> DsbcState:
+    """omega from (*), then one explicit-Euler step of v over dt [s] (arguments:
+    :mod:`controller.saturation_none`)."""
+    omega = dsbc_intermediate_law(state, desired, desired_rate, error, input_gain, rec)
+    return dsbc_step_intermediate(state, omega, dt, rec)
+
+
+def _saturation_model_array(v: np.ndarray, rec: DsbcRecord) -> np.ndarray:
+    """:func:`saturation_model` element-wise (analysis helper), float array of the shape of v."""
+    a = np.asarray(v, dtype=float)
+    return np.array([saturation_model(float(x), rec) for x in a.ravel()], dtype=float).reshape(a.shape)
+
+
+def reachable_input_bound(t: np.ndarray, v0: float, omega_bar: float, rec: DsbcRecord) -> np.ndarray:
     """u_bar(t) = u_M tanh((|v0| e^{-ct} + omega_bar (1 - e^{-ct}) / c) / u_M) (module docstring, 2).
 
     The largest |u(t)| the continuous system v_dot = -c v + omega can reach from v(0) = v0 with
-    |omega| <= omega_bar; attained by omega = omega_bar sign(v0).  t [s], any shape.
+    |omega| <= omega_bar; attained by omega = omega_bar sign(v0).  t [s], any shape; numpy
+    analysis helper (not a kernel).
     """
-    decay = np.exp(-params.c * np.asarray(t, dtype=float))
-    return saturation_model(abs(v0) * decay + omega_bar * (1.0 - decay) / params.c, params.u_max)
+    decay = np.exp(-rec.c * np.asarray(t, dtype=float))
+    return _saturation_model_array(abs(v0) * decay + omega_bar * (1.0 - decay) / rec.c, rec)
 
 
 def reachable_input_bound_discrete(steps: np.ndarray, dt: float, v0: float, omega_bar: float,
-                                   params: DsbcParams) -> np.ndarray:
-    """The bound of :func:`reachable_input_bound` for the Euler system after ``steps`` steps of dt.
+                                   rec: DsbcRecord) -> np.ndarray:
+    """The bound of :func:`reachable_input_bound` for the Euler system after ``steps`` steps of dt [s].
 
     v_{m+1} = (1 - c dt) v_m + dt omega_m gives |v_m| <= a^m |v0| + omega_bar (1 - a^m) / c with
-    a = 1 - c dt (0 < c dt < 1), attained by omega_m = omega_bar sign(v0).
+    a = 1 - c dt (0 < c dt < 1), attained by omega_m = omega_bar sign(v0).  Numpy analysis helper.
     """
-    a = 1.0 - params.c * dt
+    a = 1.0 - rec.c * dt
     if not 0.0 < a < 1.0:
-        raise ConfigError(f"need 0 < c dt < 1, got c dt = {params.c * dt}")
+        raise ConfigError(f"need 0 < c dt < 1, got c dt = {rec.c * dt}")
     am = a ** np.asarray(steps, dtype=float)
-    return saturation_model(abs(v0) * am + omega_bar * (1.0 - am) / params.c, params.u_max)
-
-
-class DsbcChannel:
-    """DSBC for n followers: u = u_M tanh(v / u_M), v_dot = -c v + omega, omega of (*).
-
-    Args:
-        n: number of followers.
-        params: DsbcParams (or use :meth:`DsbcParams.from_limits`).
-
-    State: :attr:`v`, the intermediate signal, (n,) [input unit].
-    """
-
-    name = "dsbc"
-
-    def __init__(self, n: int, params: DsbcParams = DsbcParams()) -> None:
-        if n < 1:
-            raise ConfigError(f"n = {n}: need at least one follower")
-        self.n, self.params = int(n), params
-        self.limits = InputLimits(-params.u_max, params.u_max)
-        self.v = np.zeros(self.n)
-
-    def reset(self, initial_input: np.ndarray) -> None:
-        """v = u_M artanh(u0 / u_M); ``initial_input`` (n,) strictly inside (-u_M, u_M)."""
-        u0 = as_inputs(initial_input, self.n, 0.0, "initial_input")
-        if np.any(np.abs(u0) >= self.params.u_max):
-            raise ConfigError(f"DSBC initial input {u0.tolist()} must lie strictly inside +-{self.params.u_max}")
-        self.v = saturation_model_inverse(u0, self.params.u_max)
-
-    @property
-    def output(self) -> np.ndarray:
-        """u = u_M tanh(v / u_M), strictly inside (-u_M, u_M), (n,)."""
-        return saturation_model(self.v, self.params.u_max)
-
-    @property
-    def compensation(self) -> np.ndarray:
-        """DSBC has no compensation signal: zeros, (n,)."""
-        return np.zeros(self.n)
-
-    def intermediate_law(
-        self,
-        desired: np.ndarray,
-        *,
-        desired_rate: np.ndarray | None = None,
-        error: np.ndarray | None = None,
-        input_gain: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """omega = c v - k (v - u_d) + u_d_dot - g e (*), (n,) [input unit / s]."""
-        p = self.params
-        u_d = as_inputs(desired, self.n, 0.0, "desired")
-        coupling = as_inputs(input_gain, self.n, 1.0, "input_gain") * as_inputs(error, self.n, 0.0, "error")
-        return p.c * self.v - p.k * (self.v - u_d) + as_inputs(desired_rate, self.n, 0.0, "desired_rate") - coupling
-
-    def step_intermediate(self, omega: np.ndarray, dt: float) -> np.ndarray:
-        """Drive the dynamic system with a given intermediate signal: v += dt (-c v + omega)."""
-        dt = check_dt(dt)
-        self.v = self.v + dt * (-self.params.c * self.v + as_inputs(omega, self.n, 0.0, "omega"))
-        return self.output
-
-    def step(
-        self,
-        desired: np.ndarray,
-        dt: float,
-        *,
-        desired_rate: np.ndarray | None = None,
-        error: np.ndarray | None = None,
-        input_gain: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """omega from (*), then one Euler step of v; returns the new applied input, (n,)."""
-        omega = self.intermediate_law(desired, desired_rate=desired_rate, error=error, input_gain=input_gain)
-        return self.step_intermediate(omega, dt)
+    return _saturation_model_array(abs(v0) * am + omega_bar * (1.0 - am) / rec.c, rec)

@@ -2,43 +2,68 @@
 
 Every variant (``none`` here, IDSBC in :mod:`controller.saturation_idsbc`, DSBC in
 :mod:`controller.saturation_dsbc`, ASBC in :mod:`controller.saturation_asbc`) turns the input the
-law asks for into the input the aircraft receives, for n followers at once, with one interface
-(:class:`InputChannel`) so that the controller can swap them per channel (thrust with limits
-(T_min, T_max), elevator with +-delta_max):
+law asks for into the input the aircraft receives.  Each is written for ONE follower and one
+channel (thrust with limits (T_min, T_max) [N], elevator with +-delta_max [rad]) as four
+``@jit`` functions of scalars, a per-follower state (a NamedTuple of floats) and a parameter
+record (a NamedTuple built by the parameter dataclass's ``record()``), with the same signatures
+for every variant ``<kind>`` in {none, idsbc, dsbc, asbc}, so that the per-tick kernel can swap
+them per channel:
 
-* ``reset(initial_input)``: start from the input the aircraft flies now, shape (n,).
-* ``step(desired, dt, *, desired_rate=None, error=None, input_gain=None)``: advance one control
-  period dt [s] and return the applied input for the next period, shape (n,).
+* ``<kind>_start(initial_input, rec) -> state``: start from the input the aircraft flies now.
+* ``<kind>_output(state, rec) -> float``: the applied input now.
+* ``<kind>_compensation(state, rec) -> float``: the signal the next-outer law subtracts:
+  zeta_i1 / zeta_i2 for IDSBC (the law's command is ``desired - zeta``, eqs. 25, 31), the
+  auxiliary state zeta for ASBC (the law uses the compensated error ``e - zeta``), 0 for DSBC
+  and ``none``.
+* ``<kind>_step(state, desired, desired_rate, error, input_gain, dt, rec) -> state``: advance one
+  control period dt [s]; ``<kind>_output`` of the new state is the input for the next period.
 
-  - ``desired``: the input the law wants, before any saturation handling, shape (n,).  In the
-    paper's velocity loop this is ``T_bar_i + zeta_i1 = g_iV^-1 nu`` (eq. 25), in the elevator
-    loop ``delta_bar_ie + zeta_i2`` (eq. 31).
-  - ``desired_rate``: an estimate of d desired / dt (a differentiator output), shape (n,);
-    None = 0 (no feed-forward).
-  - ``error``, ``input_gain``: the tracking error e of the state the input drives (e_i2 for
-    thrust, e_i6 for the elevator) and the input gain g of that state (g_iV, b), shape (n,);
-    None = 0 and 1.  The dynamic systems use the cross term g e (eqs. 27, 35); ASBC uses them in
-    its |e g Delta u| term.
-* ``output``: the applied input now, shape (n,).
-* ``compensation``: the signal the next-outer law subtracts, shape (n,): zeta_i1 / zeta_i2 for
-  IDSBC (the law's command is ``desired - zeta``, eqs. 25, 31), the auxiliary state zeta for ASBC
-  (the law uses the compensated error ``e - zeta``), 0 for DSBC and ``none``.
+  - ``desired``: the input the law wants, before any saturation handling.  In the paper's
+    velocity loop this is ``T_bar_i + zeta_i1 = g_iV^-1 nu`` (eq. 25), in the elevator loop
+    ``delta_bar_ie + zeta_i2`` (eq. 31) [N or rad].
+  - ``desired_rate``: an estimate of d desired / dt (a differentiator output) [N/s or rad/s];
+    0.0 = no feed-forward.
+  - ``error``, ``input_gain``: the tracking error e of the state the input drives (e_i2 [m/s]
+    for thrust, e_i6 [rad/s] for the elevator) and the input gain g of that state (g_iV
+    [1/kg], b [1/s^2]); 0.0 and 1.0 when there is none.  The dynamic systems use the
+    cross term g e (eqs. 27, 35); ASBC uses them in its |e g Delta u| term.
+  - ``dt`` is not checked per step (it is a hot path): the caller validates it once with
+    :func:`check_dt`.
 
-``none`` (:class:`NoSaturation`) applies the desired input unlimited: the run of Fig. 10 ("the
-simulation without considering the input saturation problem").  It keeps the limits only to
-report where the applied input leaves them (:attr:`NoSaturation.exceeds`).
+``none`` applies the desired input unlimited: the run of Fig. 10 ("the simulation without
+considering the input saturation problem").  Its record holds the limits only to report where
+the applied input leaves them (:func:`none_exceeds`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple
 
 import numpy as np
 
 from controller.errors import ConfigError
+from controller.jit import jit
 
-__all__ = ["InputLimits", "InputChannel", "NoSaturation", "as_inputs", "check_dt"]
+__all__ = [
+    "InputLimits",
+    "InputLimitsRecord",
+    "NoSaturationState",
+    "check_dt",
+    "clip_to_interval",
+    "none_start",
+    "none_output",
+    "none_compensation",
+    "none_step",
+    "none_exceeds",
+]
+
+
+class InputLimitsRecord(NamedTuple):
+    """The limits of one input channel as the kernels read them [input unit]."""
+
+    lower: float   #: lower limit (T_min [N], -delta_max [rad])
+    upper: float   #: upper limit (T_max [N], delta_max [rad])
 
 
 @dataclass(frozen=True)
@@ -66,110 +91,60 @@ class InputLimits:
         """sat(u): the hard saturation onto [lower, upper], shape of u."""
         return np.clip(np.asarray(u, dtype=float), self.lower, self.upper)
 
-
-def as_inputs(x: np.ndarray | float | None, n: int, default: float, name: str) -> np.ndarray:
-    """x as a float array of shape (n,) (scalars broadcast; None -> ``default``).
-
-    Raises:
-        ConfigError: if the shape is neither () nor (n,).
-    """
-    if x is None:
-        return np.full(n, default)
-    a = np.asarray(x, dtype=float)
-    if a.shape == ():
-        return np.full(n, float(a))
-    if a.shape != (n,):
-        raise ConfigError(f"{name} must have shape ({n},), got {a.shape}")
-    return a.copy()
+    def record(self) -> InputLimitsRecord:
+        """The limits as a record for the ``none_*`` kernels."""
+        return InputLimitsRecord(lower=float(self.lower), upper=float(self.upper))
 
 
-@runtime_checkable
-class InputChannel(Protocol):
-    """The interface every saturation variant offers (module docstring)."""
+class NoSaturationState(NamedTuple):
+    """State of the variant ``none`` for one follower."""
 
-    name: str
-
-    def reset(self, initial_input: np.ndarray) -> None:
-        """Start from ``initial_input`` (n,)."""
-        ...
-
-    @property
-    def output(self) -> np.ndarray:
-        """The applied input now, (n,)."""
-        ...
-
-    @property
-    def compensation(self) -> np.ndarray:
-        """What the next-outer law subtracts (zeta), or zeros, (n,)."""
-        ...
-
-    def step(
-        self,
-        desired: np.ndarray,
-        dt: float,
-        *,
-        desired_rate: np.ndarray | None = None,
-        error: np.ndarray | None = None,
-        input_gain: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Advance one period dt [s]; return the applied input for the next period, (n,)."""
-        ...
+    applied: float   #: the applied input (= the last desired input) [input unit]
 
 
 def check_dt(dt: float) -> float:
-    """dt as a float, > 0 and finite, else ConfigError."""
+    """dt as a float, > 0 and finite, else ConfigError (the callers' check of the step)."""
     if not (np.isfinite(dt) and dt > 0.0):
         raise ConfigError(f"dt = {dt!r}: must be finite and > 0")
     return float(dt)
 
 
-class NoSaturation:
-    """Variant ``none``: the desired input is applied as it is (Fig. 10).
+@jit
+def clip_to_interval(x: float, lower: float, upper: float) -> float:
+    """np.clip(x, lower, upper) for one value: min(max(x, lower), upper); NaN stays NaN."""
+    if x < lower:
+        return lower
+    if x > upper:
+        return upper
+    return x
 
-    Args:
-        n: number of followers.
-        limits: the channel's limits, only to report :attr:`exceeds`; None = no report.
-    """
 
-    name = "none"
+@jit
+def none_start(initial_input: float, rec: InputLimitsRecord) -> NoSaturationState:
+    """Applied input = ``initial_input`` until the first step (any value; none does not limit)."""
+    return NoSaturationState(float(initial_input))
 
-    def __init__(self, n: int, limits: InputLimits | None = None) -> None:
-        if n < 1:
-            raise ConfigError(f"n = {n}: need at least one follower")
-        self.n, self.limits = int(n), limits
-        self._u = np.zeros(self.n)
 
-    def reset(self, initial_input: np.ndarray) -> None:
-        """Applied input = ``initial_input`` until the first step."""
-        self._u = as_inputs(initial_input, self.n, 0.0, "initial_input")
+@jit
+def none_output(state: NoSaturationState, rec: InputLimitsRecord) -> float:
+    """The applied input (= the last desired input) [input unit]."""
+    return state.applied
 
-    @property
-    def output(self) -> np.ndarray:
-        """The applied input (= the last desired input), (n,)."""
-        return self._u.copy()
 
-    @property
-    def compensation(self) -> np.ndarray:
-        """No compensation: zeros, (n,)."""
-        return np.zeros(self.n)
+@jit
+def none_compensation(state: NoSaturationState, rec: InputLimitsRecord) -> float:
+    """No compensation: 0."""
+    return 0.0
 
-    @property
-    def exceeds(self) -> np.ndarray:
-        """Where the applied input lies outside the limits, (n,) bool (all False without limits)."""
-        if self.limits is None:
-            return np.zeros(self.n, dtype=bool)
-        return (self._u < self.limits.lower) | (self._u > self.limits.upper)
 
-    def step(
-        self,
-        desired: np.ndarray,
-        dt: float,
-        *,
-        desired_rate: np.ndarray | None = None,
-        error: np.ndarray | None = None,
-        input_gain: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Applied input = ``desired`` (the other arguments are accepted and unused)."""
-        check_dt(dt)
-        self._u = as_inputs(desired, self.n, 0.0, "desired")
-        return self.output
+@jit
+def none_step(state: NoSaturationState, desired: float, desired_rate: float, error: float,
+              input_gain: float, dt: float, rec: InputLimitsRecord) -> NoSaturationState:
+    """Applied input = ``desired`` (the other arguments are accepted and unused)."""
+    return NoSaturationState(float(desired))
+
+
+@jit
+def none_exceeds(state: NoSaturationState, rec: InputLimitsRecord) -> bool:
+    """True where the applied input lies outside [lower, upper] (the report of Fig. 10)."""
+    return state.applied < rec.lower or state.applied > rec.upper

@@ -1,4 +1,4 @@
-"""Velocity subsystem: the desired thrust (25) and the thrust dynamic system (26)-(28).
+"""Velocity subsystem: the desired thrust (25) and its adaptive laws.
 
     e_i2 = V_i - V_bar_i                                                                   (24)
     nu   = -f_i1 - k21 e_i2 - k22 sig^r(e_i2) - e_i2 chi_1 phi^T phi/(2 xi_2^2)
@@ -8,18 +8,37 @@
 with the nominal drift f_i1 = -D/m - g sin(gamma) added (``controller.nominal_model``; the
 printed (25) leaves f_i1 to the RBF, whose minimum-parameter form cannot cancel it: without it
 the steady speed error is (D/m)/k21, about 1 m/s at trim).  Thrust then follows T_bar through
-the improved dynamic system of :mod:`controller.saturation`.
+the input channel of :mod:`controller.saturation` (or a comparison variant).  Per follower,
+scalars.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
-import numpy as np
-
-from controller.adaptive import AdaptiveGains, adaptive_rate, damping_term, sig
+from controller.adaptive import AdaptiveGains, AdaptiveRecord, adaptive_step, damping_term, sig
 from controller.errors import ConfigError
+from controller.jit import jit
 from controller.saturation import ThrustDynamicsParams
+
+__all__ = ["VelocityLoopParams", "VelocityLoopRecord", "VelocityAdaptation", "desired_thrust",
+           "step_velocity_adaptation"]
+
+
+class VelocityLoopRecord(NamedTuple):
+    k21: float
+    k22: float
+    chi1: AdaptiveRecord
+    chi2: AdaptiveRecord
+
+
+class VelocityAdaptation(NamedTuple):
+    """The velocity loop's adaptive estimates of one follower."""
+
+    chi_hat_1: float   #: RBF weight-norm estimate
+    chi_hat_2: float   #: error-bound estimate
 
 
 @dataclass(frozen=True)
@@ -39,41 +58,34 @@ class VelocityLoopParams:
     def __post_init__(self) -> None:
         for name in ("k21", "k22"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
+            if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"velocity loop {name} = {value!r}: must be finite and >= 0")
 
-
-@dataclass
-class VelocityLoopState:
-    """Adaptive estimates chi_hat_1, chi_hat_2, shape (n,)."""
-
-    chi_hat_1: np.ndarray
-    chi_hat_2: np.ndarray
-
-    @classmethod
-    def zeros(cls, n: int) -> "VelocityLoopState":
-        return cls(np.zeros(n), np.zeros(n))
+    def record(self) -> VelocityLoopRecord:
+        return VelocityLoopRecord(k21=float(self.k21), k22=float(self.k22), chi1=self.chi1.record(),
+                                  chi2=self.chi2.record())
 
 
-def thrust_command(e2: np.ndarray, drift: np.ndarray, gain: np.ndarray, speed_command_rate: np.ndarray,
-                   zeta_1: np.ndarray, phi_sq: np.ndarray, state: VelocityLoopState,
-                   params: VelocityLoopParams, r: float) -> np.ndarray:
-    """T_bar_i of (25) [N], shape (n,).
+@jit
+def desired_thrust(e2: float, drift: float, gain: float, speed_command_rate: float, phi_sq: float,
+                   adaptation: VelocityAdaptation, p: VelocityLoopRecord, r: float) -> float:
+    """g_iV^{-1} nu of (25) [N]: the thrust the law wants (T_bar_i + zeta_i1).
 
     Args:
         e2: e_i2 = V - V_bar [m/s]; drift: nominal f_i1 [m/s^2]; gain: g_iV = cos(alpha)/m [1/kg];
-        speed_command_rate: differentiator estimate of V_bar_dot [m/s^2]; zeta_1: [N];
+        speed_command_rate: differentiator estimate of V_bar_dot [m/s^2];
         phi_sq: phi^T phi of the RBF basis; r: exponent of sig.
     """
-    nu = (-drift - params.k21 * e2 - params.k22 * sig(e2, r)
-          - damping_term(e2, state.chi_hat_1, phi_sq, params.chi1)
-          - damping_term(e2, state.chi_hat_2, 1.0, params.chi2)
+    nu = (-drift - p.k21 * e2 - p.k22 * sig(e2, r)
+          - damping_term(e2, adaptation.chi_hat_1, phi_sq, p.chi1)
+          - damping_term(e2, adaptation.chi_hat_2, 1.0, p.chi2)
           + speed_command_rate)
-    return nu / gain - zeta_1
+    return nu / gain
 
 
-def step_adaptation(state: VelocityLoopState, e2: np.ndarray, phi_sq: np.ndarray, dt: float,
-                    params: VelocityLoopParams) -> None:
-    """Explicit-Euler step of chi_hat_1, chi_hat_2 (25), in place."""
-    state.chi_hat_1 = state.chi_hat_1 + dt * adaptive_rate(e2, state.chi_hat_1, phi_sq, params.chi1)
-    state.chi_hat_2 = state.chi_hat_2 + dt * adaptive_rate(e2, state.chi_hat_2, 1.0, params.chi2)
+@jit
+def step_velocity_adaptation(adaptation: VelocityAdaptation, e2: float, phi_sq: float, dt: float,
+                             p: VelocityLoopRecord) -> VelocityAdaptation:
+    """Explicit-Euler step of chi_hat_1, chi_hat_2 (25)."""
+    return VelocityAdaptation(adaptive_step(e2, adaptation.chi_hat_1, phi_sq, dt, p.chi1),
+                              adaptive_step(e2, adaptation.chi_hat_2, 1.0, dt, p.chi2))

@@ -36,6 +36,19 @@ class PlantState:
     elevator_rad: np.ndarray  #: elevator deflection acting [rad], + trailing edge down
 
 
+STATE_FIELDS = ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad")
+"""The plant state of one follower, in :class:`PlantState` order (SI, the paper's frame)."""
+
+STATE_DTYPE = np.dtype([(name, np.float64) for name in STATE_FIELDS])
+"""One follower's state as a record; an (n,) array of them is what a compiled loop reads."""
+
+
+def state_rows(state: np.ndarray) -> np.ndarray:
+    """The (8, n) float view of an (n,) :data:`STATE_DTYPE` array, rows in :data:`STATE_FIELDS`
+    order: what :meth:`Plant.read_state` fills (no copy)."""
+    return state.view(np.float64).reshape(state.shape[0], len(STATE_FIELDS)).T
+
+
 @dataclass(frozen=True)
 class InitialConditions:
     """Per-follower start (x, z, V, gamma), arrays (n,); each follower starts trimmed."""
@@ -129,6 +142,16 @@ class Plant(ABC):
         s = self.state()
         for row, a in enumerate((s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust_n, s.elevator_rad)):
             out[row] = a
+
+    def compiled_step(self):
+        """A record for :func:`fdm_bridge.simplified_kernel.advance_period` if this plant can be
+        advanced inside a compiled loop, else None (the default: the loop calls :meth:`advance`).
+        A loop that advances the plant this way reports it with :meth:`advanced_externally`."""
+        return None
+
+    def advanced_externally(self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
+        """``ticks`` control periods were integrated through :meth:`compiled_step`, the last with these commands."""
+        raise NotImplementedError(f"{type(self).__name__} has no compiled step")
 
     @abstractmethod
     def _reset(self, initial: InitialConditions) -> TrimmedStart: ...

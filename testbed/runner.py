@@ -1,15 +1,8 @@
-"""The closed loop: one owner of time, stepping plant and controller in a fixed order.
+"""One flight: plan the formation, build plant and controller, fly the closed loop, summarise.
 
-Per control tick k (t = k dt):
-
-1. read the plant state at t;
-2. check the flight envelope (NaN, airspeed, angle of attack, flight-path angle, height);
-3. the controller computes the commands from the state and the leader broadcast at t;
-4. log the tick (every ``control_hz / log_rate_hz`` ticks, and the last one);
-5. the plant holds the commands for one control period.
-
-A flight that leaves its envelope stops cleanly: the log up to that tick is on disk and the
-result says when and why.
+The loop itself (its tick order: read, envelope, control, log, hold) is
+:func:`testbed.closed_loop.run_closed_loop`.  A flight that leaves its envelope stops cleanly:
+the log up to that tick is on disk and the result says when and why.
 """
 
 from __future__ import annotations
@@ -25,16 +18,15 @@ import pandas as pd
 
 from controller.assignment import assign, avoidance_radius, min_segment_distance
 from controller.errors import ConfigError
-from controller.formation_controller import LeaderBroadcast, Measurements
+from controller.formation_controller import FormationController, LeaderBroadcast
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 from fdm_bridge import InitialConditions, environment_at, load_airframe, make_plant
-from fdm_bridge.plant import PlantState
-from testbed.logs import CsvLogWriter, log_rows, read_csv_log
+from testbed.closed_loop import EnvelopeRecord, run_closed_loop, static_records
+from testbed.logs import CsvLogWriter, read_csv_log
 from testbed.nominal import nominal_airframe
 
 PLANTS = ("jsbsim", "simplified")
-USE_FAST_PATH = True  #: the numba controller (controller.fast_controller) where supported; False = numpy reference
 
 
 @dataclass
@@ -92,72 +84,12 @@ def communication_graph(scenario) -> CommunicationGraph:
     return scenario.graph.to_graph(n)
 
 
-def _inside_envelope(state: PlantState, scenario) -> bool:
-    """Cheap test that every follower is inside the envelope (a NaN anywhere fails it)."""
+def envelope_record(scenario) -> EnvelopeRecord:
+    """The scenario's flight envelope as the closed loop checks it."""
     env = scenario.envelope
-    V, alpha, gamma = state.V, state.alpha, state.gamma
-    return bool(V.min() >= env.airspeed_min_mps and V.max() <= env.airspeed_max_mps
-                and max(alpha.max(), -alpha.min()) <= env.alpha_max_rad
-                and max(gamma.max(), -gamma.min()) <= env.gamma_max_rad
-                and state.z.min() + scenario.origin_altitude_m >= env.altitude_min_m
-                and np.isfinite(state.x.sum() + state.q.sum()))
-
-
-def _envelope_breach(state: PlantState, scenario) -> str | None:
-    if _inside_envelope(state, scenario):
-        return None
-    env = scenario.envelope
-    checks = (
-        (~(np.isfinite(state.x) & np.isfinite(state.z) & np.isfinite(state.V) & np.isfinite(state.gamma)
-           & np.isfinite(state.alpha) & np.isfinite(state.q)), "the state is not finite (NaN or inf)"),
-        (state.V < env.airspeed_min_mps, f"airspeed below {env.airspeed_min_mps:g} m/s"),
-        (state.V > env.airspeed_max_mps, f"airspeed above {env.airspeed_max_mps:g} m/s"),
-        (np.abs(state.alpha) > env.alpha_max_rad, f"angle of attack beyond +-{env.alpha_max_rad:g} rad (stall)"),
-        (np.abs(state.gamma) > env.gamma_max_rad, f"flight-path angle beyond +-{env.gamma_max_rad:g} rad"),
-        (scenario.origin_altitude_m + state.z < env.altitude_min_m,
-         f"height below {env.altitude_min_m:g} m (ground contact)"),
-    )
-    for mask, why in checks:
-        if np.any(mask):
-            who = ", ".join(str(i + 1) for i in np.flatnonzero(mask))
-            return f"follower {who}: {why}"
-    return None
-
-
-def _reference_loop(plant, controller, scenario, formation, n_ticks, dt, leader_positions, leader_velocities,
-                    writer, log_every, progress, timing):
-    """The loop around the numpy controller (the reference): returns (divergence or None, interrupted)."""
-    clock = time.perf_counter
-    divergence, interrupted = None, False
-    state = plant.state()
-    try:
-        for k in range(n_ticks + 1):
-            t = k * dt
-            breach = _envelope_breach(state, scenario)
-            if breach is not None:
-                divergence = {"time_s": t, "reason": breach}
-                break
-            c0 = clock()
-            broadcast = LeaderBroadcast(leader_positions[k], leader_velocities[k])
-            commands, diag = controller.update(t, Measurements(state.x, state.z, state.V, state.gamma,
-                                                              state.alpha, state.q), broadcast)
-            c1 = clock()
-            if k % log_every == 0 or k == n_ticks:
-                writer.append(log_rows(t, state, commands, diag, broadcast.position,
-                                       formation.slot_numbers, formation.slot_offsets, formation.b,
-                                       formation.c))
-            c2 = clock()
-            timing["controller_s"] += c1 - c0
-            timing["logging_s"] += c2 - c1
-            timing["ticks"] += 1
-            if k == n_ticks:
-                break
-            if progress and k % 100 == 0:
-                _progress(k / n_ticks, t)
-            state = plant.step(commands.thrust_n, commands.elevator_rad)
-    except KeyboardInterrupt:
-        interrupted = True
-    return divergence, interrupted
+    return EnvelopeRecord(airspeed_min_mps=env.airspeed_min_mps, airspeed_max_mps=env.airspeed_max_mps,
+                          alpha_max_rad=env.alpha_max_rad, gamma_max_rad=env.gamma_max_rad,
+                          origin_altitude_m=scenario.origin_altitude_m, altitude_min_m=env.altitude_min_m)
 
 
 def _progress(fraction: float, t: float) -> None:
@@ -229,32 +161,27 @@ def _fly(scenario, plant_kind, out: Path, progress: bool, plots: bool, dump_scen
             V=[f.airspeed_mps for f in followers], gamma=[f.gamma_rad for f in followers]))
         nominal = nominal_airframe(load_airframe(), environment_at(scenario.origin_altitude_m))
         geometry = SlotGeometry(b=formation.b, c=formation.c)
-        from controller.fast_controller import FastFormationController, make_formation_controller
-        controller = make_formation_controller(params, nominal, geometry, formation.slot_offsets,
-                                               communication_graph(scenario), dt, fast=USE_FAST_PATH)
+        controller = FormationController(params, nominal, geometry, formation.slot_offsets,
+                                         communication_graph(scenario), dt)
         controller.reset(0.0, LeaderBroadcast(leader.position(0.0), leader.velocity(0.0)),
                          start.thrust_n, start.elevator_rad)
         n_ticks = int(round(scenario.duration_s * rates.control_rate_hz))
         # The leader's broadcast for every tick at once (the same values as tick by tick).
         times = np.arange(n_ticks + 1) * dt
-        leader_positions = leader.position(times)
-        leader_velocities = leader.velocity(times)
         log_every = int(round(rates.control_rate_hz / scenario.log_rate_hz))
         clock = time.perf_counter
         timing = {"controller_s": 0.0, "logging_s": 0.0, "ticks": 0}
-        flush_every = max(1, int(scenario.log_rate_hz))
+        flush_every = max(1, int(scenario.log_rate_hz))  # logged ticks per write: one second of flight
         loop0 = clock()
         with CsvLogWriter(out / "log.csv", flush_every=flush_every) as writer:
-            if isinstance(controller, FastFormationController):
-                from testbed import fast_loop  # numba: only with the compiled controller
-                divergence, interrupted = fast_loop.run_fast_loop(
-                    plant, controller, scenario, formation, n_ticks, dt, leader_positions, leader_velocities,
-                    writer, flush_every, log_every, _progress if progress else None,
-                    lambda s: _envelope_breach(s, scenario), timing)
-            else:
-                divergence, interrupted = _reference_loop(
-                    plant, controller, scenario, formation, n_ticks, dt, leader_positions, leader_velocities,
-                    writer, log_every, progress, timing)
+            outcome = run_closed_loop(
+                plant, controller, n_ticks=n_ticks, log_every=log_every,
+                leader_positions=leader.position(times), leader_velocities=leader.velocity(times),
+                envelope=envelope_record(scenario),
+                static=static_records(formation.slot_numbers, formation.slot_offsets, formation.b, formation.c),
+                write_block=writer.write_block, block_ticks=flush_every,
+                progress=_progress if progress else None, timing=timing)
+            divergence, interrupted = outcome.divergence, outcome.interrupted
             c0 = clock()
         timing["logging_s"] += clock() - c0  # the final flush happens on leaving the writer
         timing["loop_s"] = clock() - loop0

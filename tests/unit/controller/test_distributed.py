@@ -1,7 +1,7 @@
 """Distributed means it: follower i's commands depend only on its own state and on what its
 graph in-neighbours send.  Disturbing a follower from which no directed path reaches i leaves
-i's commands bit-identical; disturbing one that does reach i changes them.  Checked for the numpy
-controller and for the compiled one (controller.fast_controller, if numba is installed)."""
+i's commands bit-identical; disturbing one that does reach i changes them.  The same kernel runs
+compiled and, in the CI lane with NUMBA_DISABLE_JIT=1, as plain Python."""
 
 import functools
 
@@ -10,7 +10,7 @@ import pytest
 
 from controller.formation_controller import ControllerParams, FormationController, LeaderBroadcast, Measurements
 from controller.nominal_model import NominalAirframe
-from controller.observer import CommunicationGraph, ObserverEstimate
+from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 
 # Aerosonde numbers (Beard & McLain); any plausible airframe serves this structural test.
@@ -30,18 +30,9 @@ def leader(t):
                            np.array([30.0, 0.1 * np.sin(0.2 * t)]))
 
 
-def _fast_controller():
-    pytest.importorskip("numba")
-    from controller.fast_controller import FastFormationController
-    return FastFormationController
-
-
-CONTROLLERS = {"numpy": lambda: FormationController, "fast": _fast_controller}
-
-
-def fly(disturb=None, ticks=200, kind="numpy"):
+def fly(disturb=None, ticks=200):
     """Run the controller on kinematic followers (each moves at 30 m/s level); return commands (ticks, 2, n)."""
-    ctl = CONTROLLERS[kind]()(ControllerParams(), NOMINAL, SlotGeometry(STARTS - LEADER0 - SLOTS, np.full(4, 0.5)),
+    ctl = FormationController(ControllerParams(), NOMINAL, SlotGeometry(STARTS - LEADER0 - SLOTS, np.full(4, 0.5)),
                               SLOTS, GRAPH, DT)
     ctl.reset(0.0, leader(0.0), np.full(4, 14.0), np.full(4, -0.077))
     x, z = STARTS[:, 0].copy(), STARTS[:, 1].copy()
@@ -61,10 +52,9 @@ def fly(disturb=None, ticks=200, kind="numpy"):
 def perturb_estimate(follower):
     def disturb(k, ctl, meas):
         if k == 20:  # corrupt what this follower knows of the leader (and therefore broadcasts)
-            est = ctl.observer.estimate
-            pos = est.position.copy()
+            pos, vel = ctl.leader_estimate
             pos[follower] += [3.0, -2.0]
-            ctl.observer.set_estimates(ObserverEstimate(pos, est.velocity))
+            ctl.set_leader_estimate(pos, vel)
     return disturb
 
 
@@ -77,17 +67,16 @@ def perturb_state(follower):
 
 
 @functools.cache
-def undisturbed(kind):
-    return fly(kind=kind)
+def undisturbed():
+    return fly()
 
 
-@pytest.mark.parametrize("kind", sorted(CONTROLLERS))
 @pytest.mark.parametrize("disturbed, make", [(0, perturb_estimate), (1, perturb_estimate), (2, perturb_estimate),
                                              (3, perturb_estimate),
                                              (0, perturb_state), (1, perturb_state), (2, perturb_state)])
-def test_commands_change_only_where_a_path_reaches(disturbed, make, kind):
-    cmds = fly(make(disturbed), kind=kind)
-    base = undisturbed(kind)
+def test_commands_change_only_where_a_path_reaches(disturbed, make):
+    cmds = fly(make(disturbed))
+    base = undisturbed()
     reached = {disturbed, *GRAPH.reachable_from(disturbed)} if make is perturb_estimate else {disturbed}
     for i in range(4):
         same = np.array_equal(cmds[:, :, i], base[:, :, i])
