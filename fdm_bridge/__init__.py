@@ -16,8 +16,14 @@ from fdm_bridge.simplified import SimplifiedPlant
 from fdm_bridge.trim import TrimResult, trim, trim_jsbsim, trim_simplified
 
 
-def make_plant(kind: str, n: int, origin_altitude_m: float = 300.0, rates: PlantRates | None = None,
-               realism: RealismOptions | None = None, workers: int | None = None) -> Plant:
+def make_plant(
+    kind: str,
+    n: int,
+    origin_altitude_m: float = 300.0,
+    rates: PlantRates | None = None,
+    realism: RealismOptions | None = None,
+    workers: int | None = None,
+) -> Plant:
     """Build ``kind`` = "jsbsim" or "simplified" with that plant's default realism.
 
     ``workers``: processes stepping the JSBSim followers (:mod:`fdm_bridge.jsbsim_workers`);
@@ -38,8 +44,27 @@ def make_plant(kind: str, n: int, origin_altitude_m: float = 300.0, rates: Plant
 
 
 __all__ = [
-    "AircraftLoadError", "Airframe", "BridgeError", "Environment", "InitialConditions",
-    "JSBSimPlant", "NOSE_UP_ELEVATOR_SIGN", "Plant", "PlantRates", "PlantState", "PropertyError",
-    "RateError", "RealismOptions", "SimplifiedPlant", "TrimError", "TrimResult", "TrimmedStart",
-    "environment_at", "load_airframe", "make_plant", "trim", "trim_jsbsim", "trim_simplified",
+    "AircraftLoadError",
+    "Airframe",
+    "BridgeError",
+    "Environment",
+    "InitialConditions",
+    "JSBSimPlant",
+    "NOSE_UP_ELEVATOR_SIGN",
+    "Plant",
+    "PlantRates",
+    "PlantState",
+    "PropertyError",
+    "RateError",
+    "RealismOptions",
+    "SimplifiedPlant",
+    "TrimError",
+    "TrimResult",
+    "TrimmedStart",
+    "environment_at",
+    "load_airframe",
+    "make_plant",
+    "trim",
+    "trim_jsbsim",
+    "trim_simplified",
 ]

@@ -98,8 +98,7 @@ def load_airframe(aircraft: str = DEFAULT_AIRCRAFT) -> Airframe:
     """Read mass, geometry, coefficients and limits of ``aircraft`` through JSBSim."""
     s = JSBSimSession(aircraft)
     s.run_ic()
-    coef = AeroCoefficients(**{f.name: s.get(P.COEFFICIENT_PREFIX + f.name)
-                               for f in fields(AeroCoefficients)})
+    coef = AeroCoefficients(**{f.name: s.get(P.COEFFICIENT_PREFIX + f.name) for f in fields(AeroCoefficients)})
     return Airframe(
         name=aircraft,
         mass_kg=s.get(P.MASS_SLUG) * SLUG_TO_KG,
@@ -125,9 +124,9 @@ def environment_at(altitude_m: float, aircraft: str = DEFAULT_AIRCRAFT) -> Envir
     s.run_ic()
     radius_m = s.get(P.RADIUS_FT) * FT_TO_M
     g = s.get(P.GRAVITY_FPS2) * FT_TO_M - EARTH_ROTATION_RAD_S**2 * radius_m
-    return Environment(altitude_m=float(altitude_m),
-                       density_kg_m3=s.get(P.DENSITY_SLUG_FT3) * SLUG_FT3_TO_KG_M3,
-                       gravity_mps2=g)
+    return Environment(
+        altitude_m=float(altitude_m), density_kg_m3=s.get(P.DENSITY_SLUG_FT3) * SLUG_FT3_TO_KG_M3, gravity_mps2=g
+    )
 
 
 __all__ = ["AeroCoefficients", "Airframe", "Environment", "load_airframe", "environment_at"]

@@ -33,8 +33,9 @@ MERIDIAN_RADIUS_EQUATOR_M = WGS84_B_M**2 / WGS84_A_M  # a (1 - e^2)
 class JSBSimFollower:
     """One follower's JSBSim instance with SI accessors for the plant and the trim."""
 
-    def __init__(self, aircraft: str = DEFAULT_AIRCRAFT, realism: RealismOptions = RealismOptions(),
-                 dt_s: float | None = None) -> None:
+    def __init__(
+        self, aircraft: str = DEFAULT_AIRCRAFT, realism: RealismOptions = RealismOptions(), dt_s: float | None = None
+    ) -> None:
         self.session = JSBSimSession(aircraft, dt_s=dt_s)
         self.apply_realism(realism)
         self.x0_m = 0.0
@@ -42,9 +43,19 @@ class JSBSimFollower:
         # Cached nodes of the per-tick properties (string look-ups are slow).
         self._n_elevator_cmd = s.node(P.ELEVATOR_CMD_RAD)
         self._n_thrust_cmd = s.node(P.THRUST_CMD_N)
-        self._state_nodes = tuple(s.node(name) for name in (
-            P.LATITUDE_GEOD_RAD, P.ALTITUDE_FT, P.AIRSPEED_FPS, P.GAMMA_RAD, P.ALPHA_RAD, P.Q_RAD_S,
-            P.THRUST_N, P.ELEVATOR_POS_RAD))
+        self._state_nodes = tuple(
+            s.node(name)
+            for name in (
+                P.LATITUDE_GEOD_RAD,
+                P.ALTITUDE_FT,
+                P.AIRSPEED_FPS,
+                P.GAMMA_RAD,
+                P.ALPHA_RAD,
+                P.Q_RAD_S,
+                P.THRUST_N,
+                P.ELEVATOR_POS_RAD,
+            )
+        )
 
     def apply_realism(self, realism: RealismOptions) -> None:
         s = self.session
@@ -57,8 +68,9 @@ class JSBSimFollower:
         s.set(P.STALL_M, realism.stall_rate)
         s.set(P.STALL_ALPHA0_RAD, realism.stall_alpha0_rad)
 
-    def set_initial_state(self, x0: float, altitude_m: float, V: float, gamma: float, alpha: float,
-                          elevator: float, thrust: float) -> None:
+    def set_initial_state(
+        self, x0: float, altitude_m: float, V: float, gamma: float, alpha: float, elevator: float, thrust: float
+    ) -> None:
         """Straight wings-level flight with q = 0 at the given state and actuator positions.
 
         The servo and the thrust lag keep their state in their output properties (see the
@@ -69,13 +81,25 @@ class JSBSimFollower:
         """
         s = self.session
         self.x0_m = float(x0)
-        for name, value in ((P.IC_TERRAIN_FT, 0.0), (P.IC_LATITUDE_DEG, 0.0), (P.IC_LONGITUDE_DEG, 0.0),
-                            (P.IC_HEADING_DEG, 0.0), (P.IC_ALTITUDE_FT, altitude_m * M_TO_FT),
-                            (P.IC_ROLL_RAD, 0.0), (P.IC_BETA_RAD, 0.0), (P.IC_P_RAD_S, 0.0),
-                            (P.IC_Q_RAD_S, 0.0), (P.IC_R_RAD_S, 0.0), (P.IC_AIRSPEED_FPS, V * M_TO_FT),
-                            (P.IC_ALPHA_RAD, alpha), (P.IC_GAMMA_RAD, gamma),
-                            (P.ELEVATOR_CMD_RAD, elevator), (P.THRUST_CMD_N, thrust),
-                            (P.SERVO_POS_RAD, elevator), (P.THRUST_LAG_POS_N, thrust)):
+        for name, value in (
+            (P.IC_TERRAIN_FT, 0.0),
+            (P.IC_LATITUDE_DEG, 0.0),
+            (P.IC_LONGITUDE_DEG, 0.0),
+            (P.IC_HEADING_DEG, 0.0),
+            (P.IC_ALTITUDE_FT, altitude_m * M_TO_FT),
+            (P.IC_ROLL_RAD, 0.0),
+            (P.IC_BETA_RAD, 0.0),
+            (P.IC_P_RAD_S, 0.0),
+            (P.IC_Q_RAD_S, 0.0),
+            (P.IC_R_RAD_S, 0.0),
+            (P.IC_AIRSPEED_FPS, V * M_TO_FT),
+            (P.IC_ALPHA_RAD, alpha),
+            (P.IC_GAMMA_RAD, gamma),
+            (P.ELEVATOR_CMD_RAD, elevator),
+            (P.THRUST_CMD_N, thrust),
+            (P.SERVO_POS_RAD, elevator),
+            (P.THRUST_LAG_POS_N, thrust),
+        ):
             s.set(name, value)
         s.run_ic()
 
@@ -94,10 +118,11 @@ class JSBSimFollower:
     def environment(self) -> Environment:
         s = self.session
         radius_m = s.get(P.RADIUS_FT) * FT_TO_M
-        return Environment(altitude_m=s.get(P.ALTITUDE_FT) * FT_TO_M,
-                           density_kg_m3=s.get(P.DENSITY_SLUG_FT3) * SLUG_FT3_TO_KG_M3,
-                           gravity_mps2=s.get(P.GRAVITY_FPS2) * FT_TO_M
-                           - EARTH_ROTATION_RAD_S**2 * radius_m)
+        return Environment(
+            altitude_m=s.get(P.ALTITUDE_FT) * FT_TO_M,
+            density_kg_m3=s.get(P.DENSITY_SLUG_FT3) * SLUG_FT3_TO_KG_M3,
+            gravity_mps2=s.get(P.GRAVITY_FPS2) * FT_TO_M - EARTH_ROTATION_RAD_S**2 * radius_m,
+        )
 
     def theta_rad(self) -> float:
         return self.session.get(P.THETA_RAD)
@@ -108,11 +133,9 @@ class JSBSimFollower:
 
     def read(self, origin_altitude_m: float) -> tuple[float, ...]:
         """(x, z, V, gamma, alpha, q, thrust_n, elevator_rad) in SI, scenario frame."""
-        lat, h_ft, vt_fps, gamma, alpha, q, thrust, elevator = (
-            n.get_double_value() for n in self._state_nodes)
+        lat, h_ft, vt_fps, gamma, alpha, q, thrust, elevator = (n.get_double_value() for n in self._state_nodes)
         x = self.x0_m + (MERIDIAN_RADIUS_EQUATOR_M + origin_altitude_m) * lat
-        return (x, h_ft * FT_TO_M - origin_altitude_m, vt_fps * FT_TO_M, gamma, alpha, q, thrust,
-                elevator)
+        return (x, h_ft * FT_TO_M - origin_altitude_m, vt_fps * FT_TO_M, gamma, alpha, q, thrust, elevator)
 
 
 class JSBSimPlant(Plant):
@@ -129,16 +152,21 @@ class JSBSimPlant(Plant):
 
     kind = "jsbsim"
 
-    def __init__(self, n: int, origin_altitude_m: float = 300.0, rates: PlantRates = PlantRates(),
-                 realism: RealismOptions = RealismOptions(), aircraft: str = DEFAULT_AIRCRAFT) -> None:
+    def __init__(
+        self,
+        n: int,
+        origin_altitude_m: float = 300.0,
+        rates: PlantRates = PlantRates(),
+        realism: RealismOptions = RealismOptions(),
+        aircraft: str = DEFAULT_AIRCRAFT,
+    ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
         self.aircraft = aircraft
         self.followers = [JSBSimFollower(aircraft, realism, dt_s=rates.fdm_dt_s) for _ in range(self.n)]
         self._runs = [f.session.fdm.run for f in self.followers]
         # Bound methods, follower-major: 8 getters (JSBSimFollower.read's order) and 2 setters each.
         self._getters = [node.get_double_value for f in self.followers for node in f._state_nodes]
-        self._setters = [(f._n_thrust_cmd.set_double_value, f._n_elevator_cmd.set_double_value)
-                         for f in self.followers]
+        self._setters = [(f._n_thrust_cmd.set_double_value, f._n_elevator_cmd.set_double_value) for f in self.followers]
         self._x0 = np.zeros(self.n)
 
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
@@ -147,20 +175,28 @@ class JSBSimPlant(Plant):
         alpha, elevator, thrust = (np.empty(self.n) for _ in range(3))
         for i, f in enumerate(self.followers):
             h = self.origin_altitude_m + float(initial.z[i])
-            t = trim_jsbsim(float(initial.V[i]), float(initial.gamma[i]), h, realism=self.realism,
-                            aircraft=self.aircraft, session=f)
+            t = trim_jsbsim(
+                float(initial.V[i]), float(initial.gamma[i]), h, realism=self.realism, aircraft=self.aircraft, session=f
+            )
             alpha[i], elevator[i], thrust[i] = t.alpha_rad, t.elevator_rad, t.thrust_n
-            f.set_initial_state(x0=float(initial.x[i]), altitude_m=h, V=float(initial.V[i]),
-                                gamma=float(initial.gamma[i]), alpha=alpha[i], elevator=elevator[i],
-                                thrust=thrust[i])
+            f.set_initial_state(
+                x0=float(initial.x[i]),
+                altitude_m=h,
+                V=float(initial.V[i]),
+                gamma=float(initial.gamma[i]),
+                alpha=alpha[i],
+                elevator=elevator[i],
+                thrust=thrust[i],
+            )
         self._x0 = np.array([f.x0_m for f in self.followers])
         return TrimmedStart(alpha_rad=alpha, elevator_rad=elevator, thrust_n=thrust)
 
     def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
         clock = perf_counter
         t0 = clock()
-        for (set_thrust, set_elevator), thrust, elevator in zip(self._setters, thrust_n.tolist(),
-                                                                elevator_rad.tolist()):
+        for (set_thrust, set_elevator), thrust, elevator in zip(
+            self._setters, thrust_n.tolist(), elevator_rad.tolist()
+        ):
             set_thrust(thrust)
             set_elevator(elevator)
         t1 = clock()
@@ -187,5 +223,6 @@ class JSBSimPlant(Plant):
         b = np.empty((8, self.n))
         self.read_state(b)
         x, z, V, gamma, alpha, q, thrust, elevator = b
-        return PlantState(t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q,
-                          thrust_n=thrust, elevator_rad=elevator)
+        return PlantState(
+            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator
+        )

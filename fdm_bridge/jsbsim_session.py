@@ -8,9 +8,9 @@ here, naming the property and the aircraft.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 import jsbsim
 
@@ -52,15 +52,15 @@ class JSBSimSession:
         Folder of aircraft; default: the one shipped with the package.
     """
 
-    def __init__(self, aircraft: str = DEFAULT_AIRCRAFT, dt_s: float | None = None,
-                 aircraft_root_dir: Path | str | None = None) -> None:
+    def __init__(
+        self, aircraft: str = DEFAULT_AIRCRAFT, dt_s: float | None = None, aircraft_root_dir: Path | str | None = None
+    ) -> None:
         root = Path(aircraft_root_dir) if aircraft_root_dir is not None else aircraft_root()
         self.aircraft = aircraft
         xml = root / aircraft / f"{aircraft}.xml"
         if not xml.is_file():
             known = ", ".join(available_aircraft()) if aircraft_root_dir is None else "see that folder"
-            raise AircraftLoadError(
-                f"aircraft {aircraft!r}: no file {xml} (available: {known})")
+            raise AircraftLoadError(f"aircraft {aircraft!r}: no file {xml} (available: {known})")
         with _quiet_stdout():
             self.fdm = jsbsim.FGFDMExec(str(root), None)
             self.fdm.set_debug_level(0)
@@ -74,8 +74,8 @@ class JSBSimSession:
                 ok = self.fdm.load_model(aircraft)
             except Exception as exc:  # JSBSim raises its own error types on bad XML
                 raise AircraftLoadError(
-                    f"aircraft {aircraft!r}: JSBSim failed to load {xml}: "
-                    f"{str(exc).strip() or type(exc).__name__}") from exc
+                    f"aircraft {aircraft!r}: JSBSim failed to load {xml}: {str(exc).strip() or type(exc).__name__}"
+                ) from exc
         if not ok:
             raise AircraftLoadError(f"aircraft {aircraft!r}: JSBSim failed to load {xml}")
         self._pm = self.fdm.get_property_manager()
@@ -90,8 +90,7 @@ class JSBSimSession:
             except RuntimeError:  # JSBSim refuses characters outside [A-Za-z0-9._-/]
                 known = False
             if not known:
-                raise PropertyError(
-                    f"aircraft {self.aircraft!r} has no JSBSim property {name!r}")
+                raise PropertyError(f"aircraft {self.aircraft!r} has no JSBSim property {name!r}")
             node = self._pm.get_node(name)
             self._nodes[name] = node
         return node

@@ -58,8 +58,17 @@ def _blocks(n: int, workers: int) -> list[tuple[int, int]]:
     return [(edges[k], edges[k + 1]) for k in range(workers)]
 
 
-def _worker_main(conn, shm_name: str, n: int, lo: int, hi: int, origin_altitude_m: float, rates: PlantRates,
-                 realism: RealismOptions, aircraft: str) -> None:
+def _worker_main(
+    conn,
+    shm_name: str,
+    n: int,
+    lo: int,
+    hi: int,
+    origin_altitude_m: float,
+    rates: PlantRates,
+    realism: RealismOptions,
+    aircraft: str,
+) -> None:
     """A worker: its block's JSBSimPlant, driven by one-byte messages ("s" step, "q" quit) and
     pickled ("reset", InitialConditions) / ("timing",) requests."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
@@ -110,13 +119,20 @@ class ParallelJSBSimPlant(Plant):
 
     kind = "jsbsim"
 
-    def __init__(self, n: int, origin_altitude_m: float = 300.0, rates: PlantRates = PlantRates(),
-                 realism: RealismOptions = RealismOptions(), aircraft: str = DEFAULT_AIRCRAFT,
-                 workers: int = 2) -> None:
+    def __init__(
+        self,
+        n: int,
+        origin_altitude_m: float = 300.0,
+        rates: PlantRates = PlantRates(),
+        realism: RealismOptions = RealismOptions(),
+        aircraft: str = DEFAULT_AIRCRAFT,
+        workers: int = 2,
+    ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
         workers = int(workers)
         if not 1 <= workers <= self.n:
             from controller.errors import ConfigError
+
             raise ConfigError(f"workers = {workers}: must be in 1 .. n = {self.n}")
         self.aircraft = aircraft
         self.workers = workers
@@ -131,9 +147,11 @@ class ParallelJSBSimPlant(Plant):
         try:
             for lo_k, hi_k in self._blocks[1:]:
                 parent, child = context.Pipe()
-                proc = context.Process(target=_worker_main, daemon=True,
-                                       args=(child, self._shm.name, self.n, lo_k, hi_k, origin_altitude_m, rates,
-                                             realism, aircraft))
+                proc = context.Process(
+                    target=_worker_main,
+                    daemon=True,
+                    args=(child, self._shm.name, self.n, lo_k, hi_k, origin_altitude_m, rates, realism, aircraft),
+                )
                 proc.start()
                 child.close()
                 self._conns.append(parent)
@@ -162,8 +180,9 @@ class ParallelJSBSimPlant(Plant):
 
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
         def block(lo: int, hi: int) -> InitialConditions:
-            return InitialConditions(x=initial.x[lo:hi], z=initial.z[lo:hi], V=initial.V[lo:hi],
-                                     gamma=initial.gamma[lo:hi])
+            return InitialConditions(
+                x=initial.x[lo:hi], z=initial.z[lo:hi], V=initial.V[lo:hi], gamma=initial.gamma[lo:hi]
+            )
 
         for conn, (lo, hi) in zip(self._conns, self._blocks[1:]):
             conn.send_bytes(pickle.dumps(("reset", block(lo, hi))))
@@ -171,9 +190,11 @@ class ParallelJSBSimPlant(Plant):
         local = self._local.reset(block(lo, hi))
         self._local.read_state(self._shared[2:, lo:hi])
         parts = [local] + [self._answer(conn) for conn in self._conns]
-        return TrimmedStart(alpha_rad=np.concatenate([p.alpha_rad for p in parts]),
-                            elevator_rad=np.concatenate([p.elevator_rad for p in parts]),
-                            thrust_n=np.concatenate([p.thrust_n for p in parts]))
+        return TrimmedStart(
+            alpha_rad=np.concatenate([p.alpha_rad for p in parts]),
+            elevator_rad=np.concatenate([p.elevator_rad for p in parts]),
+            thrust_n=np.concatenate([p.thrust_n for p in parts]),
+        )
 
     def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
         t0 = perf_counter()
@@ -204,8 +225,9 @@ class ParallelJSBSimPlant(Plant):
 
     def state(self) -> PlantState:
         x, z, V, gamma, alpha, q, thrust, elevator = self._shared[2:].copy()
-        return PlantState(t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust,
-                          elevator_rad=elevator)
+        return PlantState(
+            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator
+        )
 
     def close(self) -> None:
         peaks = []

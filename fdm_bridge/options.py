@@ -30,14 +30,13 @@ class RealismOptions:
     stall_alpha0_rad: float = 0.4712
 
     def __post_init__(self) -> None:
-        for name in ("servo_tau_s", "servo_rate_limit_rad_s", "thrust_tau_s", "stall_rate",
-                     "stall_alpha0_rad"):
+        for name in ("servo_tau_s", "servo_rate_limit_rad_s", "thrust_tau_s", "stall_rate", "stall_alpha0_rad"):
             value = getattr(self, name)
             if not (value > 0.0):
                 raise ConfigError(f"realism.{name} = {value!r}: must be > 0")
 
     @classmethod
-    def off(cls) -> "RealismOptions":
+    def off(cls) -> RealismOptions:
         """The paper's model: no servo, no thrust lag, linear lift."""
         return cls(servo=False, thrust_lag=False, stall=False)
 
@@ -64,7 +63,8 @@ class PlantRates:
         if k < 1 or abs(ratio - k) > 1e-9 * ratio:
             raise RateError(
                 f"fdm_rate_hz = {self.fdm_rate_hz!r}: must be an integer multiple of "
-                f"control_rate_hz = {self.control_rate_hz!r} (ratio {ratio:.6g})")
+                f"control_rate_hz = {self.control_rate_hz!r} (ratio {ratio:.6g})"
+            )
         object.__setattr__(self, "substeps", int(k))
 
     @property

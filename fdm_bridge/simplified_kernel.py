@@ -1,189 +1,213 @@
-"""numba RK4 of the simplified plant (:class:`fdm_bridge.simplified.SimplifiedPlant`), follower by follower.
+"""The simplified plant's physics and integrator, one follower at a time, compiled.
 
-The same equations as :meth:`SimplifiedPlant.derivatives` and :func:`fdm_bridge.aero.longitudinal_forces`,
-including the realism options (elevator servo with rate limit, thrust lag, stall blend), with the
-commands clipped to the airframe limits; the same classic RK4 (k1 .. k4, ``y + (h/6)(k1 + 2 k2 + 2 k3 + k4)``)
-and the same operation order as the numpy code, so that the state agrees bit for bit with the numpy
-RK4 wherever numpy's sin, cos and exp are libm's (:func:`reproduces_reference_bitwise`); elsewhere by
-rounding only.  The stall blend's logistic function is ``1 / (1 + exp(-x))``, which is what
-``scipy.special.expit`` computes: exp overflows to inf for x < -709 and the quotient is then 0, never NaN.
+The paper's longitudinal model, eqs. (2)-(7), for one follower:
 
-numba is optional: without it :func:`numba_available` is False and the plant keeps its numpy RK4.
+    x_dot     = V cos(gamma)                                   (2)
+    V_dot     = (T cos(alpha) - D)/m - g sin(gamma)            (3)
+    z_dot     = V sin(gamma)                                   (4)
+    gamma_dot = (L - m g cos(gamma) + T sin(alpha)) / (m V)    (5)
+    alpha_dot = q - gamma_dot                                  (6)
+    q_dot     = M / Iyy                                        (7)
+
+with L, D, M from :func:`fdm_bridge.aero.longitudinal_forces` and the commands clipped to the
+airframe's limits (T_cmd in [T_min, T_max], delta_cmd in +-delta_max).  The realism options add
+
+    servo:       delta_dot = clip((delta_cmd - delta) / tau_servo, +-rate_limit)
+    thrust lag:  T_dot     = (T_cmd - T) / tau_thrust
+
+and otherwise delta = delta_cmd, T = T_cmd (their state rows then stand still); the stall is
+the blend inside the aerodynamics.  Integration: classic RK4 (k1 .. k4,
+``s + (h/6)(k1 + 2 k2 + 2 k3 + k4)``) at the FDM step h, ``substeps`` steps per control period
+with the commands held.
+
+Everything here is ``@jit`` (:func:`controller.jit.jit`; ``NUMBA_DISABLE_JIT=1`` runs the same
+source as Python): :class:`fdm_bridge.simplified.SimplifiedPlant` advances and reads its state
+through these functions, and the compiled closed loop (:mod:`testbed.closed_loop`) calls
+:func:`advance_period` on the plant's :class:`SimplifiedStep`, so both fly the same code.
+
+State layout: ``y`` (8, n), one column per follower, rows in
+:data:`fdm_bridge.plant.STATE_FIELDS` order (x, z, V, gamma, alpha, q, thrust_n, elevator_rad);
+the thrust and elevator rows are the lagged thrust and the servo's elevator, integrated only
+when the lag / the servo is on.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-try:  # numba is optional
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    _numba = None
+from controller.jit import jit
+from controller.saturation_none import clip_to_interval
+from fdm_bridge.aero import AirframeRecord, StallRecord, airframe_record, longitudinal_forces, stall_record
+from fdm_bridge.airframe import Airframe, Environment
+from fdm_bridge.options import RealismOptions
+from fdm_bridge.plant import STATE_FIELDS
 
-__all__ = ["numba_available", "pack_parameters", "read_state", "reproduces_reference_bitwise", "rk4"]
-
-# P: the plant's constants, float64.
-(P_MASS, P_IYY, P_WING, P_CHORD, P_CL0, P_CLA, P_CLQ, P_CLDE, P_CDP, P_KIND, P_CM0, P_CMA, P_CMQ, P_CMDE,
- P_HALF_RHO, P_GRAV, P_MG, P_ELEV_LIMIT, P_T_MIN, P_T_MAX, P_SERVO_TAU, P_SERVO_RATE, P_THRUST_TAU,
- P_STALL_RATE, P_STALL_ALPHA0, P_SERVO, P_THRUST_LAG, P_STALL, P_N) = range(29)
-
-
-def numba_available() -> bool:
-    """True if numba imported, i.e. :func:`rk4` is compiled."""
-    return _numba is not None
+__all__ = ["FollowerState", "SimplifiedPlantRecord", "SimplifiedStep", "simplified_record", "derivatives",
+           "rk4_step", "integrate_period", "read_state", "advance_period", "load_follower", "store_follower",
+           "X_ROW", "Z_ROW", "V_ROW", "GAMMA_ROW", "ALPHA_ROW", "Q_ROW", "THRUST_ROW", "ELEVATOR_ROW"]
 
 
-def pack_parameters(airframe, environment, realism) -> np.ndarray:
-    """The constants :func:`rk4` reads, formed as :mod:`fdm_bridge.aero` and ``derivatives`` form them."""
-    c = airframe.coefficients
-    P = np.zeros(P_N)
-    P[P_MASS], P[P_IYY], P[P_WING], P[P_CHORD] = (airframe.mass_kg, airframe.iyy_kg_m2, airframe.wing_area_m2,
-                                                  airframe.chord_m)
-    P[P_CL0], P[P_CLA], P[P_CLQ], P[P_CLDE], P[P_CDP] = c.CL0, c.CL_alpha, c.CL_q, c.CL_de, c.CD_p
-    P[P_KIND] = airframe.induced_drag_factor
-    P[P_CM0], P[P_CMA], P[P_CMQ], P[P_CMDE] = c.Cm0, c.Cm_alpha, c.Cm_q, c.Cm_de
-    P[P_HALF_RHO] = 0.5 * environment.density_kg_m3
-    P[P_GRAV] = environment.gravity_mps2
-    P[P_MG] = airframe.mass_kg * environment.gravity_mps2
-    P[P_ELEV_LIMIT], P[P_T_MIN], P[P_T_MAX] = airframe.elevator_limit_rad, airframe.thrust_min_n, airframe.thrust_max_n
-    P[P_SERVO_TAU], P[P_SERVO_RATE] = realism.servo_tau_s, realism.servo_rate_limit_rad_s
-    P[P_THRUST_TAU] = realism.thrust_tau_s
-    P[P_STALL_RATE], P[P_STALL_ALPHA0] = realism.stall_rate, realism.stall_alpha0_rad
-    P[P_SERVO], P[P_THRUST_LAG], P[P_STALL] = float(realism.servo), float(realism.thrust_lag), float(realism.stall)
-    return P
+class FollowerState(NamedTuple):
+    """One follower's integrated state (or its time derivative), in STATE_FIELDS order."""
+
+    x: float         #: forward position [m]
+    z: float         #: altitude above the scenario origin [m]
+    V: float         #: airspeed [m/s]
+    gamma: float     #: flight-path angle [rad]
+    alpha: float     #: angle of attack [rad]
+    q: float         #: pitch rate [rad/s]
+    thrust: float    #: lagged thrust [N] (the thrust lag's state)
+    elevator: float  #: servo's elevator deflection [rad], + trailing edge down (the servo's state)
 
 
-if _numba is not None:
-    # error_model="numpy": a float division by zero gives inf/nan as in numpy, instead of raising.
-    _jit = _numba.njit(cache=True, error_model="numpy")
-
-    @_jit
-    def _clip(x, lo, hi):
-        """np.clip(x, lo, hi) for scalar bounds: min(max(x, lo), hi), NaN propagating."""
-        if not (x != x) and not (x > lo):
-            x = lo
-        if not (x != x) and not (x < hi):
-            x = hi
-        return x
-
-    @_jit
-    def _sign(x):
-        if x > 0.0:
-            return 1.0
-        if x < 0.0:
-            return -1.0
-        if x == 0.0:
-            return 0.0
-        return x
-
-    @_jit
-    def _expit(x):
-        """scipy.special.expit: 1 / (1 + exp(-x)); 0 (not NaN) where exp overflows."""
-        return 1.0 / (1.0 + math.exp(-x))
-
-    @_jit
-    def _derivatives(V, gamma, alpha, q, elevator, thrust, thrust_cmd, elevator_cmd, P):
-        """SimplifiedPlant.derivatives for one follower: (x, z, V, gamma, alpha, q, elevator, thrust) rates."""
-        limit = P[P_ELEV_LIMIT]
-        elevator_cmd = _clip(elevator_cmd, -limit, limit)
-        thrust_cmd = _clip(thrust_cmd, P[P_T_MIN], P[P_T_MAX])
-        servo = P[P_SERVO] != 0.0
-        lag = P[P_THRUST_LAG] != 0.0
-        if not servo:
-            elevator = elevator_cmd
-        if not lag:
-            thrust = thrust_cmd
-        # fdm_bridge.aero.longitudinal_forces
-        qbar_s = P[P_HALF_RHO] * V * V * P[P_WING]
-        chord_factor = P[P_CHORD] / (2.0 * V)
-        cl_lin = P[P_CL0] + P[P_CLA] * alpha
-        if P[P_STALL] != 0.0:
-            rate, alpha0 = P[P_STALL_RATE], P[P_STALL_ALPHA0]
-            sigma = 1.0 - _expit(-rate * (alpha - alpha0)) * _expit(rate * (alpha + alpha0))
-            s = math.sin(alpha)
-            flat_plate = 2.0 * _sign(alpha) * (s * s) * math.cos(alpha)
-            cl = (1.0 - sigma) * cl_lin + sigma * flat_plate
-        else:
-            cl = cl_lin
-        lift = qbar_s * (cl + P[P_CLQ] * chord_factor * q + P[P_CLDE] * elevator)
-        drag = qbar_s * (P[P_CDP] + P[P_KIND] * cl_lin * cl_lin)
-        moment = qbar_s * P[P_CHORD] * (P[P_CM0] + P[P_CMA] * alpha + P[P_CMQ] * chord_factor * q
-                                        + P[P_CMDE] * elevator)
-        m = P[P_MASS]
-        d_x = V * math.cos(gamma)
-        d_z = V * math.sin(gamma)
-        d_V = (thrust * math.cos(alpha) - drag) / m - P[P_GRAV] * math.sin(gamma)
-        d_gamma = (lift - P[P_MG] * math.cos(gamma) + thrust * math.sin(alpha)) / (m * V)
-        d_alpha = q - d_gamma
-        d_q = moment / P[P_IYY]
-        if servo:
-            rl = P[P_SERVO_RATE]
-            d_elevator = _clip((elevator_cmd - elevator) / P[P_SERVO_TAU], -rl, rl)
-        else:
-            d_elevator = 0.0
-        d_thrust = (thrust_cmd - thrust) / P[P_THRUST_TAU] if lag else 0.0
-        return d_x, d_z, d_V, d_gamma, d_alpha, d_q, d_elevator, d_thrust
-
-    @_jit
-    def rk4(y, thrust_cmd, elevator_cmd, P, h, substeps):
-        """Advance y (8, n) in place by ``substeps`` RK4 steps of h [s], commands (n,) held."""
-        half = 0.5 * h
-        sixth = h / 6.0
-        for i in range(y.shape[1]):
-            tc = thrust_cmd[i]
-            ec = elevator_cmd[i]
-            x, z, V, g, a, q, e, t = y[0, i], y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i]
-            for _ in range(substeps):
-                k1 = _derivatives(V, g, a, q, e, t, tc, ec, P)
-                k2 = _derivatives(V + half * k1[2], g + half * k1[3], a + half * k1[4], q + half * k1[5],
-                                  e + half * k1[6], t + half * k1[7], tc, ec, P)
-                k3 = _derivatives(V + half * k2[2], g + half * k2[3], a + half * k2[4], q + half * k2[5],
-                                  e + half * k2[6], t + half * k2[7], tc, ec, P)
-                k4 = _derivatives(V + h * k3[2], g + h * k3[3], a + h * k3[4], q + h * k3[5],
-                                  e + h * k3[6], t + h * k3[7], tc, ec, P)
-                x = x + sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-                z = z + sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-                V = V + sixth * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-                g = g + sixth * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
-                a = a + sixth * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
-                q = q + sixth * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5])
-                e = e + sixth * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6])
-                t = t + sixth * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7])
-            y[0, i], y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i] = x, z, V, g, a, q, e, t
-
-    @_jit
-    def read_state(y, thrust_cmd, elevator_cmd, P, out):
-        """:meth:`SimplifiedPlant.read_state` of y (8, n) after commands (n,) held: out (8, n) in
-        PlantState order (thrust and elevator swapped against y; the clipped commands where the
-        thrust lag or the servo is off)."""
-        lag, servo = P[P_THRUST_LAG] != 0.0, P[P_SERVO] != 0.0
-        for i in range(y.shape[1]):
-            for r in range(6):
-                out[r, i] = y[r, i]
-            out[6, i] = y[7, i] if lag else _clip(thrust_cmd[i], P[P_T_MIN], P[P_T_MAX])
-            out[7, i] = y[6, i] if servo else _clip(elevator_cmd[i], -P[P_ELEV_LIMIT], P[P_ELEV_LIMIT])
-
-    @_jit
-    def _probe(xs, out):
-        for i in range(xs.size):
-            out[0, i] = math.sin(xs[i])
-            out[1, i] = math.cos(xs[i])
-            out[2, i] = _expit(xs[i])
-else:  # pragma: no cover - without numba the plant keeps its numpy RK4
-    rk4 = None
+#: The rows of ``y`` (and of a read_state ``out``) by name.
+X_ROW, Z_ROW, V_ROW, GAMMA_ROW, ALPHA_ROW, Q_ROW, THRUST_ROW, ELEVATOR_ROW = (
+    STATE_FIELDS.index(name) for name in ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad"))
 
 
-def reproduces_reference_bitwise() -> bool:
-    """True if, on this machine, the kernel's sin, cos and expit are numpy's and scipy's bit for bit."""
-    if _numba is None:
-        return False
-    from scipy.special import expit
+class SimplifiedPlantRecord(NamedTuple):
+    """The simplified plant's constants as the kernels read them (SI)."""
 
-    xs = np.concatenate([np.linspace(-800.0, 800.0, 4001), np.random.default_rng(7).normal(size=4000)])
-    out = np.empty((3, xs.size))
-    _probe(xs, out)
-    with np.errstate(over="ignore"):
-        return bool(np.array_equal(out[0], np.sin(xs)) and np.array_equal(out[1], np.cos(xs))
-                    and np.array_equal(out[2], expit(xs)))
+    airframe: AirframeRecord       #: mass, inertia, geometry, coefficients, input limits
+    stall: StallRecord             #: the stall blend (``stall.enabled`` = realism.stall)
+    density_kg_m3: float           #: air density at the scenario altitude (constant over the flight)
+    gravity_mps2: float            #: apparent gravity there
+    servo: bool                    #: elevator servo on
+    servo_tau_s: float             #: its time constant [s]
+    servo_rate_limit_rad_s: float  #: its rate limit [rad/s]
+    thrust_lag: bool               #: thrust lag on
+    thrust_tau_s: float            #: its time constant [s]
+
+
+def simplified_record(airframe: Airframe, environment: Environment, realism: RealismOptions) -> SimplifiedPlantRecord:
+    """The record of a simplified plant flying ``airframe`` in ``environment`` with ``realism``."""
+    return SimplifiedPlantRecord(
+        airframe=airframe_record(airframe), stall=stall_record(realism),
+        density_kg_m3=float(environment.density_kg_m3), gravity_mps2=float(environment.gravity_mps2),
+        servo=bool(realism.servo), servo_tau_s=float(realism.servo_tau_s),
+        servo_rate_limit_rad_s=float(realism.servo_rate_limit_rad_s),
+        thrust_lag=bool(realism.thrust_lag), thrust_tau_s=float(realism.thrust_tau_s))
+
+
+class SimplifiedStep(NamedTuple):
+    """What :func:`advance_period` needs to hold the commands for one control period."""
+
+    y: np.ndarray                  #: (8, n) float64 the integrated state (module docstring), advanced in place
+    params: SimplifiedPlantRecord
+    h: float                       #: FDM step [s]
+    substeps: int                  #: FDM steps per control period
+
+
+@jit
+def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord) -> FollowerState:
+    """d/dt of one follower's state ``s`` under held commands thrust_cmd [N], elevator_cmd [rad]
+    (eqs. 2-7 with the realism options, module docstring)."""
+    af = P.airframe
+    elevator_cmd = clip_to_interval(elevator_cmd, -af.elevator_limit_rad, af.elevator_limit_rad)
+    thrust_cmd = clip_to_interval(thrust_cmd, af.thrust_min_n, af.thrust_max_n)
+    elevator = s.elevator if P.servo else elevator_cmd
+    thrust = s.thrust if P.thrust_lag else thrust_cmd
+    V, gamma, alpha = s.V, s.gamma, s.alpha
+    lift, drag, moment = longitudinal_forces(V, alpha, s.q, elevator, P.density_kg_m3, af, P.stall)
+    m, g = af.mass_kg, P.gravity_mps2
+    x_dot = V * math.cos(gamma)                                                        # (2)
+    V_dot = (thrust * math.cos(alpha) - drag) / m - g * math.sin(gamma)                # (3)
+    z_dot = V * math.sin(gamma)                                                        # (4)
+    gamma_dot = (lift - m * g * math.cos(gamma) + thrust * math.sin(alpha)) / (m * V)  # (5)
+    alpha_dot = s.q - gamma_dot                                                        # (6)
+    q_dot = moment / af.iyy_kg_m2                                                      # (7)
+    if P.servo:
+        rate = P.servo_rate_limit_rad_s
+        elevator_dot = clip_to_interval((elevator_cmd - s.elevator) / P.servo_tau_s, -rate, rate)
+    else:
+        elevator_dot = 0.0
+    thrust_dot = (thrust_cmd - s.thrust) / P.thrust_tau_s if P.thrust_lag else 0.0
+    return FollowerState(x_dot, z_dot, V_dot, gamma_dot, alpha_dot, q_dot, thrust_dot, elevator_dot)
+
+
+@jit
+def _plus(s: FollowerState, a: float, k: FollowerState) -> FollowerState:
+    """s + a k, field by field."""
+    return FollowerState(s.x + a * k.x, s.z + a * k.z, s.V + a * k.V, s.gamma + a * k.gamma,
+                         s.alpha + a * k.alpha, s.q + a * k.q, s.thrust + a * k.thrust,
+                         s.elevator + a * k.elevator)
+
+
+@jit
+def _rk4_sum(k1: FollowerState, k2: FollowerState, k3: FollowerState, k4: FollowerState) -> FollowerState:
+    """k1 + 2 k2 + 2 k3 + k4, field by field."""
+    return FollowerState(k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x, k1.z + 2.0 * k2.z + 2.0 * k3.z + k4.z,
+                         k1.V + 2.0 * k2.V + 2.0 * k3.V + k4.V,
+                         k1.gamma + 2.0 * k2.gamma + 2.0 * k3.gamma + k4.gamma,
+                         k1.alpha + 2.0 * k2.alpha + 2.0 * k3.alpha + k4.alpha,
+                         k1.q + 2.0 * k2.q + 2.0 * k3.q + k4.q,
+                         k1.thrust + 2.0 * k2.thrust + 2.0 * k3.thrust + k4.thrust,
+                         k1.elevator + 2.0 * k2.elevator + 2.0 * k3.elevator + k4.elevator)
+
+
+@jit
+def rk4_step(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord,
+             h: float) -> FollowerState:
+    """One classic RK4 step of h [s] from ``s``, commands held."""
+    k1 = derivatives(s, thrust_cmd, elevator_cmd, P)
+    k2 = derivatives(_plus(s, 0.5 * h, k1), thrust_cmd, elevator_cmd, P)
+    k3 = derivatives(_plus(s, 0.5 * h, k2), thrust_cmd, elevator_cmd, P)
+    k4 = derivatives(_plus(s, h, k3), thrust_cmd, elevator_cmd, P)
+    return _plus(s, h / 6.0, _rk4_sum(k1, k2, k3, k4))
+
+
+@jit
+def load_follower(y: np.ndarray, i: int) -> FollowerState:
+    """Follower i's column of y (8, n)."""
+    return FollowerState(y[X_ROW, i], y[Z_ROW, i], y[V_ROW, i], y[GAMMA_ROW, i], y[ALPHA_ROW, i], y[Q_ROW, i],
+                         y[THRUST_ROW, i], y[ELEVATOR_ROW, i])
+
+
+@jit
+def store_follower(y: np.ndarray, i: int, s: FollowerState) -> None:
+    """Write ``s`` into follower i's column of y (8, n) (any strides)."""
+    y[X_ROW, i] = s.x
+    y[Z_ROW, i] = s.z
+    y[V_ROW, i] = s.V
+    y[GAMMA_ROW, i] = s.gamma
+    y[ALPHA_ROW, i] = s.alpha
+    y[Q_ROW, i] = s.q
+    y[THRUST_ROW, i] = s.thrust
+    y[ELEVATOR_ROW, i] = s.elevator
+
+
+@jit
+def integrate_period(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord,
+                     h: float, substeps: int) -> None:
+    """Advance y (8, n) in place by ``substeps`` RK4 steps of h [s], commands (n,) [N], [rad] held."""
+    for i in range(y.shape[1]):
+        s = load_follower(y, i)
+        for _ in range(substeps):
+            s = rk4_step(s, thrust_cmd[i], elevator_cmd[i], P, h)
+        store_follower(y, i, s)
+
+
+@jit
+def read_state(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord,
+               out: np.ndarray) -> None:
+    """The plant state of y (8, n) flown under the commands (n,) into ``out`` (8, n) (rows in
+    STATE_FIELDS order, any strides): the thrust and elevator acting are the lagged thrust and the
+    servo's elevator, or the clipped commands where the lag / the servo is off."""
+    af = P.airframe
+    for i in range(y.shape[1]):
+        s = load_follower(y, i)
+        thrust = s.thrust if P.thrust_lag else clip_to_interval(thrust_cmd[i], af.thrust_min_n, af.thrust_max_n)
+        elevator = (s.elevator if P.servo
+                    else clip_to_interval(elevator_cmd[i], -af.elevator_limit_rad, af.elevator_limit_rad))
+        store_follower(out, i, FollowerState(s.x, s.z, s.V, s.gamma, s.alpha, s.q, thrust, elevator))
+
+
+@jit
+def advance_period(step: SimplifiedStep, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, out: np.ndarray) -> None:
+    """Hold the commands (n,) [N], [rad] for one control period (``step.substeps`` RK4 steps, in place
+    in ``step.y``), then write the plant state into ``out`` (8, n) as :func:`read_state` does."""
+    integrate_period(step.y, thrust_cmd, elevator_cmd, step.params, step.h, step.substeps)
+    read_state(step.y, thrust_cmd, elevator_cmd, step.params, out)

@@ -16,10 +16,10 @@ from scipy.optimize import root
 
 from aircraft import DEFAULT_AIRCRAFT
 from controller.errors import ConfigError
-from fdm_bridge.aero import longitudinal_forces
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.errors import TrimError
 from fdm_bridge.options import RealismOptions
+from fdm_bridge.simplified_kernel import FollowerState, derivatives, simplified_record
 
 _GUESS = np.array([0.05, -0.05, 15.0])  # alpha [rad], elevator [rad], thrust [N]
 
@@ -87,13 +87,18 @@ def _solve(residual, V: float, airframe: Airframe, realism: RealismOptions, what
 
 def simplified_accelerations(alpha, elevator, thrust, V, gamma, q, airframe: Airframe,
                              environment: Environment, realism: RealismOptions):
-    """(V_dot, gamma_dot, q_dot) of eqs. (3), (5), (7) at one state."""
-    lift, drag, moment = longitudinal_forces(V, alpha, q, elevator, environment.density_kg_m3,
-                                             airframe, realism.stall_model)
-    m, g = airframe.mass_kg, environment.gravity_mps2
-    V_dot = (thrust * np.cos(alpha) - drag) / m - g * np.sin(gamma)
-    gamma_dot = (lift - m * g * np.cos(gamma) + thrust * np.sin(alpha)) / (m * V)
-    return V_dot, gamma_dot, moment / airframe.iyy_kg_m2
+    """(V_dot, gamma_dot, q_dot) of eqs. (3), (5), (7) at one state, [m/s^2], [rad/s], [rad/s^2].
+
+    The simplified plant's own derivatives (:func:`fdm_bridge.simplified_kernel.derivatives`), with
+    ``thrust`` [N] and ``elevator`` [rad] the values acting: the record has servo and thrust lag on,
+    so the kernel reads them from the state as given, not clipped to the limits (the trim judges
+    the limits itself)."""
+    P = simplified_record(airframe, environment, realism)._replace(servo=True, thrust_lag=True)
+    thrust, elevator = float(thrust), float(elevator)
+    s = FollowerState(x=0.0, z=0.0, V=float(V), gamma=float(gamma), alpha=float(alpha), q=float(q),
+                      thrust=thrust, elevator=elevator)
+    rates = derivatives(s, thrust, elevator, P)
+    return rates.V, rates.gamma, rates.q
 
 
 def trim_simplified(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,

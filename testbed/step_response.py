@@ -1,7 +1,9 @@
 """The inner loops alone: the velocity and flight-path-angle loops tracking a step from trim.
 
-The controller's ``update_inner`` runs the velocity loop (25)-(28) and the flight-path loop
-(31)-(36) on given commands V_bar, gamma_bar, without the position law or the observer.
+The controller runs the velocity loop (25)-(28) and the flight-path loop (31)-(36) on given
+commands V_bar, gamma_bar, without the position law or the observer, inside the same closed loop
+as every flight (:func:`testbed.closed_loop.run_closed_loop`: envelope check, tick order, log
+rows).  A step that leaves the envelope stops there and says so (``StepResult.divergence``).
 """
 
 from __future__ import annotations
@@ -10,11 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controller.formation_controller import ControllerParams, FormationController, LeaderBroadcast, Measurements
+from controller.formation_controller import ControllerParams, FormationController, LeaderBroadcast
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 from fdm_bridge import InitialConditions, PlantRates, RealismOptions, environment_at, load_airframe, make_plant
+from testbed.closed_loop import EnvelopeRecord, run_closed_loop, static_records
+from testbed.logs import COLUMNS
 from testbed.nominal import nominal_airframe
+from testbed.scenario import EnvelopeSpec
 
 
 @dataclass(frozen=True)
@@ -31,6 +36,7 @@ class StepResult:
     elevator_range_rad: tuple[float, float]
     t: np.ndarray
     response: np.ndarray
+    divergence: dict | None = None
 
 
 def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_rad: float = 0.0, *,
@@ -42,29 +48,38 @@ def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_ra
     if (speed_step_mps == 0.0) == (flight_path_step_rad == 0.0):
         raise ValueError("step exactly one of speed_step_mps, flight_path_step_rad")
     p = make_plant(plant, 1, altitude_m, rates, realism)
-    start = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[airspeed_mps], gamma=[0.0]))
     nominal = nominal_airframe(load_airframe(), environment_at(altitude_m))
     # The position law is not used; a geometry and graph are needed to build the object.
     ctl = FormationController(params, nominal, SlotGeometry(np.array([[-20.0, 0.0]]), np.array([0.5])),
                               np.zeros((1, 2)), CommunicationGraph.from_edges(1, [1], []), rates.control_dt_s)
-    ctl.reset(0.0, LeaderBroadcast(np.zeros(2), np.array([airspeed_mps, 0.0])), start.thrust_n, start.elevator_rad)
-    s = p.state()
     n = int(round(duration_s * rates.control_rate_hz))
-    t = np.empty(n)
-    y = np.empty(n)
-    thrust = np.empty(n)
-    elevator = np.empty(n)
-    for k in range(n):
-        tk = k * rates.control_dt_s
-        on = tk >= step_time_s
-        cmd, _ = ctl.update_inner(Measurements(s.x, s.z, s.V, s.gamma, s.alpha, s.q),
-                                  np.array([airspeed_mps + (speed_step_mps if on else 0.0)]),
-                                  np.array([flight_path_step_rad if on else 0.0]))
-        s = p.step(cmd.thrust_n, cmd.elevator_rad)
-        t[k] = s.t_s
-        y[k] = (s.V[0] - airspeed_mps) if speed_step_mps else s.gamma[0]
-        thrust[k], elevator[k] = cmd.thrust_n[0], cmd.elevator_rad[0]
-    p.close()
+    times = np.arange(n + 1) * rates.control_dt_s
+    on = times >= step_time_s
+    commands = np.zeros((n + 1, 2, 1))
+    commands[:, 0, 0] = airspeed_mps + np.where(on, speed_step_mps, 0.0)
+    commands[:, 1, 0] = np.where(on, flight_path_step_rad, 0.0)
+    env = EnvelopeSpec()
+    blocks: list[np.ndarray] = []
+    try:
+        start = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[airspeed_mps], gamma=[0.0]))
+        ctl.reset(0.0, LeaderBroadcast(np.zeros(2), np.array([airspeed_mps, 0.0])), start.thrust_n,
+                  start.elevator_rad)
+        outcome = run_closed_loop(
+            p, ctl, n_ticks=n, log_every=1, leader_positions=np.zeros((n + 1, 2)),
+            leader_velocities=np.zeros((n + 1, 2)),
+            envelope=EnvelopeRecord(env.airspeed_min_mps, env.airspeed_max_mps, env.alpha_max_rad, env.gamma_max_rad,
+                                    altitude_m, env.altitude_min_m),
+            static=static_records(np.ones(1), np.zeros((1, 2)), np.array([[-20.0, 0.0]]), np.array([0.5])),
+            write_block=lambda block: blocks.append(block.copy()), block_ticks=n + 1, inner_commands=commands)
+    finally:
+        p.close()
+    log = np.concatenate(blocks)
+    col = {name: log[:, k] for k, name in enumerate(COLUMNS)}
+    # Sample k: the state one period after the commands of tick k act, as a step response is read.
+    t = col["t"][1:]
+    y = ((col["V"] - airspeed_mps) if speed_step_mps else col["gamma"])[1:]
+    thrust, elevator = col["thrust_cmd_n"][:-1], col["elevator_cmd_rad"][:-1]
+    n = t.size
     step = speed_step_mps or flight_path_step_rad
     after = t >= step_time_s
     outside = np.flatnonzero(after & (np.abs(y - step) > band * abs(step)))
@@ -74,4 +89,5 @@ def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_ra
     return StepResult(plant=plant, speed_step_mps=speed_step_mps, flight_path_step_rad=flight_path_step_rad,
                       settle_time_s=settled, overshoot_pct=overshoot, final_error=float(y[-1] - step),
                       thrust_range_n=(float(thrust.min()), float(thrust.max())),
-                      elevator_range_rad=(float(elevator.min()), float(elevator.max())), t=t, response=y)
+                      elevator_range_rad=(float(elevator.min()), float(elevator.max())), t=t, response=y,
+                      divergence=outcome.divergence)

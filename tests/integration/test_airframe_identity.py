@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fdm_bridge import properties as P
-from fdm_bridge.aero import longitudinal_forces
+from fdm_bridge.aero import airframe_record, longitudinal_forces, stall_record
 from fdm_bridge.airframe import environment_at, load_airframe
 from fdm_bridge.jsbsim_plant import JSBSimFollower
 from fdm_bridge.options import RealismOptions
@@ -46,14 +46,15 @@ def test_environment_is_the_standard_atmosphere(isa_300m):
 
 
 @pytest.mark.parametrize("stall", [False, True])
-def test_jsbsim_forces_equal_the_numpy_model(stall):
-    """At random states, JSBSim's lift, drag and pitching moment equal fdm_bridge.aero's.
+def test_jsbsim_forces_equal_the_aero_model(stall):
+    """At random states, JSBSim's lift, drag and pitching moment equal fdm_bridge.aero's (the
+    simplified plant's).
 
     Tolerance 1e-9 relative: both evaluate the same expressions in float64, JSBSim in
     lbf and ft (conversions exact to ~1e-15) with density from the same atmosphere.
     """
     rng = np.random.default_rng(7)
-    af = load_airframe()
+    af = airframe_record(load_airframe())
     realism = RealismOptions(servo=False, thrust_lag=False, stall=stall)
     f = JSBSimFollower(realism=realism)
     s = f.session
@@ -61,7 +62,7 @@ def test_jsbsim_forces_equal_the_numpy_model(stall):
         V, alpha, de = rng.uniform(20, 40), rng.uniform(-0.3, 0.7 if stall else 0.3), rng.uniform(-0.8, 0.8)
         f.set_initial_state(0.0, 300.0, V, 0.0, alpha, de, 10.0)
         rho = f.environment().density_kg_m3
-        L, D, M = longitudinal_forces(V, alpha, 0.0, de, rho, af, realism.stall_model)
+        L, D, M = longitudinal_forces(V, alpha, 0.0, de, rho, af, stall_record(realism))
         assert s.get(P.AERO_LIFT_LBF) * LBF_TO_N == pytest.approx(L, rel=1e-9, abs=1e-9)
         assert s.get(P.AERO_DRAG_LBF) * LBF_TO_N == pytest.approx(D, rel=1e-9)
         assert s.get(P.AERO_PITCH_LBFFT) * LBF_TO_N * FT_TO_M == pytest.approx(M, rel=1e-9, abs=1e-9)

@@ -33,8 +33,11 @@ def test_realism_defaults_match_the_xml():
     assert props["propulsion/thrust-lag/tau-s"] == r.thrust_tau_s
     assert props["aero/stall/M"] == r.stall_rate
     assert props["aero/stall/alpha0-rad"] == r.stall_alpha0_rad
-    assert (props["fcs/elevator-servo/enabled"], props["propulsion/thrust-lag/enabled"],
-            props["aero/stall/enabled"]) == (1.0, 1.0, 1.0)
+    assert (
+        props["fcs/elevator-servo/enabled"],
+        props["propulsion/thrust-lag/enabled"],
+        props["aero/stall/enabled"],
+    ) == (1.0, 1.0, 1.0)
 
 
 def test_off_is_the_papers_model():

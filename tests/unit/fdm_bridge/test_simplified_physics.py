@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fdm_bridge.aero import longitudinal_forces
+from fdm_bridge.aero import LINEAR_LIFT, airframe_record, longitudinal_forces
 from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN
 from fdm_bridge.options import PlantRates, RealismOptions
 from fdm_bridge.plant import InitialConditions
@@ -21,7 +21,8 @@ def plant(xml_airframe, env, realism=RealismOptions.off(), n=1):
 def test_trim_balances_forces_and_moment(xml_airframe, isa_300m, V, gamma):
     """Residuals of the force balance, recomputed here from L, D, M (tolerance: 1e-9 N, 1e-9 N m)."""
     t = trim_simplified(V, gamma, 300.0, airframe=xml_airframe, environment=isa_300m)
-    L, D, M = longitudinal_forces(V, t.alpha_rad, 0.0, t.elevator_rad, isa_300m.density_kg_m3, xml_airframe)
+    L, D, M = longitudinal_forces(V, t.alpha_rad, 0.0, t.elevator_rad, isa_300m.density_kg_m3,
+                                  airframe_record(xml_airframe), LINEAR_LIFT)
     W = xml_airframe.mass_kg * isa_300m.gravity_mps2
     along = t.thrust_n * np.cos(t.alpha_rad) - D - W * np.sin(gamma)
     normal = L + t.thrust_n * np.sin(t.alpha_rad) - W * np.cos(gamma)
@@ -78,6 +79,30 @@ def test_servo_lags_and_rate_limits(xml_airframe, isa_300m):
     t1 = 0.2 / 6.0
     expected = np.where(t < t1, 6.0 * t, 0.5 - 0.3 * np.exp(-(t - t1) / 0.05))
     np.testing.assert_allclose(de, expected, atol=1e-3)
+
+
+@pytest.mark.parametrize("rate_limit", [6.0, 2.0])
+def test_servo_rate_limit_holds(xml_airframe, isa_300m, rate_limit):
+    """Full-deflection square-wave commands: over every control period the elevator moves at most
+    rate_limit * dt, and reaches that bound while far from the command.
+
+    Each RK4 stage's slope is clipped to +-rate_limit, so their weighted mean is too: the bound
+    holds to rounding (1e-12 relative); it is reached within 1e-9 relative while
+    |error| / tau > rate_limit.
+    """
+    r = RealismOptions(servo=True, thrust_lag=False, stall=False, servo_rate_limit_rad_s=rate_limit)
+    p = plant(xml_airframe, isa_300m, r)
+    start = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0]))
+    limit = xml_airframe.elevator_limit_rad
+    elevator = [start.elevator_rad[0]]
+    for k in range(60):
+        command = limit if (k // 15) % 2 == 0 else -limit
+        elevator.append(p.step(start.thrust_n, [command]).elevator_rad[0])
+    moves = np.abs(np.diff(elevator))
+    bound = rate_limit * RATES.control_dt_s
+    assert moves.max() <= bound * (1.0 + 1e-12)
+    assert moves.max() >= bound * (1.0 - 1e-9)
+    assert np.all(np.abs(elevator) <= limit)
 
 
 def test_thrust_lag_is_first_order(xml_airframe, isa_300m):
