@@ -1,22 +1,59 @@
-"""Tests of controller.differentiator (URED of Cruz-Zavala, Moreno & Fridman 2011, implicit Euler)."""
+"""Tests of controller.differentiator (URED of Cruz-Zavala, Moreno & Fridman 2011, implicit Euler).
+
+The functions are scalar and per follower; these tests drive them sample by sample from Python (in
+the JIT lane each call runs the compiled code, with NUMBA_DISABLE_JIT=1 the same source as Python).
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller.differentiator import DifferentiatorParams, FixedTimeDifferentiator, implicit_sign_root
+from controller.differentiator import (
+    LINEAR,
+    URED,
+    DifferentiatorParams,
+    DifferentiatorState,
+    differentiator_output,
+    differentiator_start,
+    differentiator_step,
+    implicit_sign_root,
+)
 from controller.errors import ConfigError
+from controller.jit import JIT_ENABLED
 
 DT = 0.01
 T = np.arange(0.0, 10.0, DT) + DT  # sample instants t_1 .. t_N (the first step lands at t_1)
 
 
+def _run_signal(params: DifferentiatorParams, samples: np.ndarray, initial: str = "zero", dt: float = DT) -> np.ndarray:
+    """The derivative estimate after each sample of one scalar signal.
+
+    initial "zero": z1 = z2 = 0 one step before the first sample (the paper); "first_sample":
+    z1 = first sample, z2 = 0, so the first output is 0 (clipped) and stepping starts at the second.
+    """
+    rec = params.record(dt)
+    out = np.empty(len(samples))
+    if initial == "first_sample":
+        state = differentiator_start(float(samples[0]))
+        out[0] = differentiator_output(state, rec)
+        start = 1
+    else:
+        state = DifferentiatorState(0.0, 0.0)
+        start = 0
+    for k in range(start, len(samples)):
+        state = differentiator_step(state, float(samples[k]), rec)
+        out[k] = differentiator_output(state, rec)
+    return out
+
+
 def _run(params: DifferentiatorParams, samples: np.ndarray, initial: str = "zero") -> np.ndarray:
-    diff = FixedTimeDifferentiator(params, initial=initial)  # type: ignore[arg-type]
-    return np.array([diff.step(s, DT) for s in samples])
+    """:func:`_run_signal` on every column of samples (N, m) -> (N, m)."""
+    return np.stack([_run_signal(params, samples[:, j], initial) for j in range(samples.shape[1])], axis=1)
 
 
 def _settling_time(err: np.ndarray, tol: float) -> float:
@@ -38,7 +75,7 @@ def _settling_time(err: np.ndarray, tol: float) -> float:
 )
 def test_implicit_sign_root_solves_its_equation(w: float, coefs: tuple, a2: float) -> None:
     a0, a1, a3, a4 = coefs
-    e = implicit_sign_root(np.array([w]), a0, a1, a2, a3, a4)[0]
+    e = implicit_sign_root(w, a0, a1, a2, a3, a4)
     if abs(w) <= a0:
         assert e == 0.0
         return
@@ -50,6 +87,17 @@ def test_implicit_sign_root_solves_its_equation(w: float, coefs: tuple, a2: floa
     lhs = a2 * x + a0 + a1 * x**0.5 + a3 * x**1.5 + a4 * x**2
     # Residual relative to the size of the terms (Newton to 1e-15 in s = |e|^(1/2)).
     assert lhs == pytest.approx(abs(w), rel=1e-10, abs=1e-12)
+
+
+def test_implicit_sign_root_closed_forms() -> None:
+    # Linear case (a1 = a3 = a4 = 0): e = sign(w) (|w| - a0) / a2, to rounding (e = s^2 with
+    # s = sqrt(2) rounded); NaN gives 0 (the "inactive" branch), as the array version did.
+    assert implicit_sign_root(5.0, 1.0, 0.0, 2.0, 0.0, 0.0) == pytest.approx(2.0, rel=1e-15)
+    assert implicit_sign_root(-5.0, 1.0, 0.0, 2.0, 0.0, 0.0) == pytest.approx(-2.0, rel=1e-15)
+    assert implicit_sign_root(0.5, 1.0, 3.0, 2.0, 4.0, 5.0) == 0.0
+    assert implicit_sign_root(math.nan, 1.0, 3.0, 2.0, 4.0, 5.0) == 0.0
+    # Quadratic in s: s^2 + s - 6 = 0 -> s = 2, e = 4 (to Newton's 1e-15 stopping rule).
+    assert implicit_sign_root(6.0, 0.0, 1.0, 1.0, 0.0, 0.0) == pytest.approx(4.0, rel=1e-14)
 
 
 @pytest.mark.parametrize(
@@ -66,7 +114,7 @@ def test_ured_tracks_known_derivatives(name: str, f, fdot, lipschitz: float) -> 
     # Claims: |z2 - f'| <= 0.05 after 1.5 s (measured 0.11-1.2 s), and after 3 s the error is
     # the backward-difference error of the samples, <= h/2 max|f''| + h^2/6 max|f'''| (+1e-9),
     # because the implicit step then holds z1 = f exactly.
-    out = _run(DifferentiatorParams(), f(T)[:, None])[:, 0]
+    out = _run_signal(DifferentiatorParams(), f(T))
     err = np.abs(out - fdot(T))
     assert _settling_time(err, 0.05) <= 1.5, name
     late = T >= 3.0
@@ -85,9 +133,9 @@ def test_linear_kind_tracks_with_phase_lag(bandwidth: float, bound: float) -> No
     # implicit Euler): measured 0.105 (omega 20) and 0.045 (omega 50) after 3 s; on a ramp it is
     # exact in steady state (type-2 loop).
     params = DifferentiatorParams(kind="linear", bandwidth=bandwidth)
-    out = _run(params, np.sin(T)[:, None])[:, 0]
+    out = _run_signal(params, np.sin(T))
     assert np.abs(out - np.cos(T))[T >= 3.0].max() < bound
-    out = _run(params, (2.0 * T)[:, None])[:, 0]
+    out = _run_signal(params, 2.0 * T)
     np.testing.assert_allclose(out[T >= 3.0], 2.0, rtol=0, atol=1e-9)
 
 
@@ -107,12 +155,13 @@ def test_first_sample_initialisation_removes_peaking() -> None:
     # Zero initial state on f = 30 + sin t sees a 30-unit step: the estimate peaks (|z2| ~ 1e2..1e3);
     # starting at the first sample, |z2| stays below 1.2 (measured 1.116: z2(0) = 0 while f'(0) = 1,
     # a 12 % overshoot while it catches up).
-    samples = (30.0 + np.sin(T))[:, None]
-    zero = _run(DifferentiatorParams(), samples)
-    first = _run(DifferentiatorParams(), samples, initial="first_sample")
+    samples = 30.0 + np.sin(T)
+    zero = _run_signal(DifferentiatorParams(), samples)
+    first = _run_signal(DifferentiatorParams(), samples, initial="first_sample")
     assert np.abs(zero).max() > 100.0
     assert np.abs(first).max() < 1.2
-    assert first[0, 0] == 0.0
+    assert first[0] == 0.0
+    assert differentiator_start(3.5) == DifferentiatorState(value=3.5, derivative=0.0)
 
 
 def test_noise_is_attenuated_relative_to_finite_differences() -> None:
@@ -122,39 +171,69 @@ def test_noise_is_attenuated_relative_to_finite_differences() -> None:
     rng = np.random.default_rng(1)
     eta = 1e-2
     f = np.sin(T) + rng.uniform(-eta, eta, T.size)
-    out = _run(DifferentiatorParams(lipschitz=2.0), f[:, None], initial="first_sample")[:, 0]
+    out = _run_signal(DifferentiatorParams(lipschitz=2.0), f, initial="first_sample")
     late = T >= 5.0
     assert np.abs(out - np.cos(T))[late].max() < 1.5 * np.sqrt(2.0 * eta)
     assert np.abs(np.diff(f) / DT - np.cos(T[1:]))[late[1:]].max() > 1.5
 
 
-def test_vectorised_over_followers_and_components() -> None:
-    rng = np.random.default_rng(2)
-    samples = np.cumsum(rng.normal(size=(300, 4, 2)), axis=0) * 0.01
-    out = _run(DifferentiatorParams(), samples)
-    single = _run(DifferentiatorParams(), samples[:, 1, 1])
-    np.testing.assert_array_equal(out[:, 1, 1], single)
-
-
 def test_unconditionally_stable_at_large_step() -> None:
     # Explicit Euler of the |e|^(3/2), |e|^2 terms diverges for large errors; the implicit step
     # stays bounded at dt = 0.1 s with L = 1e3 and a 1e4 offset.
-    diff = FixedTimeDifferentiator(DifferentiatorParams(lipschitz=1e3))
     t = np.arange(1, 301) * 0.1
-    out = np.array([diff.step(np.array([1e4 + np.sin(s)]), 0.1)[0] for s in t])
+    out = _run_signal(DifferentiatorParams(lipschitz=1e3), 1e4 + np.sin(t), dt=0.1)
     assert np.all(np.isfinite(out))
     assert np.abs(out[t > 10.0] - np.cos(t[t > 10.0])).max() < 0.1 / 2 * 1.0 + 1e-3
 
 
+def test_step_is_the_implicit_euler_formula() -> None:
+    # One linear step by hand: w = z1 + h z2 - f, e = w / (1 + h k1 + h^2 k2), z1+ = f + e,
+    # z2+ = (z1+ - z1)/h + k1 e (same operations, so equal to rounding of the same expression).
+    params = DifferentiatorParams(kind="linear", bandwidth=7.0, damping=0.8)
+    rec = params.record(DT)
+    z1, z2, f = 1.25, -0.5, 1.3
+    w = z1 + DT * z2 - f
+    e = w / (1.0 + DT * params.k1 + DT * DT * params.k2)
+    new = differentiator_step(DifferentiatorState(z1, z2), f, rec)
+    assert new == DifferentiatorState(f + e, (f + e - z1) / DT + params.k1 * e)
+
+
+def test_record_constants() -> None:
+    ured = DifferentiatorParams(lipschitz=4.0, mu1=1.5, mu2=0.25).record(0.02)
+    assert (ured.kind, ured.has_limit, ured.limit, ured.dt) == (URED, 0, 0.0, 0.02)
+    assert (ured.k1, ured.k2) == (3.0, 8.8)
+    h, k1, k2 = 0.02, 3.0, 8.8
+    assert ured.a0 == 0.5 * h * h * k2 * 1.5**2 and ured.a1 == h * k1 * 1.5
+    assert ured.a2 == 1.0 + 2.0 * h * h * k2 * 1.5 * 0.25 and ured.a3 == h * k1 * 0.25
+    assert ured.a4 == 1.5 * h * h * k2 * 0.25**2
+    lin = DifferentiatorParams(kind="linear", bandwidth=10.0, damping=0.5, derivative_limit=3.0).record(0.01)
+    assert (lin.kind, lin.has_limit, lin.limit, lin.k1, lin.k2) == (LINEAR, 1, 3.0, 10.0, 100.0)
+    assert lin.linear_denominator == 1.0 + 0.01 * 10.0 + 0.01 * 0.01 * 100.0
+
+
 def test_derivative_limit_and_validation() -> None:
-    out = _run(DifferentiatorParams(derivative_limit=5.0), (30.0 + np.sin(T))[:, None])
+    out = _run_signal(DifferentiatorParams(derivative_limit=5.0), 30.0 + np.sin(T))
     assert np.abs(out).max() == 5.0
+    rec = DifferentiatorParams(derivative_limit=5.0).record(DT)
+    assert differentiator_output(DifferentiatorState(0.0, -7.0), rec) == -5.0
+    assert math.isnan(differentiator_output(DifferentiatorState(0.0, math.nan), rec))  # NaN is not hidden
     for kwargs in (dict(kind="levant"), dict(lipschitz=0.0), dict(mu2=-1.0), dict(bandwidth=0.0), dict(derivative_limit=0.0)):
         with pytest.raises(ConfigError):
             DifferentiatorParams(**kwargs)
-    diff = FixedTimeDifferentiator()
-    diff.step(np.zeros(3), DT)
-    with pytest.raises(ConfigError):
-        diff.step(np.zeros(4), DT)
-    with pytest.raises(ConfigError):
-        diff.step(np.zeros(3), 0.0)
+    for dt in (0.0, -0.01, math.inf, math.nan):
+        with pytest.raises(ConfigError):
+            DifferentiatorParams().record(dt)
+
+
+@pytest.mark.skipif(not JIT_ENABLED, reason="compares the compiled code with its Python source")
+def test_compiled_equals_python_source() -> None:
+    # Same operations, IEEE arithmetic (no fastmath), libm sqrt/pow on both sides: identical bits.
+    rng = np.random.default_rng(3)
+    for params in (DifferentiatorParams(), DifferentiatorParams(kind="linear", derivative_limit=0.3)):
+        rec = params.record(DT)
+        fast = slow = DifferentiatorState(0.0, 0.0)
+        for f in 5.0 + np.cumsum(rng.normal(size=300)) * 0.05:
+            fast = differentiator_step(fast, float(f), rec)
+            slow = differentiator_step.py_func(slow, float(f), rec)
+            assert fast == slow
+            assert differentiator_output(fast, rec) == differentiator_output.py_func(slow, rec)

@@ -6,12 +6,20 @@ import numpy as np
 import pytest
 
 from controller.errors import ConfigError
+from controller.jit import JIT_ENABLED
 from controller.observer import (
+    AXIS_X,
+    AXIS_Z,
+    N_AXES,
+    N_LEVELS,
+    POSITION,
+    VELOCITY,
     CommunicationGraph,
     DistributedLeaderObserver,
     ObserverEstimate,
     ObserverLevelGains,
     ObserverParams,
+    observer_follower_step,
 )
 
 DT = 0.01
@@ -26,10 +34,6 @@ def leader_position(t: float) -> np.ndarray:
 
 def leader_velocity(t: float) -> np.ndarray:
     return np.array([30.0, 0.1 * np.sin(0.2 * t)])
-
-
-def leader_acceleration(t: float) -> np.ndarray:
-    return np.array([0.0, 0.02 * np.cos(0.2 * t)])
 
 
 def _run(observer: DistributedLeaderObserver, steps: int, start: int = 0, perturb=None):
@@ -98,6 +102,25 @@ def test_nan_in_non_neighbour_cannot_leak() -> None:
     assert np.all(np.isfinite(out.position[[0, 1, 3]]))
 
 
+def test_follower_step_reads_only_in_neighbours_and_the_leader_if_pinned() -> None:
+    # The kernel itself: for each follower i, every broadcast value it must not read is NaN (the
+    # other followers' columns, and the leader unless i is pinned); its new estimate is finite,
+    # and only out[:, :, i] is written.
+    graph = CHAIN.record()
+    rec = ObserverParams().record()
+    n = CHAIN.n
+    for i in range(n):
+        readable = {i} | {int(j) for j in np.flatnonzero(CHAIN.adjacency[i] > 0.0)}
+        estimate = np.full((N_LEVELS, N_AXES, n), np.nan)
+        for j in readable:
+            estimate[:, :, j] = [[5.0 + j, -1.0], [30.0, 0.1 * j]]
+        leader = np.array([[10.0, 0.0], [30.0, 0.0]]) if CHAIN.pinning[i] > 0.0 else np.full((2, 2), np.nan)
+        out = np.full((N_LEVELS, N_AXES, n), -7.0)
+        observer_follower_step(i, estimate, leader, DT, graph, rec, out)
+        assert np.all(np.isfinite(out[:, :, i])), i
+        np.testing.assert_array_equal(np.delete(out, i, axis=2), -7.0)
+
+
 def test_one_step_uses_only_in_neighbours_and_leader_if_pinned() -> None:
     # After one step from equal estimates, changing the leader moves only follower 1 (pinned);
     # changing follower 2's estimate moves only followers 2, 3 and 4 (its out-neighbours and itself).
@@ -116,20 +139,58 @@ def test_one_step_uses_only_in_neighbours_and_leader_if_pinned() -> None:
     np.testing.assert_array_equal(np.any(moved != ref, axis=1), [False, True, True, True])
 
 
-def test_three_level_observer_estimates_acceleration() -> None:
-    # With the acceleration level (top gamma 0.01 m/s^3 > max|jerk| = 0.004), all three estimates
-    # converge: errors < 1e-3 after 6 s (measured).
-    params = ObserverParams(acceleration=ObserverLevelGains(alpha=2.0, beta=1.0, gamma=0.01))
-    obs = DistributedLeaderObserver(CHAIN, params)
-    for k in range(800):
-        t = k * DT
-        est = obs.step(leader_position(t), leader_velocity(t), DT, leader_acceleration(t))
-    t = 800 * DT
-    assert np.abs(est.position - leader_position(t)).max() < 1e-3
-    assert np.abs(est.velocity - leader_velocity(t)).max() < 1e-3
-    assert np.abs(est.acceleration - leader_acceleration(t)).max() < 1e-3
+def test_one_step_closed_form_for_a_pinned_follower_without_neighbours() -> None:
+    # Follower 1 hears only the leader (b = 1, d = 1), sign terms off: on the velocity level
+    # xi+ + h (alpha sig^(1/2) + beta sig^(3/2))(xi+) = v_hat - v_l, and v_hat+ = xi+ + v_l.  With
+    # v_hat - v_l = 6, h = 0.5, alpha = 2, beta = 0 the root is s = |xi+|^(1/2) = -0.5 + sqrt(6.25)
+    # = 2, so v_hat+ = v_l + 4 (to Newton's 1e-15 stopping rule).
+    params = ObserverParams(position=ObserverLevelGains(1.0, 0.0, 0.0), velocity=ObserverLevelGains(2.0, 0.0, 0.0))
+    obs = DistributedLeaderObserver(CHAIN, params, initial=ObserverEstimate(np.zeros((4, 2)), np.full((4, 2), 36.0)))
+    est = obs.step(np.zeros(2), np.array([30.0, 30.0]), 0.5)
+    np.testing.assert_allclose(est.velocity[0], [34.0, 34.0], rtol=1e-14)
+
+
+def test_graph_record_is_csr_of_the_in_neighbours() -> None:
+    rng = np.random.default_rng(7)
+    n = 6
+    a = (rng.uniform(size=(n, n)) < 0.4) * rng.uniform(0.5, 2.0, size=(n, n))
+    np.fill_diagonal(a, 0.0)
+    a[np.arange(1, n), np.arange(0, n - 1)] = 1.5  # chain 1 -> 2 -> ... keeps everyone reachable
+    b = np.zeros(n)
+    b[0] = 0.8
+    graph = CommunicationGraph(a, b)
+    rec = graph.record()
+    assert rec.indptr.dtype == rec.indices.dtype == np.int64
+    assert rec.indptr.shape == (n + 1,) and rec.indptr[0] == 0 and rec.indptr[-1] == np.count_nonzero(a)
+    for i in range(n):
+        row = slice(rec.indptr[i], rec.indptr[i + 1])
+        np.testing.assert_array_equal(rec.indices[row], np.flatnonzero(a[i] > 0.0))
+        np.testing.assert_array_equal(rec.weights[row], a[i][a[i] > 0.0])
+    np.testing.assert_array_equal(rec.pinning, b)
+    np.testing.assert_allclose(rec.degree, a.sum(axis=1) + b, rtol=1e-15)
+    assert rec.degree.flags.writeable and rec.pinning.flags.writeable  # own copies, one array type
+
+
+def test_params_record() -> None:
+    rec = ObserverParams().record()
+    assert (rec.position.alpha, rec.position.beta, rec.position.gamma) == (2.0, 1.0, 0.05)
+    assert (rec.velocity.alpha, rec.velocity.beta, rec.velocity.gamma) == (2.0, 1.0, 0.1)
+    with pytest.raises(TypeError):
+        ObserverParams(acceleration=ObserverLevelGains(2.0, 1.0, 0.01))  # two levels only
+
+
+def test_estimate_layout() -> None:
+    # ObserverEstimate (n, 2) per level <-> the kernel's (level, axis, follower) array.
+    pos = np.arange(8.0).reshape(4, 2)
+    vel = -np.arange(8.0).reshape(4, 2)
+    obs = DistributedLeaderObserver(CHAIN, initial=ObserverEstimate(pos, vel))
+    np.testing.assert_array_equal(obs._estimate[POSITION, AXIS_X], pos[:, 0])
+    np.testing.assert_array_equal(obs._estimate[POSITION, AXIS_Z], pos[:, 1])
+    np.testing.assert_array_equal(obs._estimate[VELOCITY, AXIS_Z], vel[:, 1])
+    np.testing.assert_array_equal(obs.estimate.position, pos)
+    np.testing.assert_array_equal(obs.estimate.velocity, vel)
     with pytest.raises(ConfigError):
-        obs.step(leader_position(t), leader_velocity(t), DT)
+        obs.set_estimates(ObserverEstimate(np.zeros((3, 2)), np.zeros((4, 2))))
 
 
 def test_graph_validation_names_followers_that_cannot_hear_the_leader() -> None:
@@ -184,3 +245,17 @@ def test_level_gains_validation() -> None:
     obs = DistributedLeaderObserver(CHAIN)
     with pytest.raises(ConfigError):
         obs.step(leader_position(0.0), leader_velocity(0.0), 0.0)
+
+
+@pytest.mark.skipif(not JIT_ENABLED, reason="compares the compiled code with its Python source")
+def test_compiled_equals_python_source() -> None:
+    # Same operations in the same order, IEEE arithmetic, libm sqrt/pow on both sides: identical bits.
+    graph, rec = CHAIN.record(), ObserverParams().record()
+    rng = np.random.default_rng(6)
+    estimate = rng.normal(size=(N_LEVELS, N_AXES, CHAIN.n)) * 10.0
+    leader = rng.normal(size=(N_LEVELS, N_AXES)) * 10.0
+    fast, slow = np.zeros_like(estimate), np.zeros_like(estimate)
+    for i in range(CHAIN.n):
+        observer_follower_step(i, estimate, leader, DT, graph, rec, fast)
+        observer_follower_step.py_func(i, estimate, leader, DT, graph, rec, slow)
+    np.testing.assert_array_equal(fast, slow)

@@ -2,10 +2,15 @@
 plain backstepping (Fig. 14) and APF (Fig. 15), each against its published equations.
 
 References are named in each module's docstring; the kinematic closed loops integrate
-p_dot = p_dot_des exactly (a point that flies the command).
+p_dot = p_dot_des exactly (a point that flies the command).  The saturation channels are
+per-follower scalar functions (``<kind>_start / _output / _compensation / _step``), called here
+one follower at a time; the suite runs compiled and with NUMBA_DISABLE_JIT=1.
 """
 
 from __future__ import annotations
+
+import inspect
+import math
 
 import numpy as np
 import pytest
@@ -14,35 +19,62 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from controller.errors import ConfigError
-from controller.position_apf import ApfParams, apf_virtual_control, head_on_equilibrium, repulsion
-from controller.position_backstepping import BacksteppingParams, backstepping_virtual_control
-from controller.position_error import SlotGeometry
-from controller.position_law import PositionLawParams, PositionLawResult, position_virtual_control
-from controller.saturation import (
-    ElevatorDynamicsParams,
-    ElevatorDynamicsState,
-    ThrustDynamicsParams,
-    ThrustDynamicsState,
-    elevator_error,
-    elevator_from_intermediate,
-    elevator_intermediate,
-    elevator_rate_command,
-    step_elevator_dynamics,
-    step_thrust_dynamics,
-    thrust_error,
-    thrust_from_intermediate,
-    thrust_intermediate,
-    thrust_rate_command,
+from controller.jit import jit
+from controller.position_apf import (
+    ApfParams,
+    apf_position_command,
+    apf_relative_velocity,
+    head_on_equilibrium,
+    repulsion,
 )
-from controller.saturation_asbc import AsbcChannel, AsbcParams, auxiliary_rate
+from controller.position_backstepping import (
+    BacksteppingParams,
+    backstepping_position_command,
+    backstepping_relative_velocity,
+)
+from controller.position_error import SlotGeometry
+from controller.position_law import (
+    FollowerKinematics,
+    PositionCommand,
+    PositionLawParams,
+    PositionTerms,
+    paper_position_command,
+)
+from controller.prescribed_performance import PerformanceBoundParams
+from controller.saturation import ElevatorDynamicsParams, ThrustDynamicsParams
+from controller.saturation_asbc import (
+    ASBC_CHEN2011,
+    ASBC_LINEAR,
+    AsbcParams,
+    AsbcState,
+    asbc_compensation,
+    asbc_output,
+    asbc_start,
+    asbc_step,
+    auxiliary_rate,
+)
 from controller.saturation_dsbc import (
-    DsbcChannel,
     DsbcParams,
+    DsbcState,
+    dsbc_compensation,
+    dsbc_output,
+    dsbc_start,
+    dsbc_step,
+    dsbc_step_intermediate,
     reachable_input_bound,
     reachable_input_bound_discrete,
 )
-from controller.saturation_idsbc import IdsbcChannel
-from controller.saturation_none import InputChannel, InputLimits, NoSaturation
+from controller.saturation_idsbc import IdsbcState, idsbc_compensation, idsbc_output, idsbc_start, idsbc_step
+from controller.saturation_none import (
+    InputLimits,
+    NoSaturationState,
+    check_dt,
+    none_compensation,
+    none_exceeds,
+    none_output,
+    none_start,
+    none_step,
+)
 
 DT = 0.01
 ELEVATOR = InputLimits(-0.8, 0.8)
@@ -68,85 +100,162 @@ def leader_velocity(t: float) -> np.ndarray:
 
 # -- the common interface and `none` ------------------------------------------------------------
 
+CHANNELS = {
+    "none": (none_start, none_output, none_compensation, none_step, NoSaturationState),
+    "idsbc": (idsbc_start, idsbc_output, idsbc_compensation, idsbc_step, IdsbcState),
+    "dsbc": (dsbc_start, dsbc_output, dsbc_compensation, dsbc_step, DsbcState),
+    "asbc": (asbc_start, asbc_output, asbc_compensation, asbc_step, AsbcState),
+}
+
+
+def _parameters(function) -> list[str]:
+    return list(inspect.signature(getattr(function, "py_func", function)).parameters)
+
+
 def test_variant_every_channel_offers_the_common_interface() -> None:
-    channels = [NoSaturation(3, ELEVATOR), IdsbcChannel(3, ElevatorDynamicsParams()),
-                IdsbcChannel(3, ThrustDynamicsParams()), DsbcChannel(3), AsbcChannel(3)]
-    for ch in channels:
-        assert isinstance(ch, InputChannel)
-        ch.reset(np.full(3, 0.1 if ch.limits.symmetric else 13.0))
-        u = ch.step(np.array([0.1, -0.2, 0.3]), DT, desired_rate=np.zeros(3), error=np.zeros(3), input_gain=np.ones(3))
-        assert u.shape == (3,) and ch.output.shape == (3,) and ch.compensation.shape == (3,)
-    assert {ch.name for ch in channels} == {"none", "idsbc", "dsbc", "asbc"}
+    roles = (["initial_input", "rec"], ["state", "rec"], ["state", "rec"],
+             ["state", "desired", "desired_rate", "error", "input_gain", "dt", "rec"])
+    cases = [("none", ELEVATOR.record(), 0.1), ("idsbc", ElevatorDynamicsParams().record(), 0.1),
+             ("idsbc", ThrustDynamicsParams().record(), 13.0), ("dsbc", DsbcParams().record(ELEVATOR), 0.1),
+             ("asbc", AsbcParams().record(THRUST), 13.0)]
+    for kind, rec, u0 in cases:
+        start, output, compensation, step, state_type = CHANNELS[kind]
+        assert [_parameters(f) for f in (start, output, compensation, step)] == list(roles), kind
+        for desired in (0.1, -0.2, 0.3):  # one follower at a time
+            state = start(u0, rec)
+            assert output(state, rec) == pytest.approx(u0, rel=1e-14)
+            state = step(state, desired, 0.0, 0.0, 1.0, DT, rec)
+            assert type(state) is state_type and all(isinstance(v, float) for v in state)
+            assert isinstance(output(state, rec), float) and isinstance(compensation(state, rec), float)
+    assert set(CHANNELS) == {"none", "idsbc", "dsbc", "asbc"}
 
 
 def test_variant_none_passes_the_desired_input_through_and_flags_exceedance() -> None:
     # Fig. 10: without saturation handling the commands leave the limits; none applies them as asked.
-    ch = NoSaturation(3, ELEVATOR)
-    ch.reset(np.zeros(3))
-    desired = np.array([-1.7, 0.3, 2.5])
-    np.testing.assert_array_equal(ch.step(desired, DT), desired)
-    np.testing.assert_array_equal(ch.compensation, 0.0)
-    np.testing.assert_array_equal(ch.exceeds, [True, False, True])
-    with pytest.raises(ConfigError):
-        ch.step(desired, 0.0)
-    with pytest.raises(ConfigError):
-        ch.step(np.zeros(2), DT)
+    rec = ELEVATOR.record()
+    for desired, exceeds in zip((-1.7, 0.3, 2.5), (True, False, True)):
+        state = none_step(none_start(0.0, rec), desired, 0.0, 0.0, 1.0, DT, rec)
+        assert none_output(state, rec) == desired
+        assert none_compensation(state, rec) == 0.0
+        assert none_exceeds(state, rec) is exceeds
+    for dt in (0.0, -0.01, math.nan, math.inf):  # the callers' check of the period
+        with pytest.raises(ConfigError):
+            check_dt(dt)
+
+
+def test_variant_none_follows_the_desired_input_exactly_for_many_steps() -> None:
+    # 500 steps of a sine of amplitude 1.5 rad about 0.2 rad (beyond +-0.8 rad on each side):
+    # the applied input is the desired one bit for bit, never compensated, and flagged exactly
+    # where it leaves the limits.
+    rec = ELEVATOR.record()
+    state = none_start(0.0, rec)
+    flagged = 0
+    for m in range(1, 501):
+        desired = 0.2 + 1.5 * math.sin(0.03 * m)
+        state = none_step(state, desired, 1.5 * 0.03 / DT * math.cos(0.03 * m), 0.4, -26.0, DT, rec)
+        assert none_output(state, rec) == desired and none_compensation(state, rec) == 0.0
+        assert none_exceeds(state, rec) is (abs(desired) > 0.8)
+        flagged += int(none_exceeds(state, rec))
+    assert flagged > 100
 
 
 # -- IDSBC: the paper's dynamic systems (26)-(28), (34)-(36) ---------------------------------------
 
+def _printed_idsbc_step(kind: str, u_f: float, zeta: float, chi: float, desired: float, rate_ff: float,
+                        error: float, gain: float) -> tuple[float, float, float]:
+    """One Euler step of (24), (26)-(28) (thrust) or (30), (34)-(36) (elevator) written out from the
+    printed equations with the paper's own symbols, T_bar = desired - zeta (eq. 25 / 31)."""
+    if kind == "thrust":
+        p = ThrustDynamicsParams()
+        k_zeta, k_error, k_f, g_chi, h_chi, xi = p.k23, p.k24, p.k25, p.g23, p.h23, p.xi4
+        u = np.clip(p.t_max / 2 + p.t_max / 2 * np.tanh(2 * u_f / p.t_max),
+                    np.nextafter(p.t_min, np.inf), np.nextafter(p.t_max, -np.inf))   # (26)
+        sech2 = 1.0 / np.cosh(2 * u_f / p.t_max) ** 2
+    else:
+        p = ElevatorDynamicsParams()
+        k_zeta, k_error, k_f, g_chi, h_chi, xi = p.k37, p.k38, p.k39, p.g37, p.h37, p.xi11
+        dmax = p.delta_max
+        u = np.clip(dmax * np.tanh(u_f / dmax), -np.nextafter(dmax, 0.0), np.nextafter(dmax, 0.0))  # (34)
+        sech2 = 1.0 / np.cosh(u_f / dmax) ** 2
+    command = desired - zeta
+    e_u = u - command - zeta                                                                # (24) / (30)
+    rate = -k_error * e_u - gain * error + rate_ff - k_zeta * zeta - e_u * chi / (2 * xi**2)   # (27) / (35)
+    deviation = k_f * sech2 * rate - rate                                                    # u_dot - u_bar_f
+    return (u_f + DT * k_f * rate, zeta + DT * (-k_zeta * zeta + deviation),
+            chi + DT * g_chi * (e_u**2 / (2 * xi**2) - h_chi * chi))                         # (28) / (36)
+
+
 @pytest.mark.parametrize("kind", ["thrust", "elevator"])
 def test_variant_idsbc_channel_is_the_papers_dynamic_system_step_by_step(kind: str) -> None:
-    # Reference: the functions of controller.saturation called as formation_controller does.
+    # Reference: the printed equations written out above, per follower.
     rng = np.random.default_rng(11)
     n, steps = 4, 400
     if kind == "thrust":
         params = ThrustDynamicsParams()
         u0 = np.array([10.0, 40.0, 60.0, 110.0])
         desired = rng.uniform(-20.0, 140.0, (steps, n))  # also beyond the limits
-        state = ThrustDynamicsState(thrust_intermediate(u0, params), np.zeros(n), np.zeros(n))
+        u_f = 60.0 * np.arctanh((u0 - 60.0) / 60.0)
     else:
         params = ElevatorDynamicsParams()
         u0 = np.array([-0.5, -0.07, 0.0, 0.6])
         desired = rng.uniform(-1.2, 1.2, (steps, n))
-        state = ElevatorDynamicsState(elevator_intermediate(u0, params), np.zeros(n), np.zeros(n))
+        u_f = 0.8 * np.arctanh(u0 / 0.8)
     rate_ff = rng.normal(size=(steps, n))
     error = rng.normal(size=(steps, n))
     gain = rng.uniform(0.01, 30.0, (steps, n))
-    ch = IdsbcChannel(n, params)
-    ch.reset(u0)
-    for m in range(steps):
-        if kind == "thrust":
-            u = thrust_from_intermediate(state.thrust_f, params)
-            zeta = state.zeta_1
-            e_u = thrust_error(u, desired[m] - zeta, zeta)
-            rate = thrust_rate_command(e_u, error[m], gain[m], rate_ff[m], zeta, state.chi_hat_3, params)
-            state = step_thrust_dynamics(state, rate, e_u, DT, params)
-            expected, expected_zeta = thrust_from_intermediate(state.thrust_f, params), state.zeta_1
-        else:
-            u = elevator_from_intermediate(state.delta_f, params)
-            zeta = state.zeta_2
-            e_u = elevator_error(u, desired[m] - zeta, zeta)
-            rate = elevator_rate_command(e_u, gain[m] * error[m], rate_ff[m], zeta, state.chi_hat_10, params)
-            state = step_elevator_dynamics(state, rate, e_u, DT, params)
-            expected, expected_zeta = elevator_from_intermediate(state.delta_f, params), state.zeta_2
-        got = ch.step(desired[m], DT, desired_rate=rate_ff[m], error=error[m], input_gain=gain[m])
-        # Same arithmetic in another order at most: rounding only.
-        np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-15)
-        np.testing.assert_allclose(ch.compensation, expected_zeta, rtol=1e-12, atol=1e-12)
-    assert np.all((ch.output > ch.limits.lower) & (ch.output < ch.limits.upper))
+    rec = params.record()
+    for i in range(n):
+        state = idsbc_start(float(u0[i]), rec)
+        # Inverse maps: np.arctanh against libm's atanh, conditioning <= 1/(1 - 0.917^2) ~ 6: 1e-14.
+        assert state == (pytest.approx(u_f[i], rel=1e-14, abs=1e-15), 0.0, 0.0)
+        ref = (state.intermediate, 0.0, 0.0)
+        for m in range(steps):
+            ref = _printed_idsbc_step(kind, *ref, desired[m, i], rate_ff[m, i], error[m, i], gain[m, i])
+            state = idsbc_step(state, desired[m, i], rate_ff[m, i], error[m, i], gain[m, i], DT, rec)
+            expected = (params.t_mid + params.t_half * np.tanh(ref[0] / params.t_half) if kind == "thrust"
+                        else params.delta_max * np.tanh(ref[0] / params.delta_max))
+            # Same arithmetic in another order at most: rounding only.
+            np.testing.assert_allclose(idsbc_output(state, rec), expected, rtol=1e-13, atol=1e-15)
+            np.testing.assert_allclose(idsbc_compensation(state, rec), ref[1], rtol=1e-12, atol=1e-12)
+            assert rec.lower < idsbc_output(state, rec) < rec.upper
 
 
 def test_variant_idsbc_delivers_the_desired_input_at_rest() -> None:
     # Steady state of (24)-(28) for a constant u_d inside the limits: T_bar_f -> 0, Delta -> 0,
     # zeta -> 0 and e_u -> 0, i.e. the loop inverts the tanh map.  After 20 s: < 1e-9 rad.
-    ch = IdsbcChannel(2, ElevatorDynamicsParams(k38=5.0, k39=1.0))
-    ch.reset(np.zeros(2))
-    desired = np.array([0.08, 0.56])  # 0.1 and 0.7 delta_max
-    for _ in range(2000):
-        ch.step(desired, DT)
-    np.testing.assert_allclose(ch.output, desired, atol=1e-9)
-    np.testing.assert_allclose(ch.compensation, 0.0, atol=1e-9)
+    rec = ElevatorDynamicsParams(k38=5.0, k39=1.0).record()
+    for desired in (0.08, 0.56):  # 0.1 and 0.7 delta_max
+        state = idsbc_start(0.0, rec)
+        for _ in range(2000):
+            state = idsbc_step(state, desired, 0.0, 0.0, 1.0, DT, rec)
+        assert idsbc_output(state, rec) == pytest.approx(desired, abs=1e-9)
+        assert idsbc_compensation(state, rec) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_variant_idsbc_thrust_stays_inside_its_limits_and_tracks_a_feasible_thrust() -> None:
+    # Printed thrust gains (Section 4).  (a) 500 steps of a desired thrust that swings 100 N about
+    # 60 N (beyond both limits) with its exact rate: T stays strictly inside (0, 120) N, although
+    # T_f and zeta wind up.  (b) From trim 13 N, a constant 100 N: |T - 100| < 0.1 N after 5 s
+    # (measured 0.046 N; the error decays at about 1 1/s) and stays monotone.
+    rec = ThrustDynamicsParams().record()
+    state = idsbc_start(13.0, rec)
+    for m in range(1, 501):
+        t = m * DT
+        state = idsbc_step(state, 60.0 + 100.0 * math.sin(2.0 * t), 200.0 * math.cos(2.0 * t), 0.0, 1.0, DT, rec)
+        assert 0.0 < idsbc_output(state, rec) < 120.0
+    with pytest.raises(ConfigError, match="strictly inside"):
+        idsbc_start(120.0, rec)
+    with pytest.raises(ConfigError, match="strictly inside"):
+        idsbc_start(-1.0, rec)
+    assert idsbc_start(60.0, rec) == (0.0, 0.0, 0.0)  # the paper's zero initial input
+    state = idsbc_start(13.0, rec)
+    previous = 13.0
+    for _ in range(500):
+        state = idsbc_step(state, 100.0, 0.0, 0.0, 1.0, DT, rec)
+        thrust = idsbc_output(state, rec)
+        assert previous < thrust < 100.0
+        previous = thrust
+    assert 100.0 - thrust < 0.1
 
 
 # -- DSBC ------------------------------------------------------------------------------------------
@@ -158,33 +267,41 @@ FINITE = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e100, max_
 @settings(max_examples=100, deadline=None)
 @given(desired=st.lists(FINITE, min_size=1, max_size=30), omega=st.lists(FINITE, min_size=1, max_size=30))
 def test_variant_dsbc_input_stays_strictly_inside_the_limits_for_any_input(desired: list[float], omega: list[float]) -> None:
-    ch = DsbcChannel(1, DsbcParams(u_max=0.8))
-    ch.reset(np.zeros(1))
+    rec = DsbcParams(u_max=0.8).record()
+    state = dsbc_start(0.0, rec)
     for x, w in zip(desired, omega):
-        u = ch.step(np.array([x]), DT, desired_rate=np.array([w]))
-        assert -0.8 < u[0] < 0.8
-    ch.reset(np.zeros(1))
+        state = dsbc_step(state, x, w, 0.0, 1.0, DT, rec)
+        assert -0.8 < dsbc_output(state, rec) < 0.8
+    state = dsbc_start(0.0, rec)
     for w in omega:
-        u = ch.step_intermediate(np.array([w]), DT)
-        assert -0.8 < u[0] < 0.8
+        state = dsbc_step_intermediate(state, w, DT, rec)
+        assert -0.8 < dsbc_output(state, rec) < 0.8
 
 
 def test_variant_dsbc_symmetric_limits_only_and_its_laws_by_hand() -> None:
     with pytest.raises(ConfigError, match="symmetric"):
         DsbcParams.from_limits(THRUST)
+    with pytest.raises(ConfigError, match="symmetric"):
+        DsbcParams().record(THRUST)
     params = DsbcParams.from_limits(ELEVATOR, c=2.0, k=3.0)
     assert params.u_max == 0.8
-    ch = DsbcChannel(2, params)
-    ch.reset(np.array([0.2, -0.5]))
-    v0 = 0.8 * np.arctanh(np.array([0.2, -0.5]) / 0.8)
-    np.testing.assert_allclose(ch.v, v0, rtol=1e-15)
+    rec = params.record()
+    assert DsbcParams(u_max=0.3, c=2.0, k=3.0).record(ELEVATOR) == rec  # the channel's limits win
+    assert (rec.open_lower, rec.open_upper) == (-np.nextafter(0.8, 0.0), np.nextafter(0.8, 0.0))
+    u0 = np.array([0.2, -0.5])
+    v0 = 0.8 * np.arctanh(u0 / 0.8)
     u_d, u_d_dot, e, g = np.array([0.3, 0.7]), np.array([0.1, -0.2]), np.array([0.05, -0.4]), np.array([2.0, 26.0])
     omega = 2.0 * v0 - 3.0 * (v0 - u_d) + u_d_dot - g * e  # (*) of saturation_dsbc
-    u = ch.step(u_d, DT, desired_rate=u_d_dot, error=e, input_gain=g)
     v1 = v0 + DT * (-2.0 * v0 + omega)
-    np.testing.assert_allclose(ch.v, v1, rtol=1e-14)
-    np.testing.assert_allclose(u, 0.8 * np.tanh(v1 / 0.8), rtol=1e-14)
-    np.testing.assert_array_equal(ch.compensation, 0.0)
+    for i in range(2):
+        state = dsbc_start(float(u0[i]), rec)
+        assert state.intermediate == pytest.approx(v0[i], rel=1e-15)
+        state = dsbc_step(state, u_d[i], u_d_dot[i], e[i], g[i], DT, rec)
+        assert state.intermediate == pytest.approx(v1[i], rel=1e-14)
+        assert dsbc_output(state, rec) == pytest.approx(0.8 * np.tanh(v1[i] / 0.8), rel=1e-14)
+        assert dsbc_compensation(state, rec) == 0.0
+    with pytest.raises(ConfigError, match="strictly inside"):
+        dsbc_start(-0.8, rec)
 
 
 def test_variant_dsbc_time_varying_upper_bound_of_the_dynamic_system() -> None:
@@ -192,50 +309,48 @@ def test_variant_dsbc_time_varying_upper_bound_of_the_dynamic_system() -> None:
     # only u_bar(t) = u_M tanh(omega_bar (1 - e^{-ct}) / (c u_M)).  Elevator, c = 1 1/s,
     # omega_bar = 1 rad/s: u_bar = 0.0947, 0.365, 0.527, 0.679 rad at t = 0.1, 0.5, 1 s, inf
     # (u_M = 0.8 rad): insufficient input in the primary stage.
-    params = DsbcParams(u_max=0.8, c=1.0)
-    np.testing.assert_allclose(reachable_input_bound(np.array([0.1, 0.5, 1.0, np.inf]), 0.0, 1.0, params),
+    rec = DsbcParams(u_max=0.8, c=1.0).record()
+    np.testing.assert_allclose(reachable_input_bound(np.array([0.1, 0.5, 1.0, np.inf]), 0.0, 1.0, rec),
                                [0.09472, 0.36454, 0.52680, 0.67863], atol=5e-6)
     rng = np.random.default_rng(5)
     n, steps = 200, 300
-    ch = DsbcChannel(n, params)
-    ch.reset(np.zeros(n))
-    extreme = DsbcChannel(1, params)
-    extreme.reset(np.zeros(1))
+    states = [dsbc_start(0.0, rec) for _ in range(n)]
+    extreme = dsbc_start(0.0, rec)
     for m in range(1, steps + 1):
-        u = ch.step_intermediate(rng.uniform(-1.0, 1.0, n), DT)
-        u_ext = extreme.step_intermediate(np.ones(1), DT)
-        bound = reachable_input_bound_discrete(m, DT, 0.0, 1.0, params)
+        omega = rng.uniform(-1.0, 1.0, n)
+        states = [dsbc_step_intermediate(s, w, DT, rec) for s, w in zip(states, omega)]
+        u = np.array([dsbc_output(s, rec) for s in states])
+        extreme = dsbc_step_intermediate(extreme, 1.0, DT, rec)
+        bound = reachable_input_bound_discrete(m, DT, 0.0, 1.0, rec)
         assert np.all(np.abs(u) <= bound * (1 + 1e-14))
-        np.testing.assert_allclose(u_ext, bound, rtol=1e-12)  # omega = omega_bar attains it
+        np.testing.assert_allclose(dsbc_output(extreme, rec), bound, rtol=1e-12)  # omega = omega_bar attains it
         # Euler vs continuous: within O(c dt) relative.
-        np.testing.assert_allclose(bound, reachable_input_bound(m * DT, 0.0, 1.0, params), rtol=0.01)
+        np.testing.assert_allclose(bound, reachable_input_bound(m * DT, 0.0, 1.0, rec), rtol=0.01)
 
 
 def test_variant_dsbc_delivers_insufficient_input_where_large_inputs_are_needed() -> None:
     # At rest v -> u_d, so DSBC delivers u_M tanh(u_d / u_M): 13.66 % short at 0.7 u_M, 0.33 % at
     # 0.1 u_M; IDSBC with the same k delivers u_d (test above).  With a desired input that starts
     # near the limit and decays (T in Fig. 9), DSBC's shortfall is large first and vanishes later.
-    params = DsbcParams(u_max=0.8, c=1.0, k=5.0)
-    ch = DsbcChannel(2, params)
-    ch.reset(np.zeros(2))
-    desired = np.array([0.08, 0.56])
-    for _ in range(2000):
-        ch.step(desired, DT)
-    np.testing.assert_allclose(ch.output, 0.8 * np.tanh(desired / 0.8), rtol=1e-9)
-    np.testing.assert_allclose(1.0 - ch.output / desired, [0.0033, 0.1366], atol=5e-5)
+    rec = DsbcParams(u_max=0.8, c=1.0, k=5.0).record(ELEVATOR)
+    for desired, short in ((0.08, 0.0033), (0.56, 0.1366)):
+        state = dsbc_start(0.0, rec)
+        for _ in range(2000):
+            state = dsbc_step(state, desired, 0.0, 0.0, 1.0, DT, rec)
+        assert dsbc_output(state, rec) == pytest.approx(0.8 * np.tanh(desired / 0.8), rel=1e-9)
+        assert 1.0 - dsbc_output(state, rec) / desired == pytest.approx(short, abs=5e-5)
 
-    dsbc, idsbc = DsbcChannel(1, params), IdsbcChannel(1, ElevatorDynamicsParams(k38=5.0, k39=1.0))
-    dsbc.reset(np.zeros(1))
-    idsbc.reset(np.zeros(1))
+    idsbc_rec = ElevatorDynamicsParams(k38=5.0, k39=1.0).record()
+    dsbc, idsbc = dsbc_start(0.0, rec), idsbc_start(0.0, idsbc_rec)
     shortfall = {}
     for m in range(1, 1501):
         t = m * DT
-        u_d = np.array([0.76 * np.exp(-t / 3.0)])
+        u_d = 0.76 * np.exp(-t / 3.0)
         rate = -u_d / 3.0
-        dsbc.step(u_d, DT, desired_rate=rate)
-        idsbc.step(u_d, DT, desired_rate=rate)
+        dsbc = dsbc_step(dsbc, u_d, rate, 0.0, 1.0, DT, rec)
+        idsbc = idsbc_step(idsbc, u_d, rate, 0.0, 1.0, DT, idsbc_rec)
         if m in (100, 200, 1000):
-            shortfall[m] = (float(1 - dsbc.output[0] / u_d[0]), float(1 - idsbc.output[0] / u_d[0]))
+            shortfall[m] = (1 - dsbc_output(dsbc, rec) / u_d, 1 - idsbc_output(idsbc, idsbc_rec) / u_d)
     # Measured (1 - u / u_d): t = 1 s (u_d = 0.545 rad): DSBC 13.8 % short, IDSBC 2.3 % over;
     # t = 2 s: 7.5 % short vs 1.8 % over; t = 10 s (0.027 rad): 0.38 % vs 0.42 % (both the Euler
     # ramp lag).
@@ -245,73 +360,88 @@ def test_variant_dsbc_delivers_insufficient_input_where_large_inputs_are_needed(
     assert abs(shortfall[1000][0]) < 0.005 and abs(shortfall[1000][0] - shortfall[1000][1]) < 0.001
 
 
+def test_variant_dsbc_stays_strictly_inside_the_limits_through_a_long_saturation() -> None:
+    # 500 steps of a desired elevator of amplitude 3 rad (almost 4 u_M) with its exact rate and a
+    # cross term: u stays strictly inside (-0.8, 0.8) rad, and comes within 2.5 % of each limit
+    # (measured -0.79994 and 0.78848 rad: the tanh model saturates smoothly, short of the limit).
+    rec = DsbcParams().record(ELEVATOR)
+    state = dsbc_start(-0.07, rec)
+    low, high = 0.0, 0.0
+    for m in range(1, 501):
+        t = m * DT
+        state = dsbc_step(state, 3.0 * math.sin(1.5 * t), 4.5 * math.cos(1.5 * t), 0.2, 26.0, DT, rec)
+        u = dsbc_output(state, rec)
+        assert -0.8 < u < 0.8
+        low, high = min(low, u), max(high, u)
+    assert low < -0.78 and high > 0.78
+
+
 # -- ASBC: Chen, Ge, Ren (2011) ------------------------------------------------------------------------
 
 def test_variant_asbc_zeta_dynamics_by_hand_integration() -> None:
     # zeta_dot = -k zeta - (|e g du| + 0.5 (g du)^2)/zeta + g du for |zeta| >= sigma, written out.
-    params = AsbcParams(limits=ELEVATOR, k=2.0, sigma=1e-3)
-    ch = AsbcChannel(1, params)
+    rec = AsbcParams(limits=ELEVATOR, k=2.0, sigma=1e-3).record()
     zeta0 = 0.4
-    ch.reset(np.zeros(1), zeta=np.array([zeta0]))
+    state = asbc_start(0.0, rec)._replace(zeta=zeta0)
     zeta, b = zeta0, -26.0
     for m in range(300):
         v = 1.5 * np.cos(0.02 * m)  # beyond +-0.8 most of the time
         e = 0.3 * np.sin(0.05 * m)
-        u = ch.step(np.array([v]), DT, error=np.array([e]), input_gain=np.array([b]))
+        state = asbc_step(state, v, 0.0, e, b, DT, rec)
         du = min(max(v, -0.8), 0.8) - v
-        assert u[0] == min(max(v, -0.8), 0.8)  # the applied input is the hard-saturated command
+        assert asbc_output(state, rec) == min(max(v, -0.8), 0.8)  # the applied input is the hard-saturated command
         if abs(zeta) >= 1e-3:
             zeta = zeta + DT * (-2.0 * zeta - (abs(e * b * du) + 0.5 * (b * du) ** 2) / zeta + b * du)
-        np.testing.assert_allclose(ch.zeta[0], zeta, rtol=1e-13, atol=1e-15)
-        np.testing.assert_allclose(ch.compensation, ch.zeta, rtol=0)
-    assert ch.zeta[0] != zeta0
+        np.testing.assert_allclose(state.zeta, zeta, rtol=1e-13, atol=1e-15)
+        assert asbc_compensation(state, rec) == state.zeta
+    assert state.zeta != zeta0
 
 
 def test_variant_asbc_zeta_without_saturation() -> None:
     # Delta u = 0: zeta stays 0 from 0, and from zeta(0) = 0.2 it decays as (1 - k dt)^m until it
     # enters the sigma-ball, where the published form freezes it.
-    params = AsbcParams(limits=THRUST, k=1.0, sigma=0.01)
-    ch = AsbcChannel(2, params)
-    ch.reset(np.full(2, 13.0), zeta=np.array([0.0, 0.2]))
+    rec = AsbcParams(limits=THRUST, k=1.0, sigma=0.01).record()
+    states = [asbc_start(13.0, rec)._replace(zeta=z0) for z0 in (0.0, 0.2)]
     frozen = int(np.ceil(np.log(0.01 / 0.2) / np.log(1 - DT)))  # 299: first step with 0.2 (0.99)^m < sigma
     for m in range(1, 501):
-        desired = np.array([13.0 + 5 * np.sin(0.01 * m), 60.0])
-        np.testing.assert_array_equal(ch.step(desired, DT, error=np.ones(2)), desired)
+        desired = (13.0 + 5 * np.sin(0.01 * m), 60.0)
+        states = [asbc_step(s, d, 0.0, 1.0, 1.0, DT, rec) for s, d in zip(states, desired)]
+        assert [asbc_output(s, rec) for s in states] == list(desired)
         expected = 0.2 * (1 - DT) ** min(m, frozen)
-        np.testing.assert_allclose(ch.zeta, [0.0, expected], rtol=1e-12, atol=0)
-    assert ch.zeta[1] < params.sigma
-    np.testing.assert_array_equal(ch.delta_u, 0.0)
+        np.testing.assert_allclose([s.zeta for s in states], [0.0, expected], rtol=1e-12, atol=0)
+    assert states[1].zeta < rec.sigma
+    assert [s.delta_u for s in states] == [0.0, 0.0]
 
 
 def test_variant_asbc_published_form_never_engages_from_zero() -> None:
     # The paper's criticism (Section 1, Remark 4): from zeta(0) = 0 the switched system stays at 0
     # through any saturation; the continuous form integrates g du: zeta_m = (g du / k)(1 - (1 - k dt)^m).
     for form, expected in (("chen2011", lambda m: 0.0), ("linear", lambda m: (2.0 * -0.4 / 1.0) * (1 - (1 - DT) ** m))):
-        ch = AsbcChannel(1, AsbcParams(limits=ELEVATOR, k=1.0, form=form))
-        ch.reset(np.zeros(1))
+        rec = AsbcParams(limits=ELEVATOR, k=1.0, form=form).record()
+        state = asbc_start(0.0, rec)
         for m in range(1, 301):
-            ch.step(np.array([1.2]), DT, error=np.array([0.5]), input_gain=np.array([2.0]))
-            np.testing.assert_allclose(ch.zeta, expected(m), rtol=1e-12, atol=0)
+            state = asbc_step(state, 1.2, 0.0, 0.5, 2.0, DT, rec)
+            np.testing.assert_allclose(state.zeta, expected(m), rtol=1e-12, atol=0)
 
 
 def test_variant_asbc_lyapunov_decrease_of_the_published_form() -> None:
     # Chen, Ge, Ren's purpose of the two extra terms: plant e_dot = g sat(v), plain law
     # g v = -k_e e, V = e^2/2 + zeta^2/2:  V_dot <= -k_e e^2 - (k - 1/2) zeta^2 where |zeta| >= sigma.
     params = AsbcParams(limits=ELEVATOR, k=1.0, sigma=1e-3)
+    rec = params.record()
     g, k_e = 2.0, 3.0
-    ch = AsbcChannel(1, params)
-    ch.reset(np.zeros(1), zeta=np.array([0.5]))
-    e = np.array([4.0])
+    state = asbc_start(0.0, rec)._replace(zeta=0.5)
+    e = 4.0
     saturated = 0
     for _ in range(1000):
         v = -k_e * e / g
-        du = np.clip(v, -0.8, 0.8) - v
-        v_dot = e * g * (v + du) + ch.zeta * auxiliary_rate(ch.zeta, e, du, np.array([g]), params)
-        if abs(ch.zeta[0]) >= params.sigma:
-            assert v_dot[0] <= -k_e * e[0] ** 2 - (params.k - 0.5) * ch.zeta[0] ** 2 + 1e-12
-        u = ch.step(v, DT, error=e, input_gain=np.array([g]))
-        saturated += int(ch.delta_u[0] != 0.0)
-        e = e + DT * g * u
+        du = min(max(v, -0.8), 0.8) - v
+        v_dot = e * g * (v + du) + state.zeta * auxiliary_rate(state.zeta, e, du, g, rec)
+        if abs(state.zeta) >= params.sigma:
+            assert v_dot <= -k_e * e**2 - (params.k - 0.5) * state.zeta**2 + 1e-12
+        state = asbc_step(state, v, 0.0, e, g, DT, rec)
+        saturated += int(state.delta_u != 0.0)
+        e = e + DT * g * asbc_output(state, rec)
     assert saturated > 50  # the check below runs through a saturation episode
     # Pointwise inequality on a grid of states (exact algebra, no integration error):
     rng = np.random.default_rng(2)
@@ -319,7 +449,8 @@ def test_variant_asbc_lyapunov_decrease_of_the_published_form() -> None:
     zeta = rng.choice([-1, 1], 2000) * rng.uniform(1e-3, 3, 2000)
     v = -k_e * e / g
     du = np.clip(v, -0.8, 0.8) - v
-    v_dot = e * g * (v + du) + zeta * auxiliary_rate(zeta, e, du, np.full(2000, g), params)
+    rate = np.array([auxiliary_rate(z, ei, d, g, rec) for z, ei, d in zip(zeta, e, du)])
+    v_dot = e * g * (v + du) + zeta * rate
     assert np.all(v_dot <= -k_e * e**2 - (params.k - 0.5) * zeta**2 + 1e-12)
 
 
@@ -327,19 +458,39 @@ def test_variant_asbc_compensated_error_is_free_of_saturation() -> None:
     # form "linear" and the law g v = -k_e (e - zeta) - k zeta: z = e - zeta obeys z_dot = -k_e z,
     # in Euler form z_m = z_0 (1 - k_e dt)^m exactly (rounding), although the input saturates.
     params = AsbcParams(limits=ELEVATOR, k=1.0, form="linear")
+    rec = params.record()
     g, k_e = 2.0, 2.0
-    ch = AsbcChannel(1, params)
-    ch.reset(np.zeros(1))
-    e = np.array([10.0])
+    state = asbc_start(0.0, rec)
+    e = 10.0
     saturated = 0
     for m in range(1, 1501):
-        zeta = ch.compensation
+        zeta = asbc_compensation(state, rec)
         v = (-k_e * (e - zeta) - params.k * zeta) / g
-        u = ch.step(v, DT, error=e, input_gain=np.array([g]))
-        saturated += int(ch.delta_u[0] != 0.0)
-        e = e + DT * g * u
-        np.testing.assert_allclose(e - ch.compensation, 10.0 * (1 - k_e * DT) ** m, rtol=1e-9, atol=1e-12)
+        state = asbc_step(state, v, 0.0, e, g, DT, rec)
+        saturated += int(state.delta_u != 0.0)
+        e = e + DT * g * asbc_output(state, rec)
+        np.testing.assert_allclose(e - asbc_compensation(state, rec), 10.0 * (1 - k_e * DT) ** m, rtol=1e-9, atol=1e-12)
     assert saturated > 100
+
+
+def test_variant_asbc_applies_the_hard_saturated_input_for_many_steps() -> None:
+    # 500 steps of a desired thrust swinging 100 N about 60 N, both forms: the applied input is
+    # sat(desired), inside the closed interval [0, 120] N, equal to the desired input where that
+    # lies inside and on a limit where it does not; Delta u = sat(v) - v exactly.
+    for form in ("chen2011", "linear"):
+        rec = AsbcParams(k=1.0, form=form).record(THRUST)
+        state = asbc_start(13.0, rec)
+        on_limit = 0
+        for m in range(1, 501):
+            desired = 60.0 + 100.0 * math.sin(0.02 * m)
+            state = asbc_step(state, desired, 0.0, 0.5, 0.07, DT, rec)
+            u = asbc_output(state, rec)
+            assert 0.0 <= u <= 120.0
+            assert u == (desired if 0.0 <= desired <= 120.0 else (0.0 if desired < 0.0 else 120.0))
+            assert state.delta_u == u - desired
+            on_limit += int(u in (0.0, 120.0))
+        assert on_limit > 100
+        assert math.isfinite(state.zeta)
 
 
 def test_variant_asbc_parameter_checks() -> None:
@@ -347,17 +498,77 @@ def test_variant_asbc_parameter_checks() -> None:
         AsbcParams(k=0.5)
     with pytest.raises(ConfigError, match="form"):
         AsbcParams(form="hold")  # type: ignore[arg-type]
+    assert AsbcParams().record(THRUST)[:2] == (0.0, 120.0)  # the channel's limits win
+    assert AsbcParams().record()[:2] == (-0.8, 0.8)
+    assert AsbcParams(form="linear").record().form == ASBC_LINEAR
+    assert AsbcParams().record().form == ASBC_CHEN2011
+    assert asbc_start(150.0, AsbcParams().record(THRUST)) == (120.0, 0.0, 0.0)  # start from sat(u0)
+
+
+# -- the channels inside a compiled kernel ----------------------------------------------------------
+
+@jit
+def _fly_channel(start, step, output, compensation, u0, desired, desired_rate, error, input_gain, dt, rec,
+                 applied, compensated):
+    """What a per-tick kernel does with a channel: each follower i from u0[i], one step per row."""
+    for i in range(u0.shape[0]):
+        state = start(u0[i], rec)
+        for m in range(desired.shape[0]):
+            state = step(state, desired[m, i], desired_rate[m, i], error[m, i], input_gain[m, i], dt, rec)
+            applied[m, i] = output(state, rec)
+            compensated[m, i] = compensation(state, rec)
+
+
+@pytest.mark.parametrize("kind", ["none", "idsbc", "dsbc", "asbc"])
+def test_variant_channels_run_inside_a_kernel_as_one_follower_at_a_time(kind: str) -> None:
+    # The same functions called from a kernel (compiled, or plain Python with the JIT off) and
+    # called one by one from here give the same values bit for bit.
+    rec = {"none": ELEVATOR.record(), "idsbc": ElevatorDynamicsParams().record(),
+           "dsbc": DsbcParams().record(ELEVATOR), "asbc": AsbcParams().record(ELEVATOR)}[kind]
+    start, output, compensation, step, _ = CHANNELS[kind]
+    rng = np.random.default_rng(3)
+    steps, n = 300, 3
+    u0 = np.array([-0.3, 0.0, 0.5])
+    desired, rate = rng.uniform(-1.2, 1.2, (steps, n)), rng.normal(size=(steps, n))
+    error, gain = rng.normal(size=(steps, n)), rng.uniform(1.0, 30.0, (steps, n))
+    applied, compensated = np.zeros((steps, n)), np.zeros((steps, n))
+    _fly_channel(start, step, output, compensation, u0, desired, rate, error, gain, DT, rec, applied, compensated)
+    for i in range(n):
+        state = start(float(u0[i]), rec)
+        for m in range(steps):
+            state = step(state, desired[m, i], rate[m, i], error[m, i], gain[m, i], DT, rec)
+            assert (applied[m, i], compensated[m, i]) == (output(state, rec), compensation(state, rec))
+    if kind != "none":
+        assert np.all((applied >= -0.8) & (applied <= 0.8))
 
 
 # -- plain backstepping (Fig. 14) -------------------------------------------------------------------
 
-def _fly(law, p0: np.ndarray, p_d, p_d_dot, t_end: float, **kw):
-    """Kinematic point: p_dot = p_dot_des of ``law`` exactly (solve_ivp, rtol 1e-10)."""
+GEO_REC = GEO.record()
+PERF_REC = PerformanceBoundParams().record()
+
+
+def _kinematics(e: np.ndarray, p_d_dot: np.ndarray, i: int, speed: float = 30.0,
+                gamma: float = 0.0) -> FollowerKinematics:
+    """Follower i's kinematics for e_ip = e[i] and p_dot_id = p_d_dot[i]."""
+    return FollowerKinematics(float(e[i, 0]), float(e[i, 1]), float(p_d_dot[i, 0]), float(p_d_dot[i, 1]), float(speed),
+                              float(gamma))
+
+
+def _p_dot_des(command: PositionCommand) -> list[float]:
+    return [command.p_dot_des_x, command.p_dot_des_z]
+
+
+def _fly(params: BacksteppingParams, p0: np.ndarray, p_d, p_d_dot, t_end: float, geometry: SlotGeometry = GEO):
+    """Kinematic point: p_dot = p_dot_des of the backstepping law exactly (solve_ivp, rtol 1e-10),
+    follower by follower."""
     n = p0.shape[0]
+    rec, geo_rec = params.record(), geometry.record()
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        res = law(t, y.reshape(n, 2), p_d(t), p_d_dot(t), np.full(n, 30.0), np.zeros(n), **kw)
-        return res.p_dot_des.ravel()
+        e, pdd = y.reshape(n, 2) - p_d(t), p_d_dot(t)
+        return np.array([_p_dot_des(backstepping_position_command(i, _kinematics(e, pdd, i), t, geo_rec, PERF_REC, rec))
+                         for i in range(n)]).ravel()
 
     return solve_ivp(rhs, (0.0, t_end), p0.ravel(), rtol=1e-10, atol=1e-10, dense_output=True, max_step=0.1)
 
@@ -367,7 +578,7 @@ def test_variant_backstepping_tracks_exponentially_at_rate_k1() -> None:
     k1 = 1.3
     pd = lambda t: leader_position(t) + D_IL  # noqa: E731
     pdd = lambda t: np.tile(leader_velocity(t), (4, 1))  # noqa: E731
-    sol = _fly(backstepping_virtual_control, P0, pd, pdd, 5.0, params=BacksteppingParams(k1=k1, k2=0.0))
+    sol = _fly(BacksteppingParams(k1=k1, k2=0.0), P0, pd, pdd, 5.0)
     for t in (0.5, 2.0, 5.0):
         e = sol.sol(t).reshape(4, 2) - pd(t)
         np.testing.assert_allclose(e, (P0 - pd(0.0)) * np.exp(-k1 * t), rtol=1e-7, atol=1e-8)
@@ -379,7 +590,7 @@ def test_variant_backstepping_norm_sig_finite_time_closed_form() -> None:
     params = BacksteppingParams(k1=k1, k2=k2, r=r, sig_mode="norm")
     pd = lambda t: leader_position(t) + D_IL  # noqa: E731
     pdd = lambda t: np.tile(leader_velocity(t), (4, 1))  # noqa: E731
-    sol = _fly(backstepping_virtual_control, P0, pd, pdd, 6.0, params=params)
+    sol = _fly(params, P0, pd, pdd, 6.0)
     e0 = P0 - pd(0.0)
     n0 = np.linalg.norm(e0, axis=1)
     for t in (1.0, 3.0, 6.0):
@@ -389,29 +600,51 @@ def test_variant_backstepping_norm_sig_finite_time_closed_form() -> None:
         np.testing.assert_allclose(e / np.linalg.norm(e, axis=1, keepdims=True), e0 / n0[:, None], atol=1e-8)
 
 
+def test_variant_backstepping_relative_velocity_by_hand() -> None:
+    # u = -k1 e - k2 sig^r(e): element-wise sign(e)|e|^r as printed, or e ||e||^(r-1) for "norm".
+    e = np.array([[3.0, -4.0], [-0.2, 0.0], [0.0, 0.0]])
+    for mode in ("elementwise", "norm"):
+        rec = BacksteppingParams(k1=1.5, k2=0.7, r=0.6, sig_mode=mode).record()
+        for e_x, e_z in e.tolist():
+            v = np.array([e_x, e_z])
+            norm = np.linalg.norm(v)
+            sig = np.sign(v) * np.abs(v) ** 0.6 if mode == "elementwise" else v * (norm ** -0.4 if norm > 0 else 0.0)
+            np.testing.assert_allclose(backstepping_relative_velocity(e_x, e_z, rec), -1.5 * v - 0.7 * sig, rtol=1e-14)
+
+
 def test_variant_backstepping_result_fields_match_position_law() -> None:
-    # Logged geometry (l, l1, eps, rho, f_ie, S_ie, mu, V_i1) computed as eq. (23)'s function does;
-    # g_ip^-1 and the speed bound as there.
+    # Logged geometry (l, l1, eps, rho, f_ie, S_ie, mu, V_i1) computed as eq. (23)'s kernel does
+    # (the same section_terms: bit for bit); g_ip^-1 and the speed bound as there.
     rng = np.random.default_rng(4)
     t = 1.7
     pd = leader_position(t) + D_IL
     p = pd + rng.uniform(-0.3, 0.3, (4, 2)) + GEO.b_along * -3.0
     speed, gamma = rng.uniform(22, 38, 4), rng.uniform(-0.2, 0.2, 4)
     pdd = np.tile(leader_velocity(t), (4, 1))
-    ours = backstepping_virtual_control(t, p, pd, pdd, speed, gamma, GEO, BacksteppingParams(max_relative_speed=3.0))
-    ref = position_virtual_control(t, p, pd, pdd, speed, gamma, GEO, PositionLawParams(k15=0.0))
-    assert isinstance(ours, PositionLawResult)
-    for name in ("e_ip", "l", "l1", "bound", "inside_envelope", "eps", "rho", "f_ie", "S_ie", "mu", "mu_det", "lyapunov"):
-        np.testing.assert_allclose(getattr(ours, name), getattr(ref, name), rtol=1e-14, err_msg=name)
-    np.testing.assert_allclose(ours.speed_command * np.cos(gamma), ours.p_dot_des[:, 0], rtol=1e-14)
-    np.testing.assert_allclose(ours.flight_path_command * speed, ours.p_dot_des[:, 1], rtol=1e-14)
-    assert np.all(np.linalg.norm(ours.relative_velocity, axis=1) <= 3.0 * (1 + 1e-15)) and ours.speed_limited.all()
-    cosine = np.einsum("ij,ij->i", ours.relative_velocity, ours.relative_velocity_unbounded) / (
-        np.linalg.norm(ours.relative_velocity, axis=1) * np.linalg.norm(ours.relative_velocity_unbounded, axis=1))
-    np.testing.assert_allclose(cosine, 1.0, rtol=1e-14)
-    bare = backstepping_virtual_control(t, p, pd, pdd, speed, gamma)
-    assert np.isnan(bare.l).all() and np.isnan(bare.S_ie).all()
-    np.testing.assert_array_equal(bare.p_dot_des, backstepping_virtual_control(t, p, pd, pdd, speed, gamma, GEO).p_dot_des)
+    e = p - pd
+    rec = BacksteppingParams(max_relative_speed=3.0).record()
+    law_rec = PositionLawParams(k15=0.0).record()
+    for i in range(4):
+        kin = _kinematics(e, pdd, i, speed[i], gamma[i])
+        ours = backstepping_position_command(i, kin, t, GEO_REC, PERF_REC, rec)
+        ref = paper_position_command(i, kin, t, GEO_REC, PERF_REC, law_rec)
+        assert type(ours) is PositionCommand and type(ours.terms) is PositionTerms
+        for name in PositionTerms._fields:
+            assert getattr(ours.terms, name) == getattr(ref.terms, name), name
+        assert (ours.varpi, ours.varpi_dot) == (ref.varpi, ref.varpi_dot)
+        assert ours.speed_command * np.cos(gamma[i]) == pytest.approx(ours.p_dot_des_x, rel=1e-14)
+        assert ours.flight_path_command * speed[i] == pytest.approx(ours.p_dot_des_z, rel=1e-14)
+        assert (ours.p_dot_des_x - pdd[i, 0], ours.p_dot_des_z - pdd[i, 1]) == pytest.approx((ours.u_x, ours.u_z),
+                                                                                            rel=1e-14, abs=1e-14)
+        u, u_raw = np.array([ours.u_x, ours.u_z]), np.array([ours.u_raw_x, ours.u_raw_z])
+        assert np.linalg.norm(u) <= 3.0 * (1 + 1e-15) and ours.speed_limited
+        cosine = u @ u_raw / (np.linalg.norm(u) * np.linalg.norm(u_raw))
+        assert cosine == pytest.approx(1.0, rel=1e-14)
+        # The geometry enters the log only: another b_i, c_i leaves the command bit for bit.
+        other = SlotGeometry(GEO.b * 1.5, GEO.c * 0.8).record()
+        moved = backstepping_position_command(i, kin, t, other, PERF_REC, rec)
+        assert moved.terms != ours.terms
+        assert moved._replace(terms=ours.terms) == ours
 
 
 def _min_separations(sol, t_end: float) -> dict[tuple[int, int], tuple[float, float]]:
@@ -444,7 +677,7 @@ def test_variant_backstepping_table1_separations_claim6(params, t_end, closest) 
     # start 2.236 m apart and only separate.)  Figures measured on a grid of 20001 instants.
     pd = lambda t: leader_position(t) + D_IL  # noqa: E731
     pdd = lambda t: np.tile(leader_velocity(t), (4, 1))  # noqa: E731
-    sol = _fly(backstepping_virtual_control, P0, pd, pdd, t_end, geometry=None, params=params)
+    sol = _fly(params, P0, pd, pdd, t_end)
     sep = _min_separations(sol, t_end)
     assert sep[(1, 2)][0] == pytest.approx(10.0, abs=1e-3) and sep[(1, 2)][0] >= 10.0 - 1e-6
     assert sep[(3, 4)] == pytest.approx((np.sqrt(90.0), 0.0), abs=1e-6)
@@ -463,13 +696,26 @@ GOOD = np.array([[20.0, -5.0], [20.0, 5.0]])
 BAD = GOOD[::-1].copy()
 
 
+def _repulsion(p: np.ndarray, params: ApfParams) -> np.ndarray:
+    """repulsion of every UAV i for the positions p (n, 2), stacked (n, 2)."""
+    x, z, rec = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), params.record()
+    return np.array([repulsion(i, x, z, rec) for i in range(p.shape[0])])
+
+
 def _rk4_apf(p0: np.ndarray, slots: np.ndarray, t_end: float, params: ApfParams = ApfParams(),
              dt: float = 0.02) -> tuple[np.ndarray, float]:
-    """Fixed-step RK4 of p_dot = p_dot_des (static slots); returns (final p (2, 2), min separation)."""
+    """Fixed-step RK4 of p_dot = p_dot_des (static slots); returns (final p (2, 2), min separation).
+
+    The geometry (b_i = p_i(0) - p_id, c_i = 0.5 m) enters the logged terms only."""
+    rec, geo_rec = params.record(), SlotGeometry(p0 - slots, np.full(2, 0.5)).record()
     zeros = np.zeros((2, 2))
 
     def f(p: np.ndarray) -> np.ndarray:
-        return apf_virtual_control(0.0, p, slots, zeros, np.full(2, 30.0), np.zeros(2), params=params).p_dot_des
+        x, z = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+        e = p - slots
+        return np.array([_p_dot_des(apf_position_command(i, x, z, _kinematics(e, zeros, i), 0.0, geo_rec, PERF_REC,
+                                                         rec))
+                         for i in range(2)])
 
     p = p0.copy()
     d_min = np.inf
@@ -504,9 +750,15 @@ def test_variant_apf_repulsion_is_minus_the_gradient_of_khatibs_potential() -> N
             dp = np.zeros_like(p)
             dp[i, k] = h
             grad[i, k] = (potential(p + dp) - potential(p - dp)) / (2 * h)
-    np.testing.assert_allclose(repulsion(p, params), -grad, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(_repulsion(p, params), -grad, rtol=1e-6, atol=1e-6)
     far = np.array([[0.0, 0.0], [0.0, 6.5]])
-    np.testing.assert_array_equal(repulsion(far, params), 0.0)
+    np.testing.assert_array_equal(_repulsion(far, params), 0.0)
+    # u_i = -k_att e_ip + repulsion (the law's relative velocity before any bound).
+    x, z, rec = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), params.record()
+    e = p - GOOD.mean(axis=0)
+    for i in range(4):
+        np.testing.assert_allclose(apf_relative_velocity(i, x, z, e[i, 0], e[i, 1], rec),
+                                   -params.k_att * e[i] - grad[i], rtol=1e-6, atol=1e-6)
 
 
 def test_variant_apf_bad_allocation_is_stuck() -> None:
@@ -526,8 +778,8 @@ def test_variant_apf_bad_allocation_is_stuck() -> None:
 def test_variant_apf_good_allocation_converges() -> None:
     # Separation 10 + 10 exp(-k t) >= 10 m > rho_0: no repulsion, e(t) = e(0) exp(-k_att t).
     p, d_min = _rk4_apf(START, GOOD, 40.0)
-    np.testing.assert_allclose(np.linalg.norm(p - GOOD, axis=1), np.linalg.norm(START - GOOD, axis=1) * np.exp(-0.5 * 40.0),
-                               rtol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(p - GOOD, axis=1),
+                               np.linalg.norm(START - GOOD, axis=1) * np.exp(-0.5 * 40.0), rtol=1e-6)
     assert np.all(np.linalg.norm(p - GOOD, axis=1) < 1e-7)
     assert d_min >= 10.0
 
