@@ -24,9 +24,9 @@ __all__ = ["AdaptiveGains", "AdaptiveRecord", "damping_term", "adaptive_step", "
 class AdaptiveRecord(NamedTuple):
     """One adaptive law as the kernels read it."""
 
-    g: float                #: learning rate g
-    h: float                #: leakage h
-    two_xi_sq: float        #: 2 xi^2
+    g: float  #: learning rate g
+    h: float  #: leakage h
+    two_xi_sq: float  #: 2 xi^2
 
 
 @dataclass(frozen=True)

@@ -30,8 +30,15 @@ from controller.errors import ConfigError
 from controller.jit import jit
 from controller.saturation import ElevatorDynamicsParams
 
-__all__ = ["FlightPathLoopParams", "FlightPathLoopRecord", "FlightPathAdaptation", "alpha_command",
-           "pitch_rate_command", "desired_elevator", "step_flight_path_adaptation"]
+__all__ = [
+    "FlightPathLoopParams",
+    "FlightPathLoopRecord",
+    "FlightPathAdaptation",
+    "alpha_command",
+    "pitch_rate_command",
+    "desired_elevator",
+    "step_flight_path_adaptation",
+]
 
 
 class FlightPathLoopRecord(NamedTuple):
@@ -82,8 +89,7 @@ class FlightPathLoopParams:
     chi7: AdaptiveGains = AdaptiveGains(g=0.5, h=0.1, xi=1.0)
     chi8: AdaptiveGains = AdaptiveGains(g=3.0, h=0.2, xi=1.0)
     chi9: AdaptiveGains = AdaptiveGains(g=0.5, h=0.1, xi=1.0)
-    elevator: ElevatorDynamicsParams = field(
-        default_factory=lambda: ElevatorDynamicsParams(k37=1.0, k38=20.0, k39=1.0))
+    elevator: ElevatorDynamicsParams = field(default_factory=lambda: ElevatorDynamicsParams(k37=1.0, k38=20.0, k39=1.0))
     cross_coupling: float = 1.0
     """Weight of the -b e6 cross term of (35) (1 = as derived)."""
 
@@ -95,47 +101,105 @@ class FlightPathLoopParams:
 
     def record(self) -> FlightPathLoopRecord:
         return FlightPathLoopRecord(
-            k31=float(self.k31), k32=float(self.k32), k33=float(self.k33), k34=float(self.k34),
-            k35=float(self.k35), k36=float(self.k36), chi4=self.chi4.record(), chi5=self.chi5.record(),
-            chi6=self.chi6.record(), chi7=self.chi7.record(), chi8=self.chi8.record(), chi9=self.chi9.record(),
-            cross_coupling=float(self.cross_coupling))
+            k31=float(self.k31),
+            k32=float(self.k32),
+            k33=float(self.k33),
+            k34=float(self.k34),
+            k35=float(self.k35),
+            k36=float(self.k36),
+            chi4=self.chi4.record(),
+            chi5=self.chi5.record(),
+            chi6=self.chi6.record(),
+            chi7=self.chi7.record(),
+            chi8=self.chi8.record(),
+            chi9=self.chi9.record(),
+            cross_coupling=float(self.cross_coupling),
+        )
 
 
 @jit
-def alpha_command(e4: float, drift: float, alpha_gain: float, gamma_command_rate: float, phi_sq: float,
-                  a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+def alpha_command(
+    e4: float,
+    drift: float,
+    alpha_gain: float,
+    gamma_command_rate: float,
+    phi_sq: float,
+    a: FlightPathAdaptation,
+    p: FlightPathLoopRecord,
+    r: float,
+) -> float:
     """alpha_bar [rad] (31, first line): drift = f_g of gamma_dot = f_g + Z_alpha alpha [rad/s]."""
-    nu = (-drift - p.k31 * e4 - p.k32 * sig(e4, r) + gamma_command_rate
-          - damping_term(e4, a.chi_hat_4, phi_sq, p.chi4)
-          - damping_term(e4, a.chi_hat_5, 1.0, p.chi5))
+    nu = (
+        -drift
+        - p.k31 * e4
+        - p.k32 * sig(e4, r)
+        + gamma_command_rate
+        - damping_term(e4, a.chi_hat_4, phi_sq, p.chi4)
+        - damping_term(e4, a.chi_hat_5, 1.0, p.chi5)
+    )
     return nu / alpha_gain
 
 
 @jit
-def pitch_rate_command(e4: float, e5: float, drift: float, alpha_gain: float, alpha_command_rate: float,
-                       phi_sq: float, a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+def pitch_rate_command(
+    e4: float,
+    e5: float,
+    drift: float,
+    alpha_gain: float,
+    alpha_command_rate: float,
+    phi_sq: float,
+    a: FlightPathAdaptation,
+    p: FlightPathLoopRecord,
+    r: float,
+) -> float:
     """q_bar [rad/s] (31, second line): drift = f_a = -gamma_dot [rad/s]."""
-    return (-drift - p.k33 * e5 - p.k34 * sig(e5, r) + alpha_command_rate - alpha_gain * e4
-            - damping_term(e5, a.chi_hat_6, phi_sq, p.chi6)
-            - damping_term(e5, a.chi_hat_7, 1.0, p.chi7))
+    return (
+        -drift
+        - p.k33 * e5
+        - p.k34 * sig(e5, r)
+        + alpha_command_rate
+        - alpha_gain * e4
+        - damping_term(e5, a.chi_hat_6, phi_sq, p.chi6)
+        - damping_term(e5, a.chi_hat_7, 1.0, p.chi7)
+    )
 
 
 @jit
-def desired_elevator(e5: float, e6: float, drift: float, elevator_gain: float, pitch_rate_command_rate: float,
-                     phi_sq: float, a: FlightPathAdaptation, p: FlightPathLoopRecord, r: float) -> float:
+def desired_elevator(
+    e5: float,
+    e6: float,
+    drift: float,
+    elevator_gain: float,
+    pitch_rate_command_rate: float,
+    phi_sq: float,
+    a: FlightPathAdaptation,
+    p: FlightPathLoopRecord,
+    r: float,
+) -> float:
     """nu_6 / b of (31, third line) [rad, standard convention]: the elevator the law wants
     (delta_bar + zeta_2); drift = f_q [rad/s^2], elevator_gain = b [1/s^2]."""
-    nu = (-drift - p.k35 * e6 - p.k36 * sig(e6, r) + pitch_rate_command_rate - e5
-          - damping_term(e6, a.chi_hat_8, phi_sq, p.chi8)
-          - damping_term(e6, a.chi_hat_9, 1.0, p.chi9))
+    nu = (
+        -drift
+        - p.k35 * e6
+        - p.k36 * sig(e6, r)
+        + pitch_rate_command_rate
+        - e5
+        - damping_term(e6, a.chi_hat_8, phi_sq, p.chi8)
+        - damping_term(e6, a.chi_hat_9, 1.0, p.chi9)
+    )
     return nu / elevator_gain
 
 
 @jit
-def step_flight_path_adaptation(a: FlightPathAdaptation, e4: float, e5: float, e6: float, phi_sq: float,
-                                dt: float, p: FlightPathLoopRecord) -> FlightPathAdaptation:
+def step_flight_path_adaptation(
+    a: FlightPathAdaptation, e4: float, e5: float, e6: float, phi_sq: float, dt: float, p: FlightPathLoopRecord
+) -> FlightPathAdaptation:
     """Explicit-Euler step of chi_hat_4..9 (32)-(33)."""
     return FlightPathAdaptation(
-        adaptive_step(e4, a.chi_hat_4, phi_sq, dt, p.chi4), adaptive_step(e4, a.chi_hat_5, 1.0, dt, p.chi5),
-        adaptive_step(e5, a.chi_hat_6, phi_sq, dt, p.chi6), adaptive_step(e5, a.chi_hat_7, 1.0, dt, p.chi7),
-        adaptive_step(e6, a.chi_hat_8, phi_sq, dt, p.chi8), adaptive_step(e6, a.chi_hat_9, 1.0, dt, p.chi9))
+        adaptive_step(e4, a.chi_hat_4, phi_sq, dt, p.chi4),
+        adaptive_step(e4, a.chi_hat_5, 1.0, dt, p.chi5),
+        adaptive_step(e5, a.chi_hat_6, phi_sq, dt, p.chi6),
+        adaptive_step(e5, a.chi_hat_7, 1.0, dt, p.chi7),
+        adaptive_step(e6, a.chi_hat_8, phi_sq, dt, p.chi8),
+        adaptive_step(e6, a.chi_hat_9, 1.0, dt, p.chi9),
+    )

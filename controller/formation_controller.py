@@ -30,30 +30,66 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from controller.butterworth import ButterworthParams, ButterworthRecord, ButterworthState, butterworth_start, \
-    butterworth_step
-from controller.differentiator import DifferentiatorParams, DifferentiatorRecord, DifferentiatorState, \
-    differentiator_output, differentiator_start, differentiator_step
+from controller.butterworth import (
+    ButterworthParams,
+    ButterworthRecord,
+    ButterworthState,
+    butterworth_start,
+    butterworth_step,
+)
+from controller.differentiator import (
+    DifferentiatorParams,
+    DifferentiatorRecord,
+    DifferentiatorState,
+    differentiator_output,
+    differentiator_start,
+    differentiator_step,
+)
 from controller.errors import ConfigError
-from controller.flight_path_loop import FlightPathAdaptation, FlightPathLoopParams, FlightPathLoopRecord, \
-    alpha_command, desired_elevator, pitch_rate_command, step_flight_path_adaptation
-from controller.input_channel import CHANNEL_DTYPE, ChannelRecord, channel_compensation, channel_output, \
-    channel_record, channel_start, channel_step
-from controller.jit import jit
-from controller.nominal_model import NominalAirframe, NominalRecord, alpha_gain, elevator_gain, \
-    flight_path_rate, pitch_drift, speed_drift, thrust_gain
-from controller.observer import CommunicationGraph, GraphRecord, ObserverParams, ObserverRecord, \
-    observer_follower_step
+from controller.flight_path_loop import (
+    FlightPathAdaptation,
+    FlightPathLoopParams,
+    FlightPathLoopRecord,
+    alpha_command,
+    desired_elevator,
+    pitch_rate_command,
+    step_flight_path_adaptation,
+)
+from controller.input_channel import (
+    CHANNEL_DTYPE,
+    ChannelRecord,
+    channel_compensation,
+    channel_output,
+    channel_record,
+    channel_start,
+    channel_step,
+)
+from controller.jit import jit, record_array
+from controller.nominal_model import (
+    NominalAirframe,
+    alpha_gain,
+    elevator_gain,
+    flight_path_rate,
+    pitch_drift,
+    speed_drift,
+    thrust_gain,
+)
+from controller.observer import CommunicationGraph, GraphRecord, ObserverParams, ObserverRecord, observer_follower_step
 from controller.position_apf import ApfParams, ApfRecord, apf_position_command
 from controller.position_backstepping import BacksteppingParams, BacksteppingRecord, backstepping_position_command
 from controller.position_error import GeometryRecord, SlotGeometry
 from controller.position_law import FollowerKinematics, PositionLawParams, PositionLawRecord, paper_position_command
 from controller.prescribed_performance import PerformanceBoundParams, PerformanceBoundRecord
+from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
 from controller.saturation_asbc import AsbcParams
 from controller.saturation_dsbc import DsbcParams
-from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
-from controller.velocity_loop import VelocityAdaptation, VelocityLoopParams, VelocityLoopRecord, desired_thrust, \
-    step_velocity_adaptation
+from controller.velocity_loop import (
+    VelocityAdaptation,
+    VelocityLoopParams,
+    VelocityLoopRecord,
+    desired_thrust,
+    step_velocity_adaptation,
+)
 
 __all__ = [
     "DifferentiatorSet",
@@ -82,11 +118,13 @@ def _linear(bandwidth: float, limit: float | None = None) -> DifferentiatorParam
 class DifferentiatorSet:
     """One differentiator per virtual command whose derivative a law needs (Section 3.2)."""
 
-    speed: DifferentiatorParams = field(default_factory=lambda: DifferentiatorParams(
-        kind="ured", lipschitz=20.0, derivative_limit=3.0))
+    speed: DifferentiatorParams = field(
+        default_factory=lambda: DifferentiatorParams(kind="ured", lipschitz=20.0, derivative_limit=3.0)
+    )
     thrust: DifferentiatorParams = field(default_factory=lambda: _linear(30.0, 200.0))
-    flight_path: DifferentiatorParams = field(default_factory=lambda: DifferentiatorParams(
-        kind="ured", lipschitz=2.0, derivative_limit=0.05))
+    flight_path: DifferentiatorParams = field(
+        default_factory=lambda: DifferentiatorParams(kind="ured", lipschitz=2.0, derivative_limit=0.05)
+    )
     alpha: DifferentiatorParams = field(default_factory=lambda: _linear(10.0, 1.0))
     pitch_rate: DifferentiatorParams = field(default_factory=lambda: _linear(10.0, 5.0))
     elevator: DifferentiatorParams = field(default_factory=lambda: _linear(15.0, 5.0))
@@ -115,9 +153,11 @@ ALPHA_FILTER, ELEVATOR_FILTER = range(2)
 class ControllerParams:
     """Every gain and option of the controller; defaults documented in docs/controller.md."""
 
-    position: PositionLawParams = field(default_factory=lambda: PositionLawParams(
-        k11=0.3, k12=0.2, k13=1.0, k14=0.2, k15=0.0, sig_mode="norm", max_relative_speed=3.0,
-        mu_inverse="scale"))
+    position: PositionLawParams = field(
+        default_factory=lambda: PositionLawParams(
+            k11=0.3, k12=0.2, k13=1.0, k14=0.2, k15=0.0, sig_mode="norm", max_relative_speed=3.0, mu_inverse="scale"
+        )
+    )
     performance: PerformanceBoundParams = field(default_factory=lambda: PerformanceBoundParams(kappa=0.2))
     velocity: VelocityLoopParams = field(default_factory=VelocityLoopParams)
     flight_path: FlightPathLoopParams = field(default_factory=FlightPathLoopParams)
@@ -134,8 +174,9 @@ class ControllerParams:
     position_law: Literal["paper", "backstepping", "apf"] = "paper"
     """"paper": (23); "backstepping": plain e_ip law, no collision avoidance (Fig. 14);
     "apf": artificial potential field with inter-UAV repulsion (Fig. 15)."""
-    backstepping: BacksteppingParams = field(default_factory=lambda: BacksteppingParams(
-        k1=0.3, k2=0.2, sig_mode="norm", max_relative_speed=3.0))
+    backstepping: BacksteppingParams = field(
+        default_factory=lambda: BacksteppingParams(k1=0.3, k2=0.2, sig_mode="norm", max_relative_speed=3.0)
+    )
     apf: ApfParams = field(default_factory=lambda: ApfParams(max_relative_speed=3.0))
     thrust_saturation: Literal["idsbc", "asbc", "none"] = "idsbc"
     """Saturation handling of the thrust channel (DSBC handles symmetric limits only)."""
@@ -156,12 +197,16 @@ class ControllerParams:
         if self.position_law not in _POSITION_LAWS:
             raise ConfigError(f"position_law = {self.position_law!r}: must be paper, backstepping or apf")
         if self.thrust_saturation not in ("idsbc", "asbc", "none"):
-            raise ConfigError(f"thrust_saturation = {self.thrust_saturation!r}: must be idsbc, asbc or none "
-                              "(dsbc handles symmetric limits only)")
+            raise ConfigError(
+                f"thrust_saturation = {self.thrust_saturation!r}: must be idsbc, asbc or none "
+                "(dsbc handles symmetric limits only)"
+            )
         if self.elevator_saturation not in ("idsbc", "dsbc", "asbc", "none"):
             raise ConfigError(f"elevator_saturation = {self.elevator_saturation!r}: must be idsbc, dsbc, asbc or none")
         if not 0.0 < self.flight_path_command_limit < 1.5:
-            raise ConfigError(f"flight_path_command_limit = {self.flight_path_command_limit!r}: must be in (0, 1.5) rad")
+            raise ConfigError(
+                f"flight_path_command_limit = {self.flight_path_command_limit!r}: must be in (0, 1.5) rad"
+            )
         if not 0.0 <= self.input_margin < 0.5:
             raise ConfigError(f"input_margin = {self.input_margin!r}: must be in [0, 0.5)")
 
@@ -171,18 +216,28 @@ class ControllerParams:
         t_margin = self.input_margin * (thrust.t_max - thrust.t_min)
         e_margin = self.input_margin * 2.0 * elevator.delta_max
         return ControllerRecord(
-            dt=float(dt), r=float(self.r), position_law=_POSITION_LAWS[self.position_law],
-            position=self.position.record(), backstepping=self.backstepping.record(), apf=self.apf.record(),
-            performance=self.performance.record(), speed_command_min=float(self.speed_command_limits[0]),
+            dt=float(dt),
+            r=float(self.r),
+            position_law=_POSITION_LAWS[self.position_law],
+            position=self.position.record(),
+            backstepping=self.backstepping.record(),
+            apf=self.apf.record(),
+            performance=self.performance.record(),
+            speed_command_min=float(self.speed_command_limits[0]),
             speed_command_max=float(self.speed_command_limits[1]),
             flight_path_command_limit=float(self.flight_path_command_limit),
-            velocity=self.velocity.record(), flight_path=self.flight_path.record(), rbf=self.rbf.record(),
-            butterworth=self.butterworth.record(dt), differentiators=self.differentiators.record(dt),
+            velocity=self.velocity.record(),
+            flight_path=self.flight_path.record(),
+            butterworth=self.butterworth.record(dt),
+            differentiators=self.differentiators.record(dt),
             observer=self.observer.record(),
             thrust_channel=channel_record(self.thrust_saturation, thrust, self.dsbc, self.asbc),
             elevator_channel=channel_record(self.elevator_saturation, elevator, self.dsbc, self.asbc),
-            thrust_feasible_min=thrust.t_min + t_margin, thrust_feasible_max=thrust.t_max - t_margin,
-            elevator_feasible_min=-elevator.delta_max + e_margin, elevator_feasible_max=elevator.delta_max - e_margin)
+            thrust_feasible_min=thrust.t_min + t_margin,
+            thrust_feasible_max=thrust.t_max - t_margin,
+            elevator_feasible_min=-elevator.delta_max + e_margin,
+            elevator_feasible_max=elevator.delta_max - e_margin,
+        )
 
 
 class ControllerRecord(NamedTuple):
@@ -200,7 +255,6 @@ class ControllerRecord(NamedTuple):
     flight_path_command_limit: float
     velocity: VelocityLoopRecord
     flight_path: FlightPathLoopRecord
-    rbf: RBFRecord
     butterworth: ButterworthRecord
     differentiators: DifferentiatorSetRecord
     observer: ObserverRecord
@@ -213,13 +267,19 @@ class ControllerRecord(NamedTuple):
 
 
 class ControllerConstants(NamedTuple):
-    """What the kernel reads and never writes during a flight."""
+    """What the kernel reads and never writes during a flight.
 
-    params: ControllerRecord
-    nominal: NominalRecord
+    ``params`` and ``nominal`` are (1,) record arrays of :class:`ControllerRecord` and
+    :class:`~controller.nominal_model.NominalRecord` (:func:`controller.jit.record_array`: the kernel
+    reads ``params[0].position.k11`` as it would the NamedTuple, and crossing into compiled code
+    costs one array instead of ~200 scalars)."""
+
+    params: np.ndarray
+    nominal: np.ndarray
+    rbf: RBFRecord
     geometry: GeometryRecord
     graph: GraphRecord
-    slot_offsets: np.ndarray   #: p_bar_id (n, 2) [m], LFRF
+    slot_offsets: np.ndarray  #: p_bar_id (n, 2) [m], LFRF
 
 
 # ------------------------------------------------------------------------------------------------
@@ -294,23 +354,29 @@ DIAGNOSTICS_DTYPE = np.dtype([(name, np.float64) for name, _ in DIAGNOSTIC_FIELD
 class ControllerBuffers(NamedTuple):
     """Everything the kernel writes: the controller's state and this tick's diagnostics."""
 
-    adaptation: np.ndarray       #: (n,) ADAPTATION_DTYPE
+    adaptation: np.ndarray  #: (n,) ADAPTATION_DTYPE
     differentiators: np.ndarray  #: (n, 6) DIFFERENTIATOR_DTYPE, columns SPEED .. ELEVATOR
-    filters: np.ndarray          #: (n, 2) FILTER_DTYPE, columns ALPHA_FILTER, ELEVATOR_FILTER
-    thrust_channel: np.ndarray   #: (n,) CHANNEL_DTYPE
+    filters: np.ndarray  #: (n, 2) FILTER_DTYPE, columns ALPHA_FILTER, ELEVATOR_FILTER
+    thrust_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
     elevator_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
-    estimate: np.ndarray         #: (2, 2, n) leader estimates [level (position, velocity), axis (x, z), follower]
-    estimate_next: np.ndarray    #: (2, 2, n) the estimates for the next tick
-    ticks: np.ndarray            #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
-    diagnostics: np.ndarray      #: (n,) DIAGNOSTICS_DTYPE
+    estimate: np.ndarray  #: (2, 2, n) leader estimates [level (position, velocity), axis (x, z), follower]
+    estimate_next: np.ndarray  #: (2, 2, n) the estimates for the next tick
+    ticks: np.ndarray  #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
+    diagnostics: np.ndarray  #: (n,) DIAGNOSTICS_DTYPE
 
 
 def _new_buffers(n: int) -> ControllerBuffers:
     return ControllerBuffers(
-        adaptation=np.zeros(n, ADAPTATION_DTYPE), differentiators=np.zeros((n, 6), DIFFERENTIATOR_DTYPE),
-        filters=np.zeros((n, 2), FILTER_DTYPE), thrust_channel=np.zeros(n, CHANNEL_DTYPE),
-        elevator_channel=np.zeros(n, CHANNEL_DTYPE), estimate=np.zeros((2, 2, n)),
-        estimate_next=np.zeros((2, 2, n)), ticks=np.zeros(1, np.int64), diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE))
+        adaptation=np.zeros(n, ADAPTATION_DTYPE),
+        differentiators=np.zeros((n, 6), DIFFERENTIATOR_DTYPE),
+        filters=np.zeros((n, 2), FILTER_DTYPE),
+        thrust_channel=np.zeros(n, CHANNEL_DTYPE),
+        elevator_channel=np.zeros(n, CHANNEL_DTYPE),
+        estimate=np.zeros((2, 2, n)),
+        estimate_next=np.zeros((2, 2, n)),
+        ticks=np.zeros(1, np.int64),
+        diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE),
+    )
 
 
 # ------------------------------------------------------------------------------------------------
@@ -350,9 +416,11 @@ def _filter(primed: bool, u: float, state, rec: ButterworthRecord) -> float:
 def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> tuple[float, float]:
     """Step 1 for follower i: (V_bar, gamma_bar) from the selected position law, inside the command
     limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s]."""
-    P = K.params
+    P = K.params[0]
     m = meas[i]
-    kin = FollowerKinematics(m["x"] - d["x_des"], m["z"] - d["z_des"], d["leader_vx_est"], d["leader_vz_est"], m["V"], m["gamma"])
+    kin = FollowerKinematics(
+        m["x"] - d["x_des"], m["z"] - d["z_des"], d["leader_vx_est"], d["leader_vz_est"], m["V"], m["gamma"]
+    )
     if P.position_law == PAPER:
         c = paper_position_command(i, kin, t_rel, K.geometry, P.performance, P.position)
     elif P.position_law == BACKSTEPPING:
@@ -382,17 +450,20 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     d["lyapunov"] = terms.lyapunov
     d["varpi"] = c.varpi
     limit = P.flight_path_command_limit
-    return (_clip(c.speed_command, P.speed_command_min, P.speed_command_max),
-            _clip(c.flight_path_command, -limit, limit))
+    return (
+        _clip(c.speed_command, P.speed_command_min, P.speed_command_max),
+        _clip(c.flight_path_command, -limit, limit),
+    )
 
 
 @jit
-def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants,
-                B: ControllerBuffers, d) -> None:
+def inner_loops(
+    i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants, B: ControllerBuffers, d
+) -> None:
     """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
     state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
-    P = K.params
-    nom = K.nominal
+    P = K.params[0]
+    nom = K.nominal[0]
     dt = P.dt
     r = P.r
     diff = B.differentiators[i]
@@ -404,10 +475,12 @@ def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: 
     elevator = channel_output(ech, P.elevator_channel)
     alpha_f = _filter(primed, alpha, B.filters[i, ALPHA_FILTER], P.butterworth)
     elevator_f = _filter(primed, elevator, B.filters[i, ELEVATOR_FILTER], P.butterworth)
-    phi_sq = phi_norm_sq(V, alpha_f, gamma, thrust, elevator_f, q, P.rbf)
+    phi_sq = phi_norm_sq(V, alpha_f, gamma, thrust, elevator_f, q, K.rbf)
     ad = B.adaptation[i]
     va = VelocityAdaptation(ad["chi_hat_1"], ad["chi_hat_2"])
-    fa = FlightPathAdaptation(ad["chi_hat_4"], ad["chi_hat_5"], ad["chi_hat_6"], ad["chi_hat_7"], ad["chi_hat_8"], ad["chi_hat_9"])
+    fa = FlightPathAdaptation(
+        ad["chi_hat_4"], ad["chi_hat_5"], ad["chi_hat_6"], ad["chi_hat_7"], ad["chi_hat_8"], ad["chi_hat_9"]
+    )
     zeta_1 = channel_compensation(tch, P.thrust_channel)
     zeta_2 = channel_compensation(ech, P.elevator_channel)
     d["chi_hat_1"] = va.chi_hat_1
@@ -427,8 +500,9 @@ def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: 
     e2_law = e2 - zeta_1 if P.thrust_channel.compensates_error else e2
     speed_cmd_rate = _differentiate(primed, speed_cmd, diff[SPEED], D.speed)
     g_V = thrust_gain(alpha, nom)
-    thrust_desired = desired_thrust(e2_law, speed_drift(V, gamma, alpha, nom), g_V, speed_cmd_rate, phi_sq, va,
-                                    P.velocity, r)
+    thrust_desired = desired_thrust(
+        e2_law, speed_drift(V, gamma, alpha, nom), g_V, speed_cmd_rate, phi_sq, va, P.velocity, r
+    )
     thrust_target = thrust_desired
     if P.thrust_channel.holds_feasible:
         thrust_target = _clip(thrust_desired, P.thrust_feasible_min, P.thrust_feasible_max)
@@ -450,8 +524,9 @@ def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: 
     e6 = q - q_cmd
     e6_law = e6 - zeta_2 if P.elevator_channel.compensates_error else e6
     q_cmd_rate = _differentiate(primed, q_cmd, diff[PITCH_RATE], D.pitch_rate)
-    elevator_desired = desired_elevator(e5, e6_law, pitch_drift(V, alpha, q, nom), b, q_cmd_rate, phi_sq, fa,
-                                        P.flight_path, r)
+    elevator_desired = desired_elevator(
+        e5, e6_law, pitch_drift(V, alpha, q, nom), b, q_cmd_rate, phi_sq, fa, P.flight_path, r
+    )
     elevator_target = elevator_desired
     if P.elevator_channel.holds_feasible:
         elevator_target = _clip(elevator_desired, P.elevator_feasible_min, P.elevator_feasible_max)
@@ -475,8 +550,9 @@ def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: 
 
     # Advance every state one period (explicit Euler).
     channel_step(tch, thrust_target, thrust_target_rate, e2, g_V, dt, P.thrust_channel)
-    channel_step(ech, elevator_target, elevator_target_rate, P.flight_path.cross_coupling * e6, b, dt,
-                 P.elevator_channel)
+    channel_step(
+        ech, elevator_target, elevator_target_rate, P.flight_path.cross_coupling * e6, b, dt, P.elevator_channel
+    )
     va = step_velocity_adaptation(va, e2, phi_sq, dt, P.velocity)
     fa = step_flight_path_adaptation(fa, e4, e5, e6, phi_sq, dt, P.flight_path)
     ad["chi_hat_1"] = va.chi_hat_1
@@ -494,8 +570,9 @@ def inner_loops(i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: 
 
 
 @jit
-def controller_tick(t_rel: float, full: bool, meas, leader: np.ndarray, K: ControllerConstants,
-                    B: ControllerBuffers) -> None:
+def controller_tick(
+    t_rel: float, full: bool, meas, leader: np.ndarray, K: ControllerConstants, B: ControllerBuffers
+) -> None:
     """One control tick for every follower (module docstring); the commands for the next period
     are ``B.diagnostics.thrust_cmd_n`` and ``.elevator_cmd_rad``.
 
@@ -520,7 +597,7 @@ def controller_tick(t_rel: float, full: bool, meas, leader: np.ndarray, K: Contr
         d["z_des"] = est[0, 1, i] + K.slot_offsets[i, 1]
         if full:
             speed_cmd, gamma_cmd = position_command(i, t_rel, meas, K, d)
-            observer_follower_step(i, est, leader, K.params.dt, K.graph, K.params.observer, B.estimate_next)
+            observer_follower_step(i, est, leader, K.params[0].dt, K.graph, K.params[0].observer, B.estimate_next)
         else:
             speed_cmd, gamma_cmd = d["V_cmd"], d["gamma_cmd"]
         inner_loops(i, primed, speed_cmd, gamma_cmd, meas[i], K, B, d)
@@ -581,20 +658,34 @@ class FormationController:
     (:data:`DIAGNOSTICS_DTYPE`), overwritten by the next tick: copy what you keep.
     """
 
-    def __init__(self, params: ControllerParams, nominal: NominalAirframe, geometry: SlotGeometry,
-                 slot_offsets: np.ndarray, graph: CommunicationGraph, dt: float) -> None:
+    def __init__(
+        self,
+        params: ControllerParams,
+        nominal: NominalAirframe,
+        geometry: SlotGeometry,
+        slot_offsets: np.ndarray,
+        graph: CommunicationGraph,
+        dt: float,
+    ) -> None:
         n = geometry.n
         slot_offsets = np.ascontiguousarray(slot_offsets, dtype=float)
         if slot_offsets.shape != (n, 2) or graph.n != n:
-            raise ConfigError(f"controller: geometry for {n} followers, slots {slot_offsets.shape}, "
-                              f"graph for {graph.n}")
+            raise ConfigError(
+                f"controller: geometry for {n} followers, slots {slot_offsets.shape}, graph for {graph.n}"
+            )
         if not (math.isfinite(dt) and dt > 0.0):
             raise ConfigError(f"controller dt = {dt!r}: must be > 0")
         self.params, self.nominal, self.geometry, self.graph = params, nominal, geometry, graph
         self.n, self.dt = n, float(dt)
-        self.constants = ControllerConstants(params=params.record(self.dt), nominal=nominal.record(),
-                                             geometry=geometry.record(), graph=graph.record(),
-                                             slot_offsets=slot_offsets)
+        self.record = params.record(self.dt)
+        self.constants = ControllerConstants(
+            params=record_array(self.record),
+            nominal=record_array(nominal.record()),
+            rbf=params.rbf.record(),
+            geometry=geometry.record(),
+            graph=graph.record(),
+            slot_offsets=slot_offsets,
+        )
         self.buffers = _new_buffers(n)
         self.t0 = 0.0
         self._meas = np.zeros(n, MEASUREMENTS_DTYPE)
@@ -611,7 +702,7 @@ class FormationController:
         broadcast = leader.as_array()
         B.estimate[:, :, :] = broadcast[:, :, None]
         B.estimate_next[:, :, :] = B.estimate
-        P = self.constants.params
+        P = self.record
         thrust0 = np.broadcast_to(np.asarray(thrust_n, dtype=float), (self.n,))
         elevator0 = np.broadcast_to(np.asarray(elevator_rad, dtype=float), (self.n,))
         if self.params.initial_inputs == "zero":
@@ -636,8 +727,7 @@ class FormationController:
         position = np.asarray(position, dtype=float)
         velocity = np.asarray(velocity, dtype=float)
         if position.shape != (self.n, 2) or velocity.shape != (self.n, 2):
-            raise ConfigError(f"leader estimates must have shape ({self.n}, 2), got {position.shape}, "
-                              f"{velocity.shape}")
+            raise ConfigError(f"leader estimates must have shape ({self.n}, 2), got {position.shape}, {velocity.shape}")
         self.buffers.estimate[0] = position.T
         self.buffers.estimate[1] = velocity.T
 
@@ -666,8 +756,9 @@ class FormationController:
         controller_tick(float(t) - self.t0, True, self._load(meas), leader.as_array(), self.constants, self.buffers)
         return self._commands(), self.buffers.diagnostics
 
-    def update_inner(self, meas: Measurements, speed_command: np.ndarray,
-                     flight_path_command: np.ndarray) -> tuple[Commands, np.ndarray]:
+    def update_inner(
+        self, meas: Measurements, speed_command: np.ndarray, flight_path_command: np.ndarray
+    ) -> tuple[Commands, np.ndarray]:
         """The velocity and flight-path loops alone, tracking given V_bar [m/s] and gamma_bar [rad]."""
         d = self.buffers.diagnostics
         d["V_cmd"] = speed_command

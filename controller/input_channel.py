@@ -27,16 +27,49 @@ import numpy as np
 from controller.errors import ConfigError
 from controller.jit import jit
 from controller.saturation import ElevatorDynamicsParams, IdsbcRecord, IdsbcState, ThrustDynamicsParams
-from controller.saturation_asbc import AsbcParams, AsbcRecord, AsbcState, asbc_compensation, asbc_output, \
-    asbc_start, asbc_step
-from controller.saturation_dsbc import DsbcParams, DsbcRecord, DsbcState, dsbc_compensation, dsbc_output, \
-    dsbc_start, dsbc_step
+from controller.saturation_asbc import (
+    AsbcParams,
+    AsbcRecord,
+    AsbcState,
+    asbc_compensation,
+    asbc_output,
+    asbc_start,
+    asbc_step,
+)
+from controller.saturation_dsbc import (
+    DsbcParams,
+    DsbcRecord,
+    DsbcState,
+    dsbc_compensation,
+    dsbc_output,
+    dsbc_start,
+    dsbc_step,
+)
 from controller.saturation_idsbc import idsbc_compensation, idsbc_output, idsbc_start, idsbc_step
-from controller.saturation_none import InputLimits, InputLimitsRecord, NoSaturationState, none_compensation, \
-    none_output, none_start, none_step
+from controller.saturation_none import (
+    InputLimits,
+    InputLimitsRecord,
+    NoSaturationState,
+    none_compensation,
+    none_output,
+    none_start,
+    none_step,
+)
 
-__all__ = ["IDSBC", "DSBC", "ASBC", "NONE", "KINDS", "CHANNEL_DTYPE", "ChannelRecord", "channel_record",
-           "channel_start", "channel_output", "channel_compensation", "channel_step"]
+__all__ = [
+    "IDSBC",
+    "DSBC",
+    "ASBC",
+    "NONE",
+    "KINDS",
+    "CHANNEL_DTYPE",
+    "ChannelRecord",
+    "channel_record",
+    "channel_start",
+    "channel_output",
+    "channel_compensation",
+    "channel_step",
+]
 
 IDSBC, DSBC, ASBC, NONE = 0, 1, 2, 3
 KINDS = {"idsbc": IDSBC, "dsbc": DSBC, "asbc": ASBC, "none": NONE}
@@ -45,25 +78,27 @@ CHANNEL_DTYPE = np.dtype(
     [(f"idsbc_{name}", np.float64) for name in IdsbcState._fields]
     + [(f"dsbc_{name}", np.float64) for name in DsbcState._fields]
     + [(f"asbc_{name}", np.float64) for name in AsbcState._fields]
-    + [(f"none_{name}", np.float64) for name in NoSaturationState._fields])
+    + [(f"none_{name}", np.float64) for name in NoSaturationState._fields]
+)
 """One follower's channel state: each kind's state fields, prefixed by the kind."""
 
 
 class ChannelRecord(NamedTuple):
     """One input channel as the kernel reads it: the kind and every kind's record."""
 
-    kind: int                      #: IDSBC, DSBC, ASBC or NONE
-    holds_feasible: bool           #: the law's desired input is held inside the limits first
-    subtracts_compensation: bool   #: the law's command is desired - compensation
-    compensates_error: bool        #: the law's error is e - compensation
+    kind: int  #: IDSBC, DSBC, ASBC or NONE
+    holds_feasible: bool  #: the law's desired input is held inside the limits first
+    subtracts_compensation: bool  #: the law's command is desired - compensation
+    compensates_error: bool  #: the law's error is e - compensation
     idsbc: IdsbcRecord
     dsbc: DsbcRecord
     asbc: AsbcRecord
     none: InputLimitsRecord
 
 
-def channel_record(kind: str, dynamics: ThrustDynamicsParams | ElevatorDynamicsParams, dsbc: DsbcParams,
-                   asbc: AsbcParams) -> ChannelRecord:
+def channel_record(
+    kind: str, dynamics: ThrustDynamicsParams | ElevatorDynamicsParams, dsbc: DsbcParams, asbc: AsbcParams
+) -> ChannelRecord:
     """The record of one channel: ``kind`` ("idsbc", "dsbc", "asbc", "none") with the channel's
     limits from ``dynamics`` (the IDSBC parameters of that input)."""
     if kind not in KINDS:
@@ -74,9 +109,16 @@ def channel_record(kind: str, dynamics: ThrustDynamicsParams | ElevatorDynamicsP
         dsbc_rec = dsbc.record(limits)  # refuses asymmetric limits with a ConfigError
     else:  # unused: a record of the right type, for symmetric stand-in limits
         dsbc_rec = dsbc.record(InputLimits(-abs(idsbc.upper), abs(idsbc.upper)))
-    return ChannelRecord(kind=KINDS[kind], holds_feasible=kind == "idsbc", subtracts_compensation=kind == "idsbc",
-                         compensates_error=kind == "asbc", idsbc=idsbc, dsbc=dsbc_rec, asbc=asbc.record(limits),
-                         none=limits.record())
+    return ChannelRecord(
+        kind=KINDS[kind],
+        holds_feasible=kind == "idsbc",
+        subtracts_compensation=kind == "idsbc",
+        compensates_error=kind == "asbc",
+        idsbc=idsbc,
+        dsbc=dsbc_rec,
+        asbc=asbc.record(limits),
+        none=limits.record(),
+    )
 
 
 @jit
@@ -161,8 +203,9 @@ def channel_compensation(c, rec: ChannelRecord) -> float:
 
 
 @jit
-def channel_step(c, desired: float, desired_rate: float, error: float, input_gain: float, dt: float,
-                 rec: ChannelRecord) -> None:
+def channel_step(
+    c, desired: float, desired_rate: float, error: float, input_gain: float, dt: float, rec: ChannelRecord
+) -> None:
     """Advance ``c`` one control period dt [s] towards the desired input (its rate, and the
     tracking error and input gain of the state the input drives: e_i2 and g_iV for thrust,
     e_i6 and b for the elevator)."""

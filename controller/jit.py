@@ -19,15 +19,18 @@ Kernels take scalars, parameter records (NamedTuples built by each parameter dat
 
 from __future__ import annotations
 
-from typing import Callable, TypeVar
+import typing
+from collections.abc import Callable
+from typing import TypeVar
 
 import numba
+import numpy as np
 
-__all__ = ["jit", "JIT_ENABLED"]
+__all__ = ["jit", "JIT_ENABLED", "compiled_entry", "record_array"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
-JIT_ENABLED: bool = not numba.config.DISABLE_JIT
+JIT_ENABLED: bool = not numba.config.DISABLE_JIT  # type: ignore[attr-defined]  # set at import from the environment
 """False when ``NUMBA_DISABLE_JIT=1``: every kernel is then plain Python."""
 
 _njit = numba.njit(cache=True, error_model="numpy")
@@ -35,7 +38,7 @@ _njit = numba.njit(cache=True, error_model="numpy")
 
 def jit(function: F) -> F:
     """Compile ``function`` with the project's numba options (module docstring)."""
-    return _njit(function)  # type: ignore[no-any-return]
+    return _njit(function)  # type: ignore[return-value]  # a Dispatcher calls like the function it wraps
 
 
 def compiled_entry(kernel: Callable[..., object], *example_args: object) -> Callable[..., object]:
@@ -53,4 +56,35 @@ def compiled_entry(kernel: Callable[..., object], *example_args: object) -> Call
     dispatcher: numba.core.registry.CPUDispatcher = kernel  # type: ignore[assignment]
     signature = tuple(dispatcher.typeof_pyval(a) for a in example_args)
     dispatcher.compile(signature)
-    return dispatcher.overloads[signature].entry_point  # type: ignore[no-any-return]
+    return dispatcher.overloads[signature].entry_point  # type: ignore[attr-defined]  # numba sets it at compile time
+
+
+def _dtype_of(record_type: type) -> np.dtype:
+    """The numpy dtype mirroring a NamedTuple type of floats, ints, bools and nested NamedTuples."""
+    fields: list[tuple[str, typing.Any]] = []
+    for name, hint in typing.get_type_hints(record_type).items():
+        if hint is float:
+            fields.append((name, np.float64))
+        elif hint is bool:
+            fields.append((name, np.bool_))
+        elif hint is int:
+            fields.append((name, np.int64))
+        elif isinstance(hint, type) and issubclass(hint, tuple) and hasattr(hint, "_fields"):
+            fields.append((name, _dtype_of(hint)))
+        else:
+            raise TypeError(f"{record_type.__name__}.{name}: {hint!r} cannot be a field of a structured record")
+    return np.dtype(fields)
+
+
+def record_array(record: tuple) -> np.ndarray:
+    """``record`` (a NamedTuple of scalars and nested NamedTuples) as a (1,) record array with the
+    same nested field names: kernels read ``array[0].field.subfield`` exactly as they read the
+    NamedTuple's attributes.
+
+    Why: numba converts a nested NamedTuple leaf by leaf on every call from Python (about 4 us for
+    the controller's ~200 parameters), a record array in one step (0.2 us).  A loop that crosses
+    from Python into compiled code every tick (JSBSim's) passes its constants this way.  The dtype
+    depends only on the NamedTuple's type, so compiled code is cached once for all flights.
+    """
+    dtype = _dtype_of(type(record))
+    return np.array([record], dtype=dtype).view(np.recarray)

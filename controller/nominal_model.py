@@ -56,7 +56,7 @@ class NominalRecord(NamedTuple):
     Cm_alpha: float
     Cm_q: float
     Cm_de: float
-    half_density: float     #: rho / 2 [kg/m^3]
+    half_density: float  #: rho / 2 [kg/m^3]
     gravity_mps2: float
 
 
@@ -90,16 +90,27 @@ class NominalAirframe:
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"nominal airframe {name} = {value!r}: must be finite and > 0")
         if not self.Cm_de < 0.0:
-            raise ConfigError(f"nominal airframe Cm_de = {self.Cm_de!r}: must be < 0 "
-                              "(standard elevator convention)")
+            raise ConfigError(f"nominal airframe Cm_de = {self.Cm_de!r}: must be < 0 (standard elevator convention)")
 
     def record(self) -> NominalRecord:
         return NominalRecord(
-            mass_kg=float(self.mass_kg), iyy_kg_m2=float(self.iyy_kg_m2), wing_area_m2=float(self.wing_area_m2),
-            chord_m=float(self.chord_m), CL0=float(self.CL0), CL_alpha=float(self.CL_alpha), CL_q=float(self.CL_q),
-            CL_de=float(self.CL_de), CD_p=float(self.CD_p), k_induced=float(self.k_induced), Cm0=float(self.Cm0),
-            Cm_alpha=float(self.Cm_alpha), Cm_q=float(self.Cm_q), Cm_de=float(self.Cm_de),
-            half_density=0.5 * self.density_kg_m3, gravity_mps2=float(self.gravity_mps2))
+            mass_kg=float(self.mass_kg),
+            iyy_kg_m2=float(self.iyy_kg_m2),
+            wing_area_m2=float(self.wing_area_m2),
+            chord_m=float(self.chord_m),
+            CL0=float(self.CL0),
+            CL_alpha=float(self.CL_alpha),
+            CL_q=float(self.CL_q),
+            CL_de=float(self.CL_de),
+            CD_p=float(self.CD_p),
+            k_induced=float(self.k_induced),
+            Cm0=float(self.Cm0),
+            Cm_alpha=float(self.Cm_alpha),
+            Cm_q=float(self.Cm_q),
+            Cm_de=float(self.Cm_de),
+            half_density=0.5 * self.density_kg_m3,
+            gravity_mps2=float(self.gravity_mps2),
+        )
 
 
 @jit
@@ -123,11 +134,13 @@ def thrust_gain(alpha: float, m: NominalRecord) -> float:
 
 
 @jit
-def flight_path_rate(V: float, gamma: float, alpha: float, q: float, thrust: float, elevator: float,
-                     m: NominalRecord) -> float:
+def flight_path_rate(
+    V: float, gamma: float, alpha: float, q: float, thrust: float, elevator: float, m: NominalRecord
+) -> float:
     """gamma_dot of eq. (5) [rad/s]: (L - m g cos(gamma) + T sin(alpha)) / (m V)."""
-    lift = dynamic_pressure_area(V, m) * (m.CL0 + m.CL_alpha * alpha + m.CL_q * m.chord_m * q / (2.0 * V)
-                                          + m.CL_de * elevator)
+    lift = dynamic_pressure_area(V, m) * (
+        m.CL0 + m.CL_alpha * alpha + m.CL_q * m.chord_m * q / (2.0 * V) + m.CL_de * elevator
+    )
     return (lift - m.mass_kg * m.gravity_mps2 * math.cos(gamma) + thrust * math.sin(alpha)) / (m.mass_kg * V)
 
 
@@ -140,8 +153,12 @@ def alpha_gain(V: float, thrust: float, m: NominalRecord) -> float:
 @jit
 def pitch_drift(V: float, alpha: float, q: float, m: NominalRecord) -> float:
     """f_i4: q_dot without the elevator, qbar S c (Cm0 + Cm_alpha alpha + Cm_q c q/2V)/Iyy [rad/s^2]."""
-    return (dynamic_pressure_area(V, m) * m.chord_m
-            * (m.Cm0 + m.Cm_alpha * alpha + m.Cm_q * m.chord_m * q / (2.0 * V)) / m.iyy_kg_m2)
+    return (
+        dynamic_pressure_area(V, m)
+        * m.chord_m
+        * (m.Cm0 + m.Cm_alpha * alpha + m.Cm_q * m.chord_m * q / (2.0 * V))
+        / m.iyy_kg_m2
+    )
 
 
 @jit

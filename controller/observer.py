@@ -63,8 +63,9 @@ Follower indices are 0-based in arrays and in :meth:`CommunicationGraph.reachabl
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 

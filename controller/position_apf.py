@@ -45,12 +45,24 @@ from scipy.optimize import brentq
 from controller.errors import ConfigError
 from controller.jit import jit
 from controller.position_error import GeometryRecord
-from controller.position_law import FollowerKinematics, PositionCommand, check_law_options, \
-    command_from_relative_velocity, section_terms, speed_bound
+from controller.position_law import (
+    FollowerKinematics,
+    PositionCommand,
+    check_law_options,
+    command_from_relative_velocity,
+    section_terms,
+    speed_bound,
+)
 from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
 
-__all__ = ["ApfParams", "ApfRecord", "repulsion", "apf_relative_velocity", "apf_position_command",
-           "head_on_equilibrium"]
+__all__ = [
+    "ApfParams",
+    "ApfRecord",
+    "repulsion",
+    "apf_relative_velocity",
+    "apf_position_command",
+    "head_on_equilibrium",
+]
 
 
 class ApfRecord(NamedTuple):
@@ -58,7 +70,7 @@ class ApfRecord(NamedTuple):
     k_rep: float
     rho_0: float
     min_distance: float
-    max_relative_speed: float   #: +inf = unbounded
+    max_relative_speed: float  #: +inf = unbounded
     envelope_ratio_limit: float
 
 
@@ -91,8 +103,14 @@ class ApfParams:
         check_law_options(None, None, self.max_relative_speed, self.envelope_ratio_limit)
 
     def record(self) -> ApfRecord:
-        return ApfRecord(float(self.k_att), float(self.k_rep), float(self.rho_0), float(self.min_distance),
-                         speed_bound(self.max_relative_speed), float(self.envelope_ratio_limit))
+        return ApfRecord(
+            float(self.k_att),
+            float(self.k_rep),
+            float(self.rho_0),
+            float(self.min_distance),
+            speed_bound(self.max_relative_speed),
+            float(self.envelope_ratio_limit),
+        )
 
 
 @jit
@@ -120,16 +138,25 @@ def repulsion(i: int, x: np.ndarray, z: np.ndarray, p: ApfRecord) -> tuple[float
 
 
 @jit
-def apf_relative_velocity(i: int, x: np.ndarray, z: np.ndarray, e_x: float, e_z: float,
-                          p: ApfRecord) -> tuple[float, float]:
+def apf_relative_velocity(
+    i: int, x: np.ndarray, z: np.ndarray, e_x: float, e_z: float, p: ApfRecord
+) -> tuple[float, float]:
     """u_i = -k_att e_ip + repulsion [m/s] (before any bound); x, z as in :func:`repulsion`."""
     r_x, r_z = repulsion(i, x, z, p)
     return -p.k_att * e_x + r_x, -p.k_att * e_z + r_z
 
 
 @jit
-def apf_position_command(i: int, x: np.ndarray, z: np.ndarray, kin: FollowerKinematics, t: float,
-                         geometry: GeometryRecord, performance: PerformanceBoundRecord, p: ApfRecord) -> PositionCommand:
+def apf_position_command(
+    i: int,
+    x: np.ndarray,
+    z: np.ndarray,
+    kin: FollowerKinematics,
+    t: float,
+    geometry: GeometryRecord,
+    performance: PerformanceBoundRecord,
+    p: ApfRecord,
+) -> PositionCommand:
     """The APF law for follower i, sensing the positions x, z (n,) [m] of all UAVs (the Section 3.1
     terms for the log only)."""
     varpi = performance_bound(t, performance)

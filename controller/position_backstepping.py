@@ -30,12 +30,24 @@ import numpy as np
 from controller.errors import ConfigError
 from controller.jit import jit
 from controller.position_error import GeometryRecord
-from controller.position_law import FollowerKinematics, PositionCommand, SigMode, check_law_options, \
-    command_from_relative_velocity, section_terms, sig_vector, speed_bound
+from controller.position_law import (
+    FollowerKinematics,
+    PositionCommand,
+    SigMode,
+    check_law_options,
+    command_from_relative_velocity,
+    section_terms,
+    sig_vector,
+    speed_bound,
+)
 from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
 
-__all__ = ["BacksteppingParams", "BacksteppingRecord", "backstepping_relative_velocity",
-           "backstepping_position_command"]
+__all__ = [
+    "BacksteppingParams",
+    "BacksteppingRecord",
+    "backstepping_relative_velocity",
+    "backstepping_position_command",
+]
 
 
 class BacksteppingRecord(NamedTuple):
@@ -43,7 +55,7 @@ class BacksteppingRecord(NamedTuple):
     k2: float
     r: float
     sig_norm: bool
-    max_relative_speed: float   #: +inf = unbounded
+    max_relative_speed: float  #: +inf = unbounded
     envelope_ratio_limit: float
 
 
@@ -74,8 +86,14 @@ class BacksteppingParams:
         check_law_options(self.r, self.sig_mode, self.max_relative_speed, self.envelope_ratio_limit)
 
     def record(self) -> BacksteppingRecord:
-        return BacksteppingRecord(float(self.k1), float(self.k2), float(self.r), self.sig_mode == "norm",
-                                  speed_bound(self.max_relative_speed), float(self.envelope_ratio_limit))
+        return BacksteppingRecord(
+            float(self.k1),
+            float(self.k2),
+            float(self.r),
+            self.sig_mode == "norm",
+            speed_bound(self.max_relative_speed),
+            float(self.envelope_ratio_limit),
+        )
 
 
 @jit
@@ -86,8 +104,14 @@ def backstepping_relative_velocity(e_x: float, e_z: float, p: BacksteppingRecord
 
 
 @jit
-def backstepping_position_command(i: int, kin: FollowerKinematics, t: float, geometry: GeometryRecord,
-                                  performance: PerformanceBoundRecord, p: BacksteppingRecord) -> PositionCommand:
+def backstepping_position_command(
+    i: int,
+    kin: FollowerKinematics,
+    t: float,
+    geometry: GeometryRecord,
+    performance: PerformanceBoundRecord,
+    p: BacksteppingRecord,
+) -> PositionCommand:
     """The plain backstepping law for follower i (the Section 3.1 terms for the log only)."""
     varpi = performance_bound(t, performance)
     varpi_dot = performance_bound_rate(t, performance)

@@ -67,11 +67,11 @@ TANH_CRITICAL_POINT: float = -1.199678640257734
 class GeometryRecord(NamedTuple):
     """The constants of Section 3.1 for every follower, as the kernels read them (row i = follower i)."""
 
-    b_lateral: np.ndarray   #: b'_i (n, 2), eq. (17)
-    b_along: np.ndarray     #: b1'_i = -b_i / ||b_i|| (n, 2), eq. (21)
-    c: np.ndarray           #: c_i (n,) [m]
-    tau: np.ndarray         #: tau_i (n,), eq. (20)
-    m_l: np.ndarray         #: m_li (n,), eq. (20)
+    b_lateral: np.ndarray  #: b'_i (n, 2), eq. (17)
+    b_along: np.ndarray  #: b1'_i = -b_i / ||b_i|| (n, 2), eq. (21)
+    c: np.ndarray  #: c_i (n,) [m]
+    tau: np.ndarray  #: tau_i (n,), eq. (20)
+    m_l: np.ndarray  #: m_li (n,), eq. (20)
 
 
 class MuMatrix(NamedTuple):
@@ -178,8 +178,12 @@ class SlotGeometry:
     def record(self) -> GeometryRecord:
         """The per-follower constants as the kernels read them (C-contiguous copies)."""
         return GeometryRecord(
-            b_lateral=np.ascontiguousarray(self.b_lateral), b_along=np.ascontiguousarray(self.b_along),
-            c=np.ascontiguousarray(self.c), tau=np.ascontiguousarray(self.tau), m_l=np.ascontiguousarray(self.m_l))
+            b_lateral=np.ascontiguousarray(self.b_lateral),
+            b_along=np.ascontiguousarray(self.b_along),
+            c=np.ascontiguousarray(self.c),
+            tau=np.ascontiguousarray(self.tau),
+            m_l=np.ascontiguousarray(self.m_l),
+        )
 
 
 def along_track_unit_vector(b: np.ndarray) -> np.ndarray:
@@ -214,13 +218,15 @@ def position_error_term(e_x: float, e_z: float, f_ie: float) -> tuple[float, flo
 
 
 @jit
-def position_error_jacobian(e_x: float, e_z: float, l1: float, b_along_x: float, b_along_z: float, tau: float,
-                            f_ie: float) -> MuMatrix:
+def position_error_jacobian(
+    e_x: float, e_z: float, l1: float, b_along_x: float, b_along_z: float, tau: float, f_ie: float
+) -> MuMatrix:
     """mu_i = tau_i sech^2(l1_i) e_ip b1'_i^T + f_ie(l1_i) I (eqs. 21, 37), so that
     dS_ie/dt = mu_i (p_dot_i - p_dot_id)."""
     slope = scale_factor_slope(l1, tau)
-    return MuMatrix(slope * e_x * b_along_x + f_ie, slope * e_x * b_along_z,
-                    slope * e_z * b_along_x, slope * e_z * b_along_z + f_ie)
+    return MuMatrix(
+        slope * e_x * b_along_x + f_ie, slope * e_x * b_along_z, slope * e_z * b_along_x, slope * e_z * b_along_z + f_ie
+    )
 
 
 @jit

@@ -83,8 +83,9 @@ MuInverse = Literal["exact", "scale"]
 _MU_INVERSES = ("exact", "scale")
 
 
-def check_law_options(r: float | None, sig_mode: str | None, max_relative_speed: float | None,
-                      envelope_ratio_limit: float) -> None:
+def check_law_options(
+    r: float | None, sig_mode: str | None, max_relative_speed: float | None, envelope_ratio_limit: float
+) -> None:
     """Validate the options the position laws share (None skips r / sig_mode); ConfigError if bad."""
     if r is not None and not 0.0 < r < 1.0:
         raise ConfigError(f"r must satisfy 0 < r < 1 (Lemma 1 needs (r+1)/2 < 1), got {r}")
@@ -110,9 +111,9 @@ class PositionLawRecord(NamedTuple):
     k14: float
     k15: float
     r: float
-    sig_norm: bool              #: sig_mode == "norm"
-    mu_exact: bool              #: mu_inverse == "exact"
-    max_relative_speed: float   #: +inf = unbounded
+    sig_norm: bool  #: sig_mode == "norm"
+    mu_exact: bool  #: mu_inverse == "exact"
+    max_relative_speed: float  #: +inf = unbounded
     envelope_ratio_limit: float
 
 
@@ -158,58 +159,65 @@ class PositionLawParams:
 
     def record(self) -> PositionLawRecord:
         return PositionLawRecord(
-            k11=float(self.k11), k12=float(self.k12), k13=float(self.k13), k14=float(self.k14),
-            k15=float(self.k15), r=float(self.r), sig_norm=self.sig_mode == "norm",
-            mu_exact=self.mu_inverse == "exact", max_relative_speed=speed_bound(self.max_relative_speed),
-            envelope_ratio_limit=float(self.envelope_ratio_limit))
+            k11=float(self.k11),
+            k12=float(self.k12),
+            k13=float(self.k13),
+            k14=float(self.k14),
+            k15=float(self.k15),
+            r=float(self.r),
+            sig_norm=self.sig_mode == "norm",
+            mu_exact=self.mu_inverse == "exact",
+            max_relative_speed=speed_bound(self.max_relative_speed),
+            envelope_ratio_limit=float(self.envelope_ratio_limit),
+        )
 
 
 class PositionTerms(NamedTuple):
     """The Section 3.1 terms of one follower at one instant (eqs. 14-22)."""
 
-    e_x: float              #: e_ip = p_i - p_id, x [m]
-    e_z: float              #: e_ip, z [m]
-    l: float                #: lateral error l_i (16) [m]
-    l1: float               #: along-track error l1_i (19) [m]
-    bound: float            #: envelope c_i varpi_i [m]
-    inside_envelope: bool   #: |l_i| < envelope_ratio_limit c_i varpi_i
-    l_used: float           #: l_i clipped to +-envelope_ratio_limit c_i varpi_i [m]
-    eps: float              #: transformed error eps_i [-]
-    rho: float              #: rho_i (17) [1/m]
-    f_ie: float             #: scale factor (20) [-]
-    S_x: float              #: position error term S_ie (19), x [m]
-    S_z: float              #: S_ie, z [m]
-    mu: MuMatrix            #: Jacobian mu_i (21)
-    mu_det: float           #: det mu_i; (23) is singular where it crosses 0
-    lyapunov: float         #: V_i1 = |S_ie|^2 / 2 + eps_i^2 / 2 (22) [m^2]
+    e_x: float  #: e_ip = p_i - p_id, x [m]
+    e_z: float  #: e_ip, z [m]
+    l: float  #: lateral error l_i (16) [m]
+    l1: float  #: along-track error l1_i (19) [m]
+    bound: float  #: envelope c_i varpi_i [m]
+    inside_envelope: bool  #: |l_i| < envelope_ratio_limit c_i varpi_i
+    l_used: float  #: l_i clipped to +-envelope_ratio_limit c_i varpi_i [m]
+    eps: float  #: transformed error eps_i [-]
+    rho: float  #: rho_i (17) [1/m]
+    f_ie: float  #: scale factor (20) [-]
+    S_x: float  #: position error term S_ie (19), x [m]
+    S_z: float  #: S_ie, z [m]
+    mu: MuMatrix  #: Jacobian mu_i (21)
+    mu_det: float  #: det mu_i; (23) is singular where it crosses 0
+    lyapunov: float  #: V_i1 = |S_ie|^2 / 2 + eps_i^2 / 2 (22) [m^2]
 
 
 class FollowerKinematics(NamedTuple):
     """What a position law reads of one follower at one instant."""
 
-    e_x: float          #: e_ip = p_i - p_id, x [m]
-    e_z: float          #: e_ip, z [m]
-    p_d_dot_x: float    #: p_dot_id, x [m/s] (the follower's estimate of the leader's velocity)
-    p_d_dot_z: float    #: p_dot_id, z [m/s]
-    V: float            #: airspeed [m/s]
-    gamma: float        #: flight-path angle [rad]
+    e_x: float  #: e_ip = p_i - p_id, x [m]
+    e_z: float  #: e_ip, z [m]
+    p_d_dot_x: float  #: p_dot_id, x [m/s] (the follower's estimate of the leader's velocity)
+    p_d_dot_z: float  #: p_dot_id, z [m/s]
+    V: float  #: airspeed [m/s]
+    gamma: float  #: flight-path angle [rad]
 
 
 class PositionCommand(NamedTuple):
     """A position law's output for one follower, with every intermediate term."""
 
     terms: PositionTerms
-    u_raw_x: float              #: u_i as the law gives it, x [m/s]
+    u_raw_x: float  #: u_i as the law gives it, x [m/s]
     u_raw_z: float
-    u_x: float                  #: u_i after ``max_relative_speed``, x [m/s]
+    u_x: float  #: u_i after ``max_relative_speed``, x [m/s]
     u_z: float
-    speed_limited: bool         #: the bound scaled u_i down
-    p_dot_des_x: float          #: p_dot_id + u_i, x [m/s]
+    speed_limited: bool  #: the bound scaled u_i down
+    p_dot_des_x: float  #: p_dot_id + u_i, x [m/s]
     p_dot_des_z: float
-    speed_command: float        #: V_bar = p_dot_des_x / cos gamma [m/s] (before the command limits)
+    speed_command: float  #: V_bar = p_dot_des_x / cos gamma [m/s] (before the command limits)
     flight_path_command: float  #: gamma_bar = p_dot_des_z / V [rad] (before the command limit)
-    varpi: float                #: varpi_i(t) [-]
-    varpi_dot: float            #: its rate [1/s]
+    varpi: float  #: varpi_i(t) [-]
+    varpi_dot: float  #: its rate [1/s]
 
 
 @jit
@@ -223,8 +231,9 @@ def sig_vector(v_x: float, v_z: float, power: float, norm_mode: bool) -> tuple[f
 
 
 @jit
-def section_terms(e_x: float, e_z: float, i: int, geometry: GeometryRecord, varpi: float,
-                  envelope_ratio_limit: float) -> PositionTerms:
+def section_terms(
+    e_x: float, e_z: float, i: int, geometry: GeometryRecord, varpi: float, envelope_ratio_limit: float
+) -> PositionTerms:
     """Eqs. (16)-(22) for follower i at position error e_ip [m] and varpi_i(t)."""
     bl_x, bl_z = geometry.b_lateral[i, 0], geometry.b_lateral[i, 1]
     ba_x, ba_z = geometry.b_along[i, 0], geometry.b_along[i, 1]
@@ -240,25 +249,40 @@ def section_terms(e_x: float, e_z: float, i: int, geometry: GeometryRecord, varp
     f = scale_factor(l1, tau, geometry.m_l[i])
     S_x, S_z = position_error_term(e_x, e_z, f)
     mu = position_error_jacobian(e_x, e_z, l1, ba_x, ba_z, tau, f)
-    return PositionTerms(e_x, e_z, l, l1, bound, inside, l_used, eps, rho, f, S_x, S_z, mu,
-                         jacobian_determinant(mu), 0.5 * (S_x * S_x + S_z * S_z) + 0.5 * eps * eps)
+    return PositionTerms(
+        e_x,
+        e_z,
+        l,
+        l1,
+        bound,
+        inside,
+        l_used,
+        eps,
+        rho,
+        f,
+        S_x,
+        S_z,
+        mu,
+        jacobian_determinant(mu),
+        0.5 * (S_x * S_x + S_z * S_z) + 0.5 * eps * eps,
+    )
 
 
 @jit
-def paper_relative_velocity(terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, varpi: float,
-                            varpi_dot: float, p: PositionLawRecord) -> tuple[float, float]:
+def paper_relative_velocity(
+    terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, varpi: float, varpi_dot: float, p: PositionLawRecord
+) -> tuple[float, float]:
     """u_i of eq. (23) as printed (before any bound) [m/s]:
 
-        u_i = -mu_i^{-1} (k11 S + k12 sig^r(S) + k15 sig^3(S))
-              - (k13 eps + k14 sig^r(eps) - rho l varpi_dot / varpi) / rho * b'_i
+    u_i = -mu_i^{-1} (k11 S + k12 sig^r(S) + k15 sig^3(S))
+          - (k13 eps + k14 sig^r(eps) - rho l varpi_dot / varpi) / rho * b'_i
     """
     S_x, S_z = terms.S_x, terms.S_z
     sig_r_x, sig_r_z = sig_vector(S_x, S_z, p.r, p.sig_norm)
     sig_3_x, sig_3_z = sig_vector(S_x, S_z, 3.0, p.sig_norm)
     drive_x = p.k11 * S_x + p.k12 * sig_r_x + p.k15 * sig_3_x
     drive_z = p.k11 * S_z + p.k12 * sig_r_z + p.k15 * sig_3_z
-    drive_eps = (p.k13 * terms.eps + p.k14 * sig(terms.eps, p.r)
-                 - terms.rho * terms.l_used * varpi_dot / varpi)
+    drive_eps = p.k13 * terms.eps + p.k14 * sig(terms.eps, p.r) - terms.rho * terms.l_used * varpi_dot / varpi
     mu = terms.mu
     if p.mu_exact:
         u_S_x = (mu.m11 * drive_x - mu.m01 * drive_z) / terms.mu_det
@@ -287,8 +311,9 @@ def virtual_commands(p_dot_des_x: float, p_dot_des_z: float, V: float, gamma: fl
 
 
 @jit
-def position_lyapunov_rate(terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, u_x: float,
-                           u_z: float, varpi: float, varpi_dot: float) -> float:
+def position_lyapunov_rate(
+    terms: PositionTerms, b_lateral_x: float, b_lateral_z: float, u_x: float, u_z: float, varpi: float, varpi_dot: float
+) -> float:
     """dV_i1/dt = S_ie^T mu_i (p_dot_i - p_dot_id) + eps_i eps_dot_i (eq. 37) [m^2/s].
 
     Args:
@@ -296,32 +321,47 @@ def position_lyapunov_rate(terms: PositionTerms, b_lateral_x: float, b_lateral_z
         u_x, u_z: p_dot_i - p_dot_id, the actual relative velocity [m/s].
     """
     mu = terms.mu
-    s_rate = (terms.S_x * (mu.m00 * u_x + mu.m01 * u_z) + terms.S_z * (mu.m10 * u_x + mu.m11 * u_z))
+    s_rate = terms.S_x * (mu.m00 * u_x + mu.m01 * u_z) + terms.S_z * (mu.m10 * u_x + mu.m11 * u_z)
     l_dot = b_lateral_x * u_x + b_lateral_z * u_z
     eps_rate = terms.rho * (l_dot - terms.l * varpi_dot / varpi)
     return s_rate + terms.eps * eps_rate
 
 
 @jit
-def command_from_relative_velocity(terms: PositionTerms, u_raw_x: float, u_raw_z: float, max_speed: float,
-                                   kin: FollowerKinematics, varpi: float, varpi_dot: float) -> PositionCommand:
+def command_from_relative_velocity(
+    terms: PositionTerms,
+    u_raw_x: float,
+    u_raw_z: float,
+    max_speed: float,
+    kin: FollowerKinematics,
+    varpi: float,
+    varpi_dot: float,
+) -> PositionCommand:
     """Bound u_i (direction kept), add p_dot_id and apply g_ip^{-1} (18): what every position law
     does with its relative-velocity command."""
     u_x, u_z, limited = bound_relative_velocity(u_raw_x, u_raw_z, max_speed)
     p_dot_des_x = kin.p_d_dot_x + u_x
     p_dot_des_z = kin.p_d_dot_z + u_z
     speed, flight_path = virtual_commands(p_dot_des_x, p_dot_des_z, kin.V, kin.gamma)
-    return PositionCommand(terms, u_raw_x, u_raw_z, u_x, u_z, limited, p_dot_des_x, p_dot_des_z, speed, flight_path,
-                           varpi, varpi_dot)
+    return PositionCommand(
+        terms, u_raw_x, u_raw_z, u_x, u_z, limited, p_dot_des_x, p_dot_des_z, speed, flight_path, varpi, varpi_dot
+    )
 
 
 @jit
-def paper_position_command(i: int, kin: FollowerKinematics, t: float, geometry: GeometryRecord,
-                           performance: PerformanceBoundRecord, p: PositionLawRecord) -> PositionCommand:
+def paper_position_command(
+    i: int,
+    kin: FollowerKinematics,
+    t: float,
+    geometry: GeometryRecord,
+    performance: PerformanceBoundRecord,
+    p: PositionLawRecord,
+) -> PositionCommand:
     """The position virtual control (23) for follower i at time t [s] since the manoeuvre began."""
     varpi = performance_bound(t, performance)
     varpi_dot = performance_bound_rate(t, performance)
     terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
-    u_raw_x, u_raw_z = paper_relative_velocity(terms, geometry.b_lateral[i, 0], geometry.b_lateral[i, 1], varpi,
-                                               varpi_dot, p)
+    u_raw_x, u_raw_z = paper_relative_velocity(
+        terms, geometry.b_lateral[i, 0], geometry.b_lateral[i, 1], varpi, varpi_dot, p
+    )
     return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)

@@ -153,7 +153,13 @@ def phi_norm_sq(
         d_thrust = thrust - centres[k, _COL_THRUST]
         d_elevator = elevator - centres[k, _COL_ELEVATOR]
         d_q = q - centres[k, _COL_Q]
-        distance_sq = (d_V * d_V + d_alpha * d_alpha + d_gamma * d_gamma
-                       + d_thrust * d_thrust + d_elevator * d_elevator + d_q * d_q)
+        distance_sq = (
+            d_V * d_V
+            + d_alpha * d_alpha
+            + d_gamma * d_gamma
+            + d_thrust * d_thrust
+            + d_elevator * d_elevator
+            + d_q * d_q
+        )
         total += math.exp(-2.0 * distance_sq / rec.width_squared)
     return total

@@ -89,26 +89,35 @@ class IdsbcRecord(NamedTuple):
     Units: u is the input (N for thrust, rad for the elevator).  Elevator names in brackets.
     """
 
-    lower: float            #: T_min [-delta_max]  [u]
-    upper: float            #: T_max [delta_max]  [u]
-    mid: float              #: T_mid = (T_max + T_min)/2  [0]  [u]
-    half: float             #: T_half = (T_max - T_min)/2  [delta_max]  [u]
-    open_lower: float       #: nextafter(lower, +inf): the smallest value the map (26) returns [u]
-    open_upper: float       #: nextafter(upper, -inf): the largest value the map (26) returns [u]
-    k23: float              #: decay of zeta_1 [k37]  [1/s]
-    k24: float              #: error gain of (27) [k38]  [1/s]
-    k25: float              #: gain of T_f_dot = k25 T_bar_f [k39]  [-]
-    g23: float              #: learning rate of chi_3 (28) [g37]
-    h23: float              #: leakage of chi_3 (28) [h37]  [-]
-    two_xi_squared: float   #: 2 xi_4^2 [2 xi_11^2]
+    lower: float  #: T_min [-delta_max]  [u]
+    upper: float  #: T_max [delta_max]  [u]
+    mid: float  #: T_mid = (T_max + T_min)/2  [0]  [u]
+    half: float  #: T_half = (T_max - T_min)/2  [delta_max]  [u]
+    open_lower: float  #: nextafter(lower, +inf): the smallest value the map (26) returns [u]
+    open_upper: float  #: nextafter(upper, -inf): the largest value the map (26) returns [u]
+    k23: float  #: decay of zeta_1 [k37]  [1/s]
+    k24: float  #: error gain of (27) [k38]  [1/s]
+    k25: float  #: gain of T_f_dot = k25 T_bar_f [k39]  [-]
+    g23: float  #: learning rate of chi_3 (28) [g37]
+    h23: float  #: leakage of chi_3 (28) [h37]  [-]
+    two_xi_squared: float  #: 2 xi_4^2 [2 xi_11^2]
 
 
-def _idsbc_record(lower: float, upper: float, k23: float, k24: float, k25: float, g23: float, h23: float,
-                  xi: float) -> IdsbcRecord:
+def _idsbc_record(
+    lower: float, upper: float, k23: float, k24: float, k25: float, g23: float, h23: float, xi: float
+) -> IdsbcRecord:
     return IdsbcRecord(
-        lower=float(lower), upper=float(upper), mid=0.5 * (upper + lower), half=0.5 * (upper - lower),
-        open_lower=float(np.nextafter(lower, np.inf)), open_upper=float(np.nextafter(upper, -np.inf)),
-        k23=float(k23), k24=float(k24), k25=float(k25), g23=float(g23), h23=float(h23),
+        lower=float(lower),
+        upper=float(upper),
+        mid=0.5 * (upper + lower),
+        half=0.5 * (upper - lower),
+        open_lower=float(np.nextafter(lower, np.inf)),
+        open_upper=float(np.nextafter(upper, -np.inf)),
+        k23=float(k23),
+        k24=float(k24),
+        k25=float(k25),
+        g23=float(g23),
+        h23=float(h23),
         two_xi_squared=2.0 * xi**2,
     )
 
@@ -191,16 +200,17 @@ class ElevatorDynamicsParams:
     def record(self) -> IdsbcRecord:
         """The record of (34)-(36) in the thrust form (module docstring): limits +-delta_max,
         k37, k38, k39, g37, h37, xi11 in the places of k23, k24, k25, g23, h23, xi4."""
-        return _idsbc_record(-self.delta_max, self.delta_max, self.k37, self.k38, self.k39, self.g37, self.h37,
-                             self.xi11)
+        return _idsbc_record(
+            -self.delta_max, self.delta_max, self.k37, self.k38, self.k39, self.g37, self.h37, self.xi11
+        )
 
 
 class IdsbcState(NamedTuple):
     """State of one follower's improved dynamic system (thrust: elevator names in brackets)."""
 
-    intermediate: float   #: T_if [delta_ief], the intermediate signal of (26) [(34)]  [N or rad]
-    zeta: float           #: zeta_i1 [zeta_i2], the auxiliary compensation state  [N or rad]
-    chi_hat: float        #: chi_hat_i3 [chi_hat_i10], the adaptive estimate of (28) [(36)]
+    intermediate: float  #: T_if [delta_ief], the intermediate signal of (26) [(34)]  [N or rad]
+    zeta: float  #: zeta_i1 [zeta_i2], the auxiliary compensation state  [N or rad]
+    chi_hat: float  #: chi_hat_i3 [chi_hat_i10], the adaptive estimate of (28) [(36)]
 
 
 @jit
@@ -237,8 +247,15 @@ def thrust_error(thrust: float, thrust_command: float, zeta_1: float) -> float:
 
 
 @jit
-def thrust_rate_command(e_thrust: float, e_speed: float, g_speed: float, thrust_command_rate: float,
-                        zeta_1: float, chi_hat_3: float, rec: IdsbcRecord) -> float:
+def thrust_rate_command(
+    e_thrust: float,
+    e_speed: float,
+    g_speed: float,
+    thrust_command_rate: float,
+    zeta_1: float,
+    chi_hat_3: float,
+    rec: IdsbcRecord,
+) -> float:
     """T_bar_if of eq. (27) with the corrected cross term -g_iV e_i2 [N/s]; delta_bar_ief of (35)
     with the elevator record [rad/s].
 
@@ -266,8 +283,9 @@ def thrust_deviation(thrust_f: float, thrust_rate: float, rec: IdsbcRecord) -> f
 
 
 @jit
-def step_thrust_dynamics(state: IdsbcState, thrust_rate: float, e_thrust: float, dt: float,
-                         rec: IdsbcRecord) -> IdsbcState:
+def step_thrust_dynamics(
+    state: IdsbcState, thrust_rate: float, e_thrust: float, dt: float, rec: IdsbcRecord
+) -> IdsbcState:
     """One explicit-Euler step of (T_f, zeta_1, chi_hat_3) of (26)-(28) over dt [s] ((34)-(36) likewise).
 
     Args:

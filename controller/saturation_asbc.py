@@ -87,11 +87,11 @@ _FORM_CODES = {"chen2011": ASBC_CHEN2011, "linear": ASBC_LINEAR}
 class AsbcRecord(NamedTuple):
     """The auxiliary system as the kernels read it."""
 
-    lower: float    #: lower limit of sat(.) [input unit]
-    upper: float    #: upper limit of sat(.) [input unit]
-    k: float        #: decay rate k of zeta [1/s]
-    sigma: float    #: threshold sigma of the switch of "chen2011" [unit of e]
-    form: int       #: ASBC_CHEN2011 or ASBC_LINEAR
+    lower: float  #: lower limit of sat(.) [input unit]
+    upper: float  #: upper limit of sat(.) [input unit]
+    k: float  #: decay rate k of zeta [1/s]
+    sigma: float  #: threshold sigma of the switch of "chen2011" [unit of e]
+    form: int  #: ASBC_CHEN2011 or ASBC_LINEAR
 
 
 @dataclass(frozen=True)
@@ -124,16 +124,21 @@ class AsbcParams:
     def record(self, limits: InputLimits | None = None) -> AsbcRecord:
         """The record for the kernels, with the channel's ``limits`` (None = this object's ``limits``)."""
         lim = self.limits if limits is None else limits
-        return AsbcRecord(lower=float(lim.lower), upper=float(lim.upper), k=float(self.k),
-                          sigma=float(self.sigma), form=_FORM_CODES[self.form])
+        return AsbcRecord(
+            lower=float(lim.lower),
+            upper=float(lim.upper),
+            k=float(self.k),
+            sigma=float(self.sigma),
+            form=_FORM_CODES[self.form],
+        )
 
 
 class AsbcState(NamedTuple):
     """State of one follower's ASBC channel."""
 
-    applied: float   #: the applied input sat(v) of the last step [input unit]
-    zeta: float      #: the auxiliary state zeta [unit of e]
-    delta_u: float   #: the last Delta u = sat(v) - v [input unit]
+    applied: float  #: the applied input sat(v) of the last step [input unit]
+    zeta: float  #: the auxiliary state zeta [unit of e]
+    delta_u: float  #: the last Delta u = sat(v) - v [input unit]
 
 
 @jit
@@ -180,8 +185,9 @@ def asbc_compensation(state: AsbcState, rec: AsbcRecord) -> float:
 
 
 @jit
-def asbc_step(state: AsbcState, desired: float, desired_rate: float, error: float, input_gain: float,
-              dt: float, rec: AsbcRecord) -> AsbcState:
+def asbc_step(
+    state: AsbcState, desired: float, desired_rate: float, error: float, input_gain: float, dt: float, rec: AsbcRecord
+) -> AsbcState:
     """u = sat(desired), Delta u = u - desired, one explicit-Euler step of zeta over dt [s].
 
     ``desired_rate`` is accepted and unused (ASBC has no input dynamics).

@@ -87,11 +87,11 @@ __all__ = [
 class DsbcRecord(NamedTuple):
     """The DSBC input dynamic system as the kernels read it [u: the input unit]."""
 
-    u_max: float        #: the symmetric limit u_M [u]
-    open_lower: float   #: nextafter(-u_M, 0): the smallest value g(v) returns [u]
-    open_upper: float   #: nextafter(u_M, 0): the largest value g(v) returns [u]
-    c: float            #: leak rate c of v_dot = -c v + omega [1/s]
-    k: float            #: gain k of the intermediate law (*) [1/s]
+    u_max: float  #: the symmetric limit u_M [u]
+    open_lower: float  #: nextafter(-u_M, 0): the smallest value g(v) returns [u]
+    open_upper: float  #: nextafter(u_M, 0): the largest value g(v) returns [u]
+    c: float  #: leak rate c of v_dot = -c v + omega [1/s]
+    k: float  #: gain k of the intermediate law (*) [1/s]
 
 
 @dataclass(frozen=True)
@@ -111,8 +111,9 @@ class DsbcParams:
     k: float = 5.0
 
     def __post_init__(self) -> None:
-        bad = {k: v for k, v in {"u_max": self.u_max, "c": self.c, "k": self.k}.items()
-               if not (np.isfinite(v) and v > 0.0)}
+        bad = {
+            k: v for k, v in {"u_max": self.u_max, "c": self.c, "k": self.k}.items() if not (np.isfinite(v) and v > 0.0)
+        }
         if bad:
             raise ConfigError(f"DSBC parameters must be finite and > 0: {bad}")
 
@@ -131,14 +132,19 @@ class DsbcParams:
             ConfigError: ``limits`` not symmetric (DSBC handles (-u_M, u_M) only).
         """
         u_max = self.u_max if limits is None else DsbcParams.from_limits(limits, self.c, self.k).u_max
-        return DsbcRecord(u_max=float(u_max), open_lower=float(np.nextafter(-u_max, 0.0)),
-                          open_upper=float(np.nextafter(u_max, 0.0)), c=float(self.c), k=float(self.k))
+        return DsbcRecord(
+            u_max=float(u_max),
+            open_lower=float(np.nextafter(-u_max, 0.0)),
+            open_upper=float(np.nextafter(u_max, 0.0)),
+            c=float(self.c),
+            k=float(self.k),
+        )
 
 
 class DsbcState(NamedTuple):
     """State of one follower's DSBC dynamic system."""
 
-    intermediate: float   #: v, the intermediate signal of u = g(v) [input unit]
+    intermediate: float  #: v, the intermediate signal of u = g(v) [input unit]
 
 
 @jit
@@ -159,8 +165,9 @@ def saturation_model_inverse(u: float, rec: DsbcRecord) -> float:
 
 
 @jit
-def dsbc_intermediate_law(state: DsbcState, desired: float, desired_rate: float, error: float,
-                          input_gain: float, rec: DsbcRecord) -> float:
+def dsbc_intermediate_law(
+    state: DsbcState, desired: float, desired_rate: float, error: float, input_gain: float, rec: DsbcRecord
+) -> float:
     """omega = c v - k (v - u_d) + u_d_dot - g e (*) [input unit / s]."""
     v = state.intermediate
     return rec.c * v - rec.k * (v - desired) + desired_rate - input_gain * error
@@ -199,8 +206,9 @@ def dsbc_compensation(state: DsbcState, rec: DsbcRecord) -> float:
 
 
 @jit
-def dsbc_step(state: DsbcState, desired: float, desired_rate: float, error: float, input_gain: float,
-              dt: float, rec: DsbcRecord) -> DsbcState:
+def dsbc_step(
+    state: DsbcState, desired: float, desired_rate: float, error: float, input_gain: float, dt: float, rec: DsbcRecord
+) -> DsbcState:
     """omega from (*), then one explicit-Euler step of v over dt [s] (arguments:
     :mod:`controller.saturation_none`)."""
     omega = dsbc_intermediate_law(state, desired, desired_rate, error, input_gain, rec)
@@ -224,8 +232,9 @@ def reachable_input_bound(t: np.ndarray, v0: float, omega_bar: float, rec: DsbcR
     return _saturation_model_array(abs(v0) * decay + omega_bar * (1.0 - decay) / rec.c, rec)
 
 
-def reachable_input_bound_discrete(steps: np.ndarray, dt: float, v0: float, omega_bar: float,
-                                   rec: DsbcRecord) -> np.ndarray:
+def reachable_input_bound_discrete(
+    steps: np.ndarray, dt: float, v0: float, omega_bar: float, rec: DsbcRecord
+) -> np.ndarray:
     """The bound of :func:`reachable_input_bound` for the Euler system after ``steps`` steps of dt [s].
 
     v_{m+1} = (1 - c dt) v_m + dt omega_m gives |v_m| <= a^m |v0| + omega_bar (1 - a^m) / c with

@@ -69,8 +69,9 @@ def idsbc_compensation(state: IdsbcState, rec: IdsbcRecord) -> float:
 
 
 @jit
-def idsbc_step(state: IdsbcState, desired: float, desired_rate: float, error: float, input_gain: float,
-               dt: float, rec: IdsbcRecord) -> IdsbcState:
+def idsbc_step(
+    state: IdsbcState, desired: float, desired_rate: float, error: float, input_gain: float, dt: float, rec: IdsbcRecord
+) -> IdsbcState:
     """One control period dt [s] of (24)-(28) / (30), (34)-(36) (module docstring).
 
     e_u = u - u_d (24)/(30), u_bar_f of (27)/(35) with the cross term ``input_gain * error``,

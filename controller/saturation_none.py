@@ -62,8 +62,8 @@ __all__ = [
 class InputLimitsRecord(NamedTuple):
     """The limits of one input channel as the kernels read them [input unit]."""
 
-    lower: float   #: lower limit (T_min [N], -delta_max [rad])
-    upper: float   #: upper limit (T_max [N], delta_max [rad])
+    lower: float  #: lower limit (T_min [N], -delta_max [rad])
+    upper: float  #: upper limit (T_max [N], delta_max [rad])
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ class InputLimits:
 class NoSaturationState(NamedTuple):
     """State of the variant ``none`` for one follower."""
 
-    applied: float   #: the applied input (= the last desired input) [input unit]
+    applied: float  #: the applied input (= the last desired input) [input unit]
 
 
 def check_dt(dt: float) -> float:
@@ -138,8 +138,15 @@ def none_compensation(state: NoSaturationState, rec: InputLimitsRecord) -> float
 
 
 @jit
-def none_step(state: NoSaturationState, desired: float, desired_rate: float, error: float,
-              input_gain: float, dt: float, rec: InputLimitsRecord) -> NoSaturationState:
+def none_step(
+    state: NoSaturationState,
+    desired: float,
+    desired_rate: float,
+    error: float,
+    input_gain: float,
+    dt: float,
+    rec: InputLimitsRecord,
+) -> NoSaturationState:
     """Applied input = ``desired`` (the other arguments are accepted and unused)."""
     return NoSaturationState(float(desired))
 

@@ -23,8 +23,13 @@ from controller.errors import ConfigError
 from controller.jit import jit
 from controller.saturation import ThrustDynamicsParams
 
-__all__ = ["VelocityLoopParams", "VelocityLoopRecord", "VelocityAdaptation", "desired_thrust",
-           "step_velocity_adaptation"]
+__all__ = [
+    "VelocityLoopParams",
+    "VelocityLoopRecord",
+    "VelocityAdaptation",
+    "desired_thrust",
+    "step_velocity_adaptation",
+]
 
 
 class VelocityLoopRecord(NamedTuple):
@@ -37,8 +42,8 @@ class VelocityLoopRecord(NamedTuple):
 class VelocityAdaptation(NamedTuple):
     """The velocity loop's adaptive estimates of one follower."""
 
-    chi_hat_1: float   #: RBF weight-norm estimate
-    chi_hat_2: float   #: error-bound estimate
+    chi_hat_1: float  #: RBF weight-norm estimate
+    chi_hat_2: float  #: error-bound estimate
 
 
 @dataclass(frozen=True)
@@ -62,13 +67,22 @@ class VelocityLoopParams:
                 raise ConfigError(f"velocity loop {name} = {value!r}: must be finite and >= 0")
 
     def record(self) -> VelocityLoopRecord:
-        return VelocityLoopRecord(k21=float(self.k21), k22=float(self.k22), chi1=self.chi1.record(),
-                                  chi2=self.chi2.record())
+        return VelocityLoopRecord(
+            k21=float(self.k21), k22=float(self.k22), chi1=self.chi1.record(), chi2=self.chi2.record()
+        )
 
 
 @jit
-def desired_thrust(e2: float, drift: float, gain: float, speed_command_rate: float, phi_sq: float,
-                   adaptation: VelocityAdaptation, p: VelocityLoopRecord, r: float) -> float:
+def desired_thrust(
+    e2: float,
+    drift: float,
+    gain: float,
+    speed_command_rate: float,
+    phi_sq: float,
+    adaptation: VelocityAdaptation,
+    p: VelocityLoopRecord,
+    r: float,
+) -> float:
     """g_iV^{-1} nu of (25) [N]: the thrust the law wants (T_bar_i + zeta_i1).
 
     Args:
@@ -76,16 +90,23 @@ def desired_thrust(e2: float, drift: float, gain: float, speed_command_rate: flo
         speed_command_rate: differentiator estimate of V_bar_dot [m/s^2];
         phi_sq: phi^T phi of the RBF basis; r: exponent of sig.
     """
-    nu = (-drift - p.k21 * e2 - p.k22 * sig(e2, r)
-          - damping_term(e2, adaptation.chi_hat_1, phi_sq, p.chi1)
-          - damping_term(e2, adaptation.chi_hat_2, 1.0, p.chi2)
-          + speed_command_rate)
+    nu = (
+        -drift
+        - p.k21 * e2
+        - p.k22 * sig(e2, r)
+        - damping_term(e2, adaptation.chi_hat_1, phi_sq, p.chi1)
+        - damping_term(e2, adaptation.chi_hat_2, 1.0, p.chi2)
+        + speed_command_rate
+    )
     return nu / gain
 
 
 @jit
-def step_velocity_adaptation(adaptation: VelocityAdaptation, e2: float, phi_sq: float, dt: float,
-                             p: VelocityLoopRecord) -> VelocityAdaptation:
+def step_velocity_adaptation(
+    adaptation: VelocityAdaptation, e2: float, phi_sq: float, dt: float, p: VelocityLoopRecord
+) -> VelocityAdaptation:
     """Explicit-Euler step of chi_hat_1, chi_hat_2 (25)."""
-    return VelocityAdaptation(adaptive_step(e2, adaptation.chi_hat_1, phi_sq, dt, p.chi1),
-                              adaptive_step(e2, adaptation.chi_hat_2, 1.0, dt, p.chi2))
+    return VelocityAdaptation(
+        adaptive_step(e2, adaptation.chi_hat_1, phi_sq, dt, p.chi1),
+        adaptive_step(e2, adaptation.chi_hat_2, 1.0, dt, p.chi2),
+    )

@@ -27,8 +27,18 @@ from controller.jit import jit
 from fdm_bridge.airframe import Airframe
 from fdm_bridge.options import RealismOptions
 
-__all__ = ["AirframeRecord", "StallRecord", "LINEAR_LIFT", "airframe_record", "stall_record", "logistic",
-           "stall_blend", "lift_coefficient_alpha", "longitudinal_forces", "pitch_effectiveness"]
+__all__ = [
+    "AirframeRecord",
+    "StallRecord",
+    "LINEAR_LIFT",
+    "airframe_record",
+    "stall_record",
+    "logistic",
+    "stall_blend",
+    "lift_coefficient_alpha",
+    "longitudinal_forces",
+    "pitch_effectiveness",
+]
 
 
 class AirframeRecord(NamedTuple):
@@ -36,19 +46,19 @@ class AirframeRecord(NamedTuple):
 
     mass_kg: float
     iyy_kg_m2: float
-    wing_area_m2: float           #: S
-    chord_m: float                #: c
+    wing_area_m2: float  #: S
+    chord_m: float  #: c
     CL0: float
-    CL_alpha: float               #: [1/rad]
-    CL_q: float                   #: multiplies c q / (2 V)
-    CL_de: float                  #: [1/rad]
+    CL_alpha: float  #: [1/rad]
+    CL_q: float  #: multiplies c q / (2 V)
+    CL_de: float  #: [1/rad]
     CD_p: float
-    induced_drag_factor: float    #: 1 / (pi e AR)
+    induced_drag_factor: float  #: 1 / (pi e AR)
     Cm0: float
-    Cm_alpha: float               #: [1/rad]
-    Cm_q: float                   #: multiplies c q / (2 V)
-    Cm_de: float                  #: [1/rad], negative: + elevator pitches nose down
-    elevator_limit_rad: float     #: the elevator moves in +-elevator_limit_rad
+    Cm_alpha: float  #: [1/rad]
+    Cm_q: float  #: multiplies c q / (2 V)
+    Cm_de: float  #: [1/rad], negative: + elevator pitches nose down
+    elevator_limit_rad: float  #: the elevator moves in +-elevator_limit_rad
     thrust_min_n: float
     thrust_max_n: float
 
@@ -57,8 +67,8 @@ class StallRecord(NamedTuple):
     """The stall blend: lift blended to a flat plate past ``alpha0_rad`` when ``enabled``."""
 
     enabled: bool
-    rate: float         #: the sigmoid's transition rate M [1/rad]
-    alpha0_rad: float   #: the cutoff angle of attack alpha_0 [rad]
+    rate: float  #: the sigmoid's transition rate M [1/rad]
+    alpha0_rad: float  #: the cutoff angle of attack alpha_0 [rad]
 
 
 LINEAR_LIFT = StallRecord(enabled=False, rate=0.0, alpha0_rad=0.0)
@@ -69,19 +79,31 @@ def airframe_record(airframe: Airframe) -> AirframeRecord:
     """The record of ``airframe``'s longitudinal numbers."""
     c = airframe.coefficients
     return AirframeRecord(
-        mass_kg=float(airframe.mass_kg), iyy_kg_m2=float(airframe.iyy_kg_m2),
-        wing_area_m2=float(airframe.wing_area_m2), chord_m=float(airframe.chord_m),
-        CL0=float(c.CL0), CL_alpha=float(c.CL_alpha), CL_q=float(c.CL_q), CL_de=float(c.CL_de),
-        CD_p=float(c.CD_p), induced_drag_factor=float(airframe.induced_drag_factor),
-        Cm0=float(c.Cm0), Cm_alpha=float(c.Cm_alpha), Cm_q=float(c.Cm_q), Cm_de=float(c.Cm_de),
+        mass_kg=float(airframe.mass_kg),
+        iyy_kg_m2=float(airframe.iyy_kg_m2),
+        wing_area_m2=float(airframe.wing_area_m2),
+        chord_m=float(airframe.chord_m),
+        CL0=float(c.CL0),
+        CL_alpha=float(c.CL_alpha),
+        CL_q=float(c.CL_q),
+        CL_de=float(c.CL_de),
+        CD_p=float(c.CD_p),
+        induced_drag_factor=float(airframe.induced_drag_factor),
+        Cm0=float(c.Cm0),
+        Cm_alpha=float(c.Cm_alpha),
+        Cm_q=float(c.Cm_q),
+        Cm_de=float(c.Cm_de),
         elevator_limit_rad=float(airframe.elevator_limit_rad),
-        thrust_min_n=float(airframe.thrust_min_n), thrust_max_n=float(airframe.thrust_max_n))
+        thrust_min_n=float(airframe.thrust_min_n),
+        thrust_max_n=float(airframe.thrust_max_n),
+    )
 
 
 def stall_record(realism: RealismOptions) -> StallRecord:
     """The stall blend of ``realism`` (``enabled`` = ``realism.stall``)."""
-    return StallRecord(enabled=bool(realism.stall), rate=float(realism.stall_rate),
-                       alpha0_rad=float(realism.stall_alpha0_rad))
+    return StallRecord(
+        enabled=bool(realism.stall), rate=float(realism.stall_rate), alpha0_rad=float(realism.stall_alpha0_rad)
+    )
 
 
 @jit
@@ -118,8 +140,15 @@ def lift_coefficient_alpha(alpha: float, airframe: AirframeRecord, stall: StallR
 
 
 @jit
-def longitudinal_forces(V: float, alpha: float, q: float, elevator_rad: float, density_kg_m3: float,
-                        airframe: AirframeRecord, stall: StallRecord) -> tuple[float, float, float]:
+def longitudinal_forces(
+    V: float,
+    alpha: float,
+    q: float,
+    elevator_rad: float,
+    density_kg_m3: float,
+    airframe: AirframeRecord,
+    stall: StallRecord,
+) -> tuple[float, float, float]:
     """(lift [N], drag [N], pitching moment about the CG [N m]) of one follower (module docstring).
 
     Airspeed V [m/s], angle of attack alpha [rad], pitch rate q [rad/s], elevator [rad, + trailing
@@ -128,11 +157,17 @@ def longitudinal_forces(V: float, alpha: float, q: float, elevator_rad: float, d
     qbar_s = 0.5 * density_kg_m3 * V * V * airframe.wing_area_m2
     chord_factor = airframe.chord_m / (2.0 * V)
     cl_lin = airframe.CL0 + airframe.CL_alpha * alpha
-    lift = qbar_s * (lift_coefficient_alpha(alpha, airframe, stall)
-                     + airframe.CL_q * chord_factor * q + airframe.CL_de * elevator_rad)
+    lift = qbar_s * (
+        lift_coefficient_alpha(alpha, airframe, stall)
+        + airframe.CL_q * chord_factor * q
+        + airframe.CL_de * elevator_rad
+    )
     drag = qbar_s * (airframe.CD_p + airframe.induced_drag_factor * cl_lin * cl_lin)
-    moment = qbar_s * airframe.chord_m * (airframe.Cm0 + airframe.Cm_alpha * alpha
-                                          + airframe.Cm_q * chord_factor * q + airframe.Cm_de * elevator_rad)
+    moment = (
+        qbar_s
+        * airframe.chord_m
+        * (airframe.Cm0 + airframe.Cm_alpha * alpha + airframe.Cm_q * chord_factor * q + airframe.Cm_de * elevator_rad)
+    )
     return lift, drag, moment
 
 

@@ -137,13 +137,13 @@ class ParallelJSBSimPlant(Plant):
         self.aircraft = aircraft
         self.workers = workers
         self._blocks = _blocks(self.n, workers)
-        self._shm = shared_memory.SharedMemory(create=True, size=_ROWS * self.n * 8)
+        self._shm: shared_memory.SharedMemory | None = shared_memory.SharedMemory(create=True, size=_ROWS * self.n * 8)
         self._shared = np.ndarray((_ROWS, self.n), dtype=np.float64, buffer=self._shm.buf)
         self._shared[:] = 0.0
-        self._local = None
+        self._local: JSBSimPlant | None = None
         self._conns, self._procs = [], []
         self._stepping = False  # a step's answers may still be in the pipes (an interrupt, an error)
-        context = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        context = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
         try:
             for lo_k, hi_k in self._blocks[1:]:
                 parent, child = context.Pipe()
@@ -187,8 +187,10 @@ class ParallelJSBSimPlant(Plant):
         for conn, (lo, hi) in zip(self._conns, self._blocks[1:]):
             conn.send_bytes(pickle.dumps(("reset", block(lo, hi))))
         lo, hi = self._blocks[0]
-        local = self._local.reset(block(lo, hi))
-        self._local.read_state(self._shared[2:, lo:hi])
+        plant = self._local
+        assert plant is not None, "set in __init__, cleared only by close()"
+        local = plant.reset(block(lo, hi))
+        plant.read_state(self._shared[2:, lo:hi])
         parts = [local] + [self._answer(conn) for conn in self._conns]
         return TrimmedStart(
             alpha_rad=np.concatenate([p.alpha_rad for p in parts]),
@@ -205,9 +207,11 @@ class ParallelJSBSimPlant(Plant):
             conn.send_bytes(b"s")
         self._stepping = True
         lo, hi = self._blocks[0]
-        bridge0 = self._local.timing["bridge_s"]
-        self._local.advance(thrust_n[lo:hi].copy(), elevator_rad[lo:hi].copy())
-        self._local.read_state(shared[2:, lo:hi])
+        plant = self._local
+        assert plant is not None, "set in __init__, cleared only by close()"
+        bridge0 = plant.timing["bridge_s"]
+        plant.advance(thrust_n[lo:hi].copy(), elevator_rad[lo:hi].copy())
+        plant.read_state(shared[2:, lo:hi])
         for conn in self._conns:
             try:
                 answer = conn.recv_bytes()
@@ -216,7 +220,7 @@ class ParallelJSBSimPlant(Plant):
             if answer != b"k":
                 raise RuntimeError("a JSBSim worker process answered out of turn")
         self._stepping = False
-        bridge = self._local.timing["bridge_s"] - bridge0
+        bridge = plant.timing["bridge_s"] - bridge0
         self.timing["bridge_s"] += bridge
         self.timing["plant_s"] += perf_counter() - t0 - bridge
 

@@ -26,13 +26,13 @@ class PlantState:
     """
 
     t_s: float
-    x: np.ndarray          #: forward position [m]
-    z: np.ndarray          #: altitude above the scenario origin [m]
-    V: np.ndarray          #: airspeed [m/s]
-    gamma: np.ndarray      #: flight-path angle [rad]
-    alpha: np.ndarray      #: angle of attack [rad]
-    q: np.ndarray          #: pitch rate [rad/s]
-    thrust_n: np.ndarray   #: thrust acting [N]
+    x: np.ndarray  #: forward position [m]
+    z: np.ndarray  #: altitude above the scenario origin [m]
+    V: np.ndarray  #: airspeed [m/s]
+    gamma: np.ndarray  #: flight-path angle [rad]
+    alpha: np.ndarray  #: angle of attack [rad]
+    q: np.ndarray  #: pitch rate [rad/s]
+    thrust_n: np.ndarray  #: thrust acting [N]
     elevator_rad: np.ndarray  #: elevator deflection acting [rad], + trailing edge down
 
 
@@ -51,7 +51,8 @@ def state_rows(state: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class InitialConditions:
-    """Per-follower start (x, z, V, gamma), arrays (n,); each follower starts trimmed."""
+    """Per-follower start (x, z, V, gamma), arrays (n,) (any array-like is converted); each
+    follower starts trimmed."""
 
     x: np.ndarray
     z: np.ndarray
@@ -96,8 +97,7 @@ class Plant(ABC):
 
     kind: str = "abstract"
 
-    def __init__(self, n: int, origin_altitude_m: float, rates: PlantRates,
-                 realism: RealismOptions) -> None:
+    def __init__(self, n: int, origin_altitude_m: float, rates: PlantRates, realism: RealismOptions) -> None:
         if int(n) < 1:
             raise ConfigError(f"n = {n!r}: a plant needs at least one follower")
         self.n = int(n)
@@ -162,5 +162,5 @@ class Plant(ABC):
     @abstractmethod
     def state(self) -> PlantState: ...
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027  (optional hook: most plants hold nothing to release)
         """Release resources (JSBSim instances)."""

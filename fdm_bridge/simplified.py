@@ -29,8 +29,20 @@ from aircraft import DEFAULT_AIRCRAFT
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.options import PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
-from fdm_bridge.simplified_kernel import (ALPHA_ROW, ELEVATOR_ROW, GAMMA_ROW, Q_ROW, THRUST_ROW, V_ROW, X_ROW,
-                                          Z_ROW, SimplifiedStep, integrate_period, read_state, simplified_record)
+from fdm_bridge.simplified_kernel import (
+    ALPHA_ROW,
+    ELEVATOR_ROW,
+    GAMMA_ROW,
+    Q_ROW,
+    THRUST_ROW,
+    V_ROW,
+    X_ROW,
+    Z_ROW,
+    SimplifiedStep,
+    integrate_period,
+    read_state,
+    simplified_record,
+)
 
 
 class SimplifiedPlant(Plant):
@@ -53,9 +65,16 @@ class SimplifiedPlant(Plant):
 
     kind = "simplified"
 
-    def __init__(self, n: int, origin_altitude_m: float = 300.0, rates: PlantRates = PlantRates(),
-                 realism: RealismOptions = RealismOptions.off(), aircraft: str = DEFAULT_AIRCRAFT,
-                 airframe: Airframe | None = None, environment: Environment | None = None) -> None:
+    def __init__(
+        self,
+        n: int,
+        origin_altitude_m: float = 300.0,
+        rates: PlantRates = PlantRates(),
+        realism: RealismOptions = RealismOptions.off(),
+        aircraft: str = DEFAULT_AIRCRAFT,
+        airframe: Airframe | None = None,
+        environment: Environment | None = None,
+    ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
         self.airframe = airframe if airframe is not None else load_airframe(aircraft)
         self.environment = environment if environment is not None else environment_at(origin_altitude_m, aircraft)
@@ -63,8 +82,9 @@ class SimplifiedPlant(Plant):
         #: (8, n) the integrated state, rows in STATE_FIELDS order (fdm_bridge.simplified_kernel);
         #: always this array (reset writes into it), so that the compiled step advances it.
         self._y = np.zeros((len(STATE_FIELDS), self.n))
-        self._step = SimplifiedStep(y=self._y, params=self.params, h=float(rates.fdm_dt_s),
-                                    substeps=int(rates.substeps))
+        self._step = SimplifiedStep(
+            y=self._y, params=self.params, h=float(rates.fdm_dt_s), substeps=int(rates.substeps)
+        )
         #: the commands (thrust [N], elevator [rad]) held over the last period, (n,) each
         self._last_cmd = (np.zeros(self.n), np.zeros(self.n))
 
@@ -72,12 +92,22 @@ class SimplifiedPlant(Plant):
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
         from fdm_bridge.trim import trim_simplified
 
-        trims = [trim_simplified(V, g, self.origin_altitude_m + z, airframe=self.airframe,
-                                 environment=self.environment, realism=self.realism)
-                 for V, g, z in zip(initial.V, initial.gamma, initial.z)]
-        start = TrimmedStart(alpha_rad=np.array([t.alpha_rad for t in trims]),
-                             elevator_rad=np.array([t.elevator_rad for t in trims]),
-                             thrust_n=np.array([t.thrust_n for t in trims]))
+        trims = [
+            trim_simplified(
+                V,
+                g,
+                self.origin_altitude_m + z,
+                airframe=self.airframe,
+                environment=self.environment,
+                realism=self.realism,
+            )
+            for V, g, z in zip(initial.V, initial.gamma, initial.z)
+        ]
+        start = TrimmedStart(
+            alpha_rad=np.array([t.alpha_rad for t in trims]),
+            elevator_rad=np.array([t.elevator_rad for t in trims]),
+            thrust_n=np.array([t.thrust_n for t in trims]),
+        )
         y = self._y
         y[X_ROW], y[Z_ROW], y[V_ROW], y[GAMMA_ROW] = initial.x, initial.z, initial.V, initial.gamma
         y[ALPHA_ROW], y[Q_ROW] = start.alpha_rad, 0.0

@@ -45,60 +45,84 @@ from fdm_bridge.airframe import Airframe, Environment
 from fdm_bridge.options import RealismOptions
 from fdm_bridge.plant import STATE_FIELDS
 
-__all__ = ["FollowerState", "SimplifiedPlantRecord", "SimplifiedStep", "simplified_record", "derivatives",
-           "rk4_step", "integrate_period", "read_state", "advance_period", "load_follower", "store_follower",
-           "X_ROW", "Z_ROW", "V_ROW", "GAMMA_ROW", "ALPHA_ROW", "Q_ROW", "THRUST_ROW", "ELEVATOR_ROW"]
+__all__ = [
+    "FollowerState",
+    "SimplifiedPlantRecord",
+    "SimplifiedStep",
+    "simplified_record",
+    "derivatives",
+    "rk4_step",
+    "integrate_period",
+    "read_state",
+    "advance_period",
+    "load_follower",
+    "store_follower",
+    "X_ROW",
+    "Z_ROW",
+    "V_ROW",
+    "GAMMA_ROW",
+    "ALPHA_ROW",
+    "Q_ROW",
+    "THRUST_ROW",
+    "ELEVATOR_ROW",
+]
 
 
 class FollowerState(NamedTuple):
     """One follower's integrated state (or its time derivative), in STATE_FIELDS order."""
 
-    x: float         #: forward position [m]
-    z: float         #: altitude above the scenario origin [m]
-    V: float         #: airspeed [m/s]
-    gamma: float     #: flight-path angle [rad]
-    alpha: float     #: angle of attack [rad]
-    q: float         #: pitch rate [rad/s]
-    thrust: float    #: lagged thrust [N] (the thrust lag's state)
+    x: float  #: forward position [m]
+    z: float  #: altitude above the scenario origin [m]
+    V: float  #: airspeed [m/s]
+    gamma: float  #: flight-path angle [rad]
+    alpha: float  #: angle of attack [rad]
+    q: float  #: pitch rate [rad/s]
+    thrust: float  #: lagged thrust [N] (the thrust lag's state)
     elevator: float  #: servo's elevator deflection [rad], + trailing edge down (the servo's state)
 
 
 #: The rows of ``y`` (and of a read_state ``out``) by name.
 X_ROW, Z_ROW, V_ROW, GAMMA_ROW, ALPHA_ROW, Q_ROW, THRUST_ROW, ELEVATOR_ROW = (
-    STATE_FIELDS.index(name) for name in ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad"))
+    STATE_FIELDS.index(name) for name in ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad")
+)
 
 
 class SimplifiedPlantRecord(NamedTuple):
     """The simplified plant's constants as the kernels read them (SI)."""
 
-    airframe: AirframeRecord       #: mass, inertia, geometry, coefficients, input limits
-    stall: StallRecord             #: the stall blend (``stall.enabled`` = realism.stall)
-    density_kg_m3: float           #: air density at the scenario altitude (constant over the flight)
-    gravity_mps2: float            #: apparent gravity there
-    servo: bool                    #: elevator servo on
-    servo_tau_s: float             #: its time constant [s]
+    airframe: AirframeRecord  #: mass, inertia, geometry, coefficients, input limits
+    stall: StallRecord  #: the stall blend (``stall.enabled`` = realism.stall)
+    density_kg_m3: float  #: air density at the scenario altitude (constant over the flight)
+    gravity_mps2: float  #: apparent gravity there
+    servo: bool  #: elevator servo on
+    servo_tau_s: float  #: its time constant [s]
     servo_rate_limit_rad_s: float  #: its rate limit [rad/s]
-    thrust_lag: bool               #: thrust lag on
-    thrust_tau_s: float            #: its time constant [s]
+    thrust_lag: bool  #: thrust lag on
+    thrust_tau_s: float  #: its time constant [s]
 
 
 def simplified_record(airframe: Airframe, environment: Environment, realism: RealismOptions) -> SimplifiedPlantRecord:
     """The record of a simplified plant flying ``airframe`` in ``environment`` with ``realism``."""
     return SimplifiedPlantRecord(
-        airframe=airframe_record(airframe), stall=stall_record(realism),
-        density_kg_m3=float(environment.density_kg_m3), gravity_mps2=float(environment.gravity_mps2),
-        servo=bool(realism.servo), servo_tau_s=float(realism.servo_tau_s),
+        airframe=airframe_record(airframe),
+        stall=stall_record(realism),
+        density_kg_m3=float(environment.density_kg_m3),
+        gravity_mps2=float(environment.gravity_mps2),
+        servo=bool(realism.servo),
+        servo_tau_s=float(realism.servo_tau_s),
         servo_rate_limit_rad_s=float(realism.servo_rate_limit_rad_s),
-        thrust_lag=bool(realism.thrust_lag), thrust_tau_s=float(realism.thrust_tau_s))
+        thrust_lag=bool(realism.thrust_lag),
+        thrust_tau_s=float(realism.thrust_tau_s),
+    )
 
 
 class SimplifiedStep(NamedTuple):
     """What :func:`advance_period` needs to hold the commands for one control period."""
 
-    y: np.ndarray                  #: (8, n) float64 the integrated state (module docstring), advanced in place
+    y: np.ndarray  #: (8, n) float64 the integrated state (module docstring), advanced in place
     params: SimplifiedPlantRecord
-    h: float                       #: FDM step [s]
-    substeps: int                  #: FDM steps per control period
+    h: float  #: FDM step [s]
+    substeps: int  #: FDM steps per control period
 
 
 @jit
@@ -113,12 +137,12 @@ def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: Sim
     V, gamma, alpha = s.V, s.gamma, s.alpha
     lift, drag, moment = longitudinal_forces(V, alpha, s.q, elevator, P.density_kg_m3, af, P.stall)
     m, g = af.mass_kg, P.gravity_mps2
-    x_dot = V * math.cos(gamma)                                                        # (2)
-    V_dot = (thrust * math.cos(alpha) - drag) / m - g * math.sin(gamma)                # (3)
-    z_dot = V * math.sin(gamma)                                                        # (4)
+    x_dot = V * math.cos(gamma)  # (2)
+    V_dot = (thrust * math.cos(alpha) - drag) / m - g * math.sin(gamma)  # (3)
+    z_dot = V * math.sin(gamma)  # (4)
     gamma_dot = (lift - m * g * math.cos(gamma) + thrust * math.sin(alpha)) / (m * V)  # (5)
-    alpha_dot = s.q - gamma_dot                                                        # (6)
-    q_dot = moment / af.iyy_kg_m2                                                      # (7)
+    alpha_dot = s.q - gamma_dot  # (6)
+    q_dot = moment / af.iyy_kg_m2  # (7)
     if P.servo:
         rate = P.servo_rate_limit_rad_s
         elevator_dot = clip_to_interval((elevator_cmd - s.elevator) / P.servo_tau_s, -rate, rate)
@@ -131,26 +155,37 @@ def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: Sim
 @jit
 def _plus(s: FollowerState, a: float, k: FollowerState) -> FollowerState:
     """s + a k, field by field."""
-    return FollowerState(s.x + a * k.x, s.z + a * k.z, s.V + a * k.V, s.gamma + a * k.gamma,
-                         s.alpha + a * k.alpha, s.q + a * k.q, s.thrust + a * k.thrust,
-                         s.elevator + a * k.elevator)
+    return FollowerState(
+        s.x + a * k.x,
+        s.z + a * k.z,
+        s.V + a * k.V,
+        s.gamma + a * k.gamma,
+        s.alpha + a * k.alpha,
+        s.q + a * k.q,
+        s.thrust + a * k.thrust,
+        s.elevator + a * k.elevator,
+    )
 
 
 @jit
 def _rk4_sum(k1: FollowerState, k2: FollowerState, k3: FollowerState, k4: FollowerState) -> FollowerState:
     """k1 + 2 k2 + 2 k3 + k4, field by field."""
-    return FollowerState(k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x, k1.z + 2.0 * k2.z + 2.0 * k3.z + k4.z,
-                         k1.V + 2.0 * k2.V + 2.0 * k3.V + k4.V,
-                         k1.gamma + 2.0 * k2.gamma + 2.0 * k3.gamma + k4.gamma,
-                         k1.alpha + 2.0 * k2.alpha + 2.0 * k3.alpha + k4.alpha,
-                         k1.q + 2.0 * k2.q + 2.0 * k3.q + k4.q,
-                         k1.thrust + 2.0 * k2.thrust + 2.0 * k3.thrust + k4.thrust,
-                         k1.elevator + 2.0 * k2.elevator + 2.0 * k3.elevator + k4.elevator)
+    return FollowerState(
+        k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x,
+        k1.z + 2.0 * k2.z + 2.0 * k3.z + k4.z,
+        k1.V + 2.0 * k2.V + 2.0 * k3.V + k4.V,
+        k1.gamma + 2.0 * k2.gamma + 2.0 * k3.gamma + k4.gamma,
+        k1.alpha + 2.0 * k2.alpha + 2.0 * k3.alpha + k4.alpha,
+        k1.q + 2.0 * k2.q + 2.0 * k3.q + k4.q,
+        k1.thrust + 2.0 * k2.thrust + 2.0 * k3.thrust + k4.thrust,
+        k1.elevator + 2.0 * k2.elevator + 2.0 * k3.elevator + k4.elevator,
+    )
 
 
 @jit
-def rk4_step(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord,
-             h: float) -> FollowerState:
+def rk4_step(
+    s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord, h: float
+) -> FollowerState:
     """One classic RK4 step of h [s] from ``s``, commands held."""
     k1 = derivatives(s, thrust_cmd, elevator_cmd, P)
     k2 = derivatives(_plus(s, 0.5 * h, k1), thrust_cmd, elevator_cmd, P)
@@ -162,8 +197,16 @@ def rk4_step(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: Simpli
 @jit
 def load_follower(y: np.ndarray, i: int) -> FollowerState:
     """Follower i's column of y (8, n)."""
-    return FollowerState(y[X_ROW, i], y[Z_ROW, i], y[V_ROW, i], y[GAMMA_ROW, i], y[ALPHA_ROW, i], y[Q_ROW, i],
-                         y[THRUST_ROW, i], y[ELEVATOR_ROW, i])
+    return FollowerState(
+        y[X_ROW, i],
+        y[Z_ROW, i],
+        y[V_ROW, i],
+        y[GAMMA_ROW, i],
+        y[ALPHA_ROW, i],
+        y[Q_ROW, i],
+        y[THRUST_ROW, i],
+        y[ELEVATOR_ROW, i],
+    )
 
 
 @jit
@@ -180,8 +223,9 @@ def store_follower(y: np.ndarray, i: int, s: FollowerState) -> None:
 
 
 @jit
-def integrate_period(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord,
-                     h: float, substeps: int) -> None:
+def integrate_period(
+    y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord, h: float, substeps: int
+) -> None:
     """Advance y (8, n) in place by ``substeps`` RK4 steps of h [s], commands (n,) [N], [rad] held."""
     for i in range(y.shape[1]):
         s = load_follower(y, i)
@@ -191,8 +235,9 @@ def integrate_period(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.nda
 
 
 @jit
-def read_state(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord,
-               out: np.ndarray) -> None:
+def read_state(
+    y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, P: SimplifiedPlantRecord, out: np.ndarray
+) -> None:
     """The plant state of y (8, n) flown under the commands (n,) into ``out`` (8, n) (rows in
     STATE_FIELDS order, any strides): the thrust and elevator acting are the lagged thrust and the
     servo's elevator, or the clipped commands where the lag / the servo is off."""
@@ -200,8 +245,9 @@ def read_state(y: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, 
     for i in range(y.shape[1]):
         s = load_follower(y, i)
         thrust = s.thrust if P.thrust_lag else clip_to_interval(thrust_cmd[i], af.thrust_min_n, af.thrust_max_n)
-        elevator = (s.elevator if P.servo
-                    else clip_to_interval(elevator_cmd[i], -af.elevator_limit_rad, af.elevator_limit_rad))
+        elevator = (
+            s.elevator if P.servo else clip_to_interval(elevator_cmd[i], -af.elevator_limit_rad, af.elevator_limit_rad)
+        )
         store_follower(out, i, FollowerState(s.x, s.z, s.V, s.gamma, s.alpha, s.q, thrust, elevator))
 
 

@@ -55,8 +55,9 @@ def _check_request(V: float, gamma: float, altitude_m: float) -> None:
         raise ConfigError(f"altitude = {altitude_m!r} m: must be in [-400, 20000]")
 
 
-def _solve(residual, V: float, airframe: Airframe, realism: RealismOptions, what: str,
-           guess: np.ndarray = _GUESS) -> np.ndarray:
+def _solve(
+    residual, V: float, airframe: Airframe, realism: RealismOptions, what: str, guess: np.ndarray = _GUESS
+) -> np.ndarray:
     sol = root(residual, guess, method="hybr", options={"xtol": 1e-13})
     alpha, elevator, thrust = sol.x
     limit_el = airframe.elevator_limit_rad
@@ -66,27 +67,35 @@ def _solve(residual, V: float, airframe: Airframe, realism: RealismOptions, what
     if not np.all(np.isfinite(sol.x)) or np.max(np.abs(residual(sol.x))) > 1e-6:
         reason = " ".join(str(sol.message).split())
         if stall_alpha is not None:
-            reason = (f"stall limit hit (no angle of attack below the stall angle "
-                      f"{stall_alpha:.4f} rad gives enough lift; solver: {reason})")
+            reason = (
+                f"stall limit hit (no angle of attack below the stall angle "
+                f"{stall_alpha:.4f} rad gives enough lift; solver: {reason})"
+            )
         raise TrimError(f"no trim at V = {V:g} m/s on the {what} plant: {reason}")
     if stall_alpha is not None and abs(alpha) >= stall_alpha:
-        raise TrimError(f"no trim at V = {V:g} m/s: stall limit hit "
-                        f"(alpha {alpha:.4f} rad beyond {stall_alpha:.4f} rad)")
+        raise TrimError(
+            f"no trim at V = {V:g} m/s: stall limit hit (alpha {alpha:.4f} rad beyond {stall_alpha:.4f} rad)"
+        )
     if abs(elevator) >= limit_el:
-        raise TrimError(f"no trim at V = {V:g} m/s: elevator limit hit "
-                        f"(needs {elevator:.4f} rad, limit +-{limit_el:g} rad)")
+        raise TrimError(
+            f"no trim at V = {V:g} m/s: elevator limit hit (needs {elevator:.4f} rad, limit +-{limit_el:g} rad)"
+        )
     if thrust >= airframe.thrust_max_n:
-        raise TrimError(f"no trim at V = {V:g} m/s: thrust limit hit "
-                        f"(needs {thrust:.2f} N, maximum {airframe.thrust_max_n:g} N)")
+        raise TrimError(
+            f"no trim at V = {V:g} m/s: thrust limit hit (needs {thrust:.2f} N, maximum {airframe.thrust_max_n:g} N)"
+        )
     if thrust <= airframe.thrust_min_n:
-        raise TrimError(f"no trim at V = {V:g} m/s: thrust limit hit "
-                        f"(needs {thrust:.2f} N, minimum {airframe.thrust_min_n:g} N; the aircraft "
-                        f"would have to brake)")
+        raise TrimError(
+            f"no trim at V = {V:g} m/s: thrust limit hit "
+            f"(needs {thrust:.2f} N, minimum {airframe.thrust_min_n:g} N; the aircraft "
+            f"would have to brake)"
+        )
     return sol.x
 
 
-def simplified_accelerations(alpha, elevator, thrust, V, gamma, q, airframe: Airframe,
-                             environment: Environment, realism: RealismOptions):
+def simplified_accelerations(
+    alpha, elevator, thrust, V, gamma, q, airframe: Airframe, environment: Environment, realism: RealismOptions
+):
     """(V_dot, gamma_dot, q_dot) of eqs. (3), (5), (7) at one state, [m/s^2], [rad/s], [rad/s^2].
 
     The simplified plant's own derivatives (:func:`fdm_bridge.simplified_kernel.derivatives`), with
@@ -95,16 +104,23 @@ def simplified_accelerations(alpha, elevator, thrust, V, gamma, q, airframe: Air
     the limits itself)."""
     P = simplified_record(airframe, environment, realism)._replace(servo=True, thrust_lag=True)
     thrust, elevator = float(thrust), float(elevator)
-    s = FollowerState(x=0.0, z=0.0, V=float(V), gamma=float(gamma), alpha=float(alpha), q=float(q),
-                      thrust=thrust, elevator=elevator)
+    s = FollowerState(
+        x=0.0, z=0.0, V=float(V), gamma=float(gamma), alpha=float(alpha), q=float(q), thrust=thrust, elevator=elevator
+    )
     rates = derivatives(s, thrust, elevator, P)
     return rates.V, rates.gamma, rates.q
 
 
-def trim_simplified(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,
-                    airframe: Airframe | None = None, environment: Environment | None = None,
-                    realism: RealismOptions = RealismOptions.off(),
-                    aircraft: str = DEFAULT_AIRCRAFT) -> TrimResult:
+def trim_simplified(
+    V: float,
+    gamma: float = 0.0,
+    altitude_m: float = 300.0,
+    *,
+    airframe: Airframe | None = None,
+    environment: Environment | None = None,
+    realism: RealismOptions = RealismOptions.off(),
+    aircraft: str = DEFAULT_AIRCRAFT,
+) -> TrimResult:
     """Trim eqs. (2)-(7) at airspeed V [m/s], flight-path angle gamma [rad], altitude [m]."""
     V, gamma, altitude_m = float(V), float(gamma), float(altitude_m)
     _check_request(V, gamma, altitude_m)
@@ -112,23 +128,41 @@ def trim_simplified(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,
     environment = environment if environment is not None else environment_at(altitude_m, aircraft)
 
     def residual(u):
-        V_dot, gamma_dot, q_dot = simplified_accelerations(u[0], u[1], u[2], V, gamma, 0.0,
-                                                           airframe, environment, realism)
+        V_dot, gamma_dot, q_dot = simplified_accelerations(
+            u[0], u[1], u[2], V, gamma, 0.0, airframe, environment, realism
+        )
         return np.array([V_dot, V * gamma_dot, q_dot])
 
     alpha, elevator, thrust = _solve(residual, V, airframe, realism, "simplified")
-    V_dot, gamma_dot, q_dot = simplified_accelerations(alpha, elevator, thrust, V, gamma, 0.0,
-                                                       airframe, environment, realism)
-    return TrimResult(plant="simplified", airspeed_mps=V, altitude_m=altitude_m, gamma_rad=gamma,
-                      density_kg_m3=environment.density_kg_m3, gravity_mps2=environment.gravity_mps2,
-                      alpha_rad=float(alpha), elevator_rad=float(elevator), thrust_n=float(thrust),
-                      theta_rad=float(alpha + gamma), residual_V_dot_mps2=float(V_dot),
-                      residual_gamma_dot_rad_s=float(gamma_dot), residual_q_dot_rad_s2=float(q_dot))
+    V_dot, gamma_dot, q_dot = simplified_accelerations(
+        alpha, elevator, thrust, V, gamma, 0.0, airframe, environment, realism
+    )
+    return TrimResult(
+        plant="simplified",
+        airspeed_mps=V,
+        altitude_m=altitude_m,
+        gamma_rad=gamma,
+        density_kg_m3=environment.density_kg_m3,
+        gravity_mps2=environment.gravity_mps2,
+        alpha_rad=float(alpha),
+        elevator_rad=float(elevator),
+        thrust_n=float(thrust),
+        theta_rad=float(alpha + gamma),
+        residual_V_dot_mps2=float(V_dot),
+        residual_gamma_dot_rad_s=float(gamma_dot),
+        residual_q_dot_rad_s2=float(q_dot),
+    )
 
 
-def trim_jsbsim(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,
-                realism: RealismOptions = RealismOptions(),
-                aircraft: str = DEFAULT_AIRCRAFT, session=None) -> TrimResult:
+def trim_jsbsim(
+    V: float,
+    gamma: float = 0.0,
+    altitude_m: float = 300.0,
+    *,
+    realism: RealismOptions = RealismOptions(),
+    aircraft: str = DEFAULT_AIRCRAFT,
+    session=None,
+) -> TrimResult:
     """Trim the JSBSim aircraft on its own accelerations (see module docstring)."""
     from fdm_bridge.jsbsim_plant import JSBSimFollower
 
@@ -138,8 +172,9 @@ def trim_jsbsim(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,
     follower = session if session is not None else JSBSimFollower(aircraft, realism=realism)
 
     def accelerations(u):
-        follower.set_initial_state(x0=0.0, altitude_m=altitude_m, V=V, gamma=gamma, alpha=u[0],
-                                   elevator=u[1], thrust=u[2])
+        follower.set_initial_state(
+            x0=0.0, altitude_m=altitude_m, V=V, gamma=gamma, alpha=u[0], elevator=u[1], thrust=u[2]
+        )
         return follower.wind_axis_accelerations()
 
     def residual(u):
@@ -156,19 +191,34 @@ def trim_jsbsim(V: float, gamma: float = 0.0, altitude_m: float = 300.0, *,
     alpha, elevator, thrust = _solve(residual, V, airframe, realism, "jsbsim", guess)
     V_dot, gamma_dot, q_dot = accelerations((alpha, elevator, thrust))
     env = follower.environment()
-    return TrimResult(plant="jsbsim", airspeed_mps=V, altitude_m=altitude_m, gamma_rad=gamma,
-                      density_kg_m3=env.density_kg_m3, gravity_mps2=env.gravity_mps2,
-                      alpha_rad=float(alpha), elevator_rad=float(elevator), thrust_n=float(thrust),
-                      theta_rad=float(follower.theta_rad()), residual_V_dot_mps2=float(V_dot),
-                      residual_gamma_dot_rad_s=float(gamma_dot), residual_q_dot_rad_s2=float(q_dot))
+    return TrimResult(
+        plant="jsbsim",
+        airspeed_mps=V,
+        altitude_m=altitude_m,
+        gamma_rad=gamma,
+        density_kg_m3=env.density_kg_m3,
+        gravity_mps2=env.gravity_mps2,
+        alpha_rad=float(alpha),
+        elevator_rad=float(elevator),
+        thrust_n=float(thrust),
+        theta_rad=float(follower.theta_rad()),
+        residual_V_dot_mps2=float(V_dot),
+        residual_gamma_dot_rad_s=float(gamma_dot),
+        residual_q_dot_rad_s2=float(q_dot),
+    )
 
 
-def trim(plant: str, V: float, gamma: float = 0.0, altitude_m: float = 300.0,
-         realism: RealismOptions | None = None, aircraft: str = DEFAULT_AIRCRAFT) -> TrimResult:
+def trim(
+    plant: str,
+    V: float,
+    gamma: float = 0.0,
+    altitude_m: float = 300.0,
+    realism: RealismOptions | None = None,
+    aircraft: str = DEFAULT_AIRCRAFT,
+) -> TrimResult:
     """Trim on ``plant`` = "jsbsim" or "simplified" (default realism: the plant's default)."""
     if plant == "jsbsim":
         return trim_jsbsim(V, gamma, altitude_m, realism=realism or RealismOptions(), aircraft=aircraft)
     if plant == "simplified":
-        return trim_simplified(V, gamma, altitude_m, realism=realism or RealismOptions.off(),
-                               aircraft=aircraft)
+        return trim_simplified(V, gamma, altitude_m, realism=realism or RealismOptions.off(), aircraft=aircraft)
     raise ConfigError(f"plant = {plant!r}: must be 'jsbsim' or 'simplified'")

@@ -43,8 +43,18 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["BenchPlan", "QUICK", "FULL", "run_bench", "format_table", "measure_floor", "measure_run",
-           "measure_assignment", "measure_memory", "paper_scenario_path"]
+__all__ = [
+    "BenchPlan",
+    "QUICK",
+    "FULL",
+    "run_bench",
+    "format_table",
+    "measure_floor",
+    "measure_run",
+    "measure_assignment",
+    "measure_memory",
+    "paper_scenario_path",
+]
 
 PHASES = ("plant", "bridge", "controller", "logging")
 
@@ -71,15 +81,23 @@ class BenchPlan:
     memory_s: float = 60.0
 
 
-QUICK = BenchPlan(repetitions=3, paper_s=2.0,
-                  scaling=((4, 1.0, 3), (16, 1.0, 3), (64, 0.5, 3), (256, 0.5, 1)),
-                  assignment_repetitions=3, memory_s=1.0)
+QUICK = BenchPlan(
+    repetitions=3,
+    paper_s=2.0,
+    scaling=((4, 1.0, 3), (16, 1.0, 3), (64, 0.5, 3), (256, 0.5, 1)),
+    assignment_repetitions=3,
+    memory_s=1.0,
+)
 """``--quick``: about 30 s on the 2-core machine before the loop was optimised (n = 256: one repetition,
 since building and trimming 256 JSBSim instances alone takes about 2 s)."""
 
-FULL = BenchPlan(repetitions=5, paper_s=60.0,
-                 scaling=((4, 30.0, 5), (16, 20.0, 5), (64, 10.0, 5), (256, 5.0, 3)),
-                 assignment_repetitions=5, memory_s=60.0)
+FULL = BenchPlan(
+    repetitions=5,
+    paper_s=60.0,
+    scaling=((4, 30.0, 5), (16, 20.0, 5), (64, 10.0, 5), (256, 5.0, 3)),
+    assignment_repetitions=5,
+    memory_s=60.0,
+)
 """The full bench: about 10 minutes on the 2-core machine before the loop was optimised."""
 
 GOALS = (
@@ -114,8 +132,16 @@ def _say(progress: Callable[[str], None] | None, text: str) -> None:
 # ----------------------------------------------------------------------------------------------------------
 
 
-def measure_floor(n: int, fdm_steps: int, substeps: int, origin_altitude_m: float, fdm_dt_s: float,
-                  repetitions: int, airspeed_mps: float = 30.0, realism=None) -> dict:
+def measure_floor(
+    n: int,
+    fdm_steps: int,
+    substeps: int,
+    origin_altitude_m: float,
+    fdm_dt_s: float,
+    repetitions: int,
+    airspeed_mps: float = 30.0,
+    realism=None,
+) -> dict:
     """JSBSim alone: n trimmed aircraft, inputs held, ``fdm.run()`` ``fdm_steps`` times each.
 
     The loop is the plant's order without any property I/O: per control tick, each follower's
@@ -137,8 +163,15 @@ def measure_floor(n: int, fdm_steps: int, substeps: int, origin_altitude_m: floa
     times = []
     for _ in range(repetitions):
         for f in followers:
-            f.set_initial_state(x0=0.0, altitude_m=origin_altitude_m, V=airspeed_mps, gamma=0.0,
-                                alpha=t.alpha_rad, elevator=t.elevator_rad, thrust=t.thrust_n)
+            f.set_initial_state(
+                x0=0.0,
+                altitude_m=origin_altitude_m,
+                V=airspeed_mps,
+                gamma=0.0,
+                alpha=t.alpha_rad,
+                elevator=t.elevator_rad,
+                thrust=t.thrust_n,
+            )
             f.command(t.thrust_n, t.elevator_rad)
         sub = range(substeps)
         t0 = time.perf_counter()
@@ -161,7 +194,8 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     """
     from testbed.runner import run_scenario
 
-    loops, totals, phases, ok, ticks, messages = [], [], {p: [] for p in PHASES + ("other",)}, True, 0, set()
+    loops, totals, ok, ticks, messages = [], [], True, 0, set()
+    phases: dict[str, list[float]] = {p: [] for p in (*PHASES, "other")}
     fused = False  # plant and controller in one compiled call (testbed.fast_loop): plant reads 0
     workers = 1  # processes stepping JSBSim (fdm_bridge.jsbsim_workers)
     n = scenario.n
@@ -184,26 +218,50 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     wall, total = _median(loops), _median(totals)
     per_tick = {p: 1e6 * _median(v) / ticks for p, v in phases.items()}
     out = {
-        "n": n, "plant": plant, "duration_s": float(duration_s), "repetitions": repetitions, "ticks": ticks,
-        "wall_s": wall, "total_s": total, "rtf": duration_s / wall, "rtf_total": duration_s / total,
-        "us_per_tick": per_tick, "us_per_tick_per_follower": {p: v / n for p, v in per_tick.items()},
-        "wall_reps_s": loops, "flew": ok, "fused": fused, "workers": workers,
+        "n": n,
+        "plant": plant,
+        "duration_s": float(duration_s),
+        "repetitions": repetitions,
+        "ticks": ticks,
+        "wall_s": wall,
+        "total_s": total,
+        "rtf": duration_s / wall,
+        "rtf_total": duration_s / total,
+        "us_per_tick": per_tick,
+        "us_per_tick_per_follower": {p: v / n for p, v in per_tick.items()},
+        "wall_reps_s": loops,
+        "flew": ok,
+        "fused": fused,
+        "workers": workers,
     }
     if messages:
         out["messages"] = sorted(messages)
     return out
 
 
-def measure_full_and_floor(scenario, plant: str, duration_s: float, repetitions: int,
-                           progress: Callable[[str], None] | None = None, label: str = "") -> dict:
+def measure_full_and_floor(
+    scenario,
+    plant: str,
+    duration_s: float,
+    repetitions: int,
+    progress: Callable[[str], None] | None = None,
+    label: str = "",
+) -> dict:
     """:func:`measure_run` and, on JSBSim, :func:`measure_floor` for the same FDM steps; the ratios."""
     rates = scenario.rates.to_plant_rates()
     _say(progress, f"bench: {label} on {plant}, {duration_s:g} s x {repetitions}")
     row = measure_run(scenario, plant, duration_s, repetitions)
     if plant == "jsbsim":
         steps = row["ticks"] - 1  # the loop's last tick logs and stops without stepping
-        floor = measure_floor(scenario.n, steps * rates.substeps, rates.substeps, scenario.origin_altitude_m,
-                              rates.fdm_dt_s, repetitions, realism=scenario.realism)
+        floor = measure_floor(
+            scenario.n,
+            steps * rates.substeps,
+            rates.substeps,
+            scenario.origin_altitude_m,
+            rates.fdm_dt_s,
+            repetitions,
+            realism=scenario.realism,
+        )
         row.update(floor)
         row["overhead"] = (row["wall_s"] - floor["floor_s"]) / floor["floor_s"]
     else:
@@ -263,20 +321,31 @@ def measure_memory(n: int = 256, duration_s: float = 60.0, timeout_s: float = 36
     if proc.returncode != 0 or not lines:
         tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
         raise RuntimeError(f"the memory run (n = {n}, {duration_s:g} s) failed: {tail}")
-    child = json.loads(lines[-1][len("BENCH-MEMORY "):])
+    child = json.loads(lines[-1][len("BENCH-MEMORY ") :])
     tm = child["timing"]
     ticks = int(tm["ticks"])
     per_tick = {p: 1e6 * float(tm.get(f"{p}_s", 0.0)) / ticks for p in PHASES}
     per_tick["other"] = max(0.0, 1e6 * float(tm["loop_s"]) / ticks - sum(per_tick.values()))
     return {
-        "n": int(n), "plant": "jsbsim", "duration_s": float(duration_s), "repetitions": 1, "ticks": ticks,
-        "peak_mib": (after / 1024.0 if not tm.get("worker_peak_rss_mib")
-                     else child["self_maxrss_kib"] / 1024.0 + float(tm["worker_peak_rss_mib"])),
-        "child_self_mib": child["self_maxrss_kib"] / 1024.0, "workers": int(tm.get("workers", 1)),
+        "n": int(n),
+        "plant": "jsbsim",
+        "duration_s": float(duration_s),
+        "repetitions": 1,
+        "ticks": ticks,
+        "peak_mib": (
+            after / 1024.0
+            if not tm.get("worker_peak_rss_mib")
+            else child["self_maxrss_kib"] / 1024.0 + float(tm["worker_peak_rss_mib"])
+        ),
+        "child_self_mib": child["self_maxrss_kib"] / 1024.0,
+        "workers": int(tm.get("workers", 1)),
         "children_peak_before_mib": before / 1024.0,
-        "wall_s": float(tm["loop_s"]), "total_s": float(child["total_s"]),
-        "rtf": duration_s / float(tm["loop_s"]), "rtf_total": duration_s / float(child["total_s"]),
-        "us_per_tick": per_tick, "us_per_tick_per_follower": {p: v / n for p, v in per_tick.items()},
+        "wall_s": float(tm["loop_s"]),
+        "total_s": float(child["total_s"]),
+        "rtf": duration_s / float(tm["loop_s"]),
+        "rtf_total": duration_s / float(child["total_s"]),
+        "us_per_tick": per_tick,
+        "us_per_tick_per_follower": {p: v / n for p, v in per_tick.items()},
         "flew": bool(child["success"]),
     }
 
@@ -295,6 +364,7 @@ def machine_info() -> dict:
                 break
     except OSError:
         pass
+    usable: int | None
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:
@@ -303,21 +373,35 @@ def machine_info() -> dict:
         load = [round(x, 2) for x in os.getloadavg()]
     except OSError:
         load = None
-    code = {"commit": None, "dirty": None}
+    code: dict[str, str | bool | None] = {"commit": None, "dirty": None}
     try:
         root = Path(__file__).resolve().parent.parent
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                               capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
         if head.returncode == 0:
             code = {"commit": head.stdout.strip(), "dirty": bool(dirty.stdout.strip())}
     except (OSError, subprocess.SubprocessError):
         pass
-    return {"cpu_count": os.cpu_count(), "cpus_usable": usable, "cpu_model": model,
-            "platform": platform.platform(), "machine": platform.machine(),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "pandas": pandas.__version__, "jsbsim": getattr(jsbsim, "__version__", "unknown"),
-            "load_average_start": load, "code": code}
+    return {
+        "cpu_count": os.cpu_count(),
+        "cpus_usable": usable,
+        "cpu_model": model,
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pandas": pandas.__version__,
+        "jsbsim": getattr(jsbsim, "__version__", "unknown"),
+        "load_average_start": load,
+        "code": code,
+    }
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -347,25 +431,32 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
 
     results["paper"] = {}
     for plant in ("jsbsim", "simplified"):
-        results["paper"][plant] = measure_full_and_floor(paper, plant, plan.paper_s, plan.repetitions, progress,
-                                                         label=f"{paper.name} (n = {paper.n})")
-    results["paper"]["simplified"]["speedup_vs_jsbsim"] = (results["paper"]["jsbsim"]["wall_s"]
-                                                           / results["paper"]["simplified"]["wall_s"])
+        results["paper"][plant] = measure_full_and_floor(
+            paper, plant, plan.paper_s, plan.repetitions, progress, label=f"{paper.name} (n = {paper.n})"
+        )
+    results["paper"]["simplified"]["speedup_vs_jsbsim"] = (
+        results["paper"]["jsbsim"]["wall_s"] / results["paper"]["simplified"]["wall_s"]
+    )
 
     scaling = []
     for n, duration, reps in plan.scaling:
         scenario = generate_formation(n, seed=0, duration_s=duration)
         for plant in ("jsbsim", "simplified"):
-            scaling.append(measure_full_and_floor(scenario, plant, duration, reps, progress,
-                                                  label=f"generated n = {n}"))
+            scaling.append(
+                measure_full_and_floor(scenario, plant, duration, reps, progress, label=f"generated n = {n}")
+            )
 
     _say(progress, f"bench: assignment, n = {', '.join(map(str, plan.assignment_n))}")
     results["assignment"] = measure_assignment(plan.assignment_n, plan.assignment_repetitions)
 
     _say(progress, f"bench: peak memory, n = {plan.memory_n} on jsbsim, {plan.memory_s:g} s in a subprocess")
     memory = measure_memory(plan.memory_n, plan.memory_s)
-    results["memory"] = {"n": memory["n"], "duration_s": memory["duration_s"], "peak_mib": memory["peak_mib"],
-                         "child_self_mib": memory["child_self_mib"]}
+    results["memory"] = {
+        "n": memory["n"],
+        "duration_s": memory["duration_s"],
+        "peak_mib": memory["peak_mib"],
+        "child_self_mib": memory["child_self_mib"],
+    }
     memory.update(floor_s=None, floor_reps_s=None, us_per_fdm_step=None, overhead=None, memory_run=True)
     scaling.append(memory)
     results["scaling"] = scaling
@@ -384,19 +475,28 @@ def evaluate_goals(results: dict) -> dict:
     paper = results["paper"]
     values = {
         "paper_jsbsim_rtf": paper["jsbsim"]["rtf"],
-        "overhead_n4": max([paper["jsbsim"]["overhead"]]
-                           + [r["overhead"] for r in jsb if r["n"] == 4 and r["overhead"] is not None]),
-        "overhead_n64_up": max([r["overhead"] for r in jsb if r["n"] >= 64 and r["overhead"] is not None],
-                               default=None),
+        "overhead_n4": max(
+            [paper["jsbsim"]["overhead"]] + [r["overhead"] for r in jsb if r["n"] == 4 and r["overhead"] is not None]
+        ),
+        "overhead_n64_up": max(
+            [r["overhead"] for r in jsb if r["n"] >= 64 and r["overhead"] is not None], default=None
+        ),
         "n256_jsbsim_rtf": min([r["rtf"] for r in jsb if r["n"] == 256], default=None),
         "memory_mib": results["memory"]["peak_mib"],
         "simplified_speedup": paper["simplified"]["speedup_vs_jsbsim"],
         "ray_scan_1000_s": results["assignment"]["ray_scan"].get("1000"),
     }
     ops = {">=": lambda a, b: a >= b, "<=": lambda a, b: a <= b, "<": lambda a, b: a < b}
-    return {key: {"what": what, "value": values[key], "comparison": op, "threshold": limit,
-                  "met": None if values[key] is None else bool(ops[op](values[key], limit))}
-            for key, what, op, limit in GOALS}
+    return {
+        key: {
+            "what": what,
+            "value": values[key],
+            "comparison": op,
+            "threshold": limit,
+            "met": None if values[key] is None else bool(ops[op](values[key], limit)),
+        }
+        for key, what, op, limit in GOALS
+    }
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -412,21 +512,40 @@ def _num(x, fmt: str = ".3g") -> str:
 
 def _row(name: str, r: dict) -> str:
     pf = r["us_per_tick_per_follower"]
-    return ("| " + " | ".join([
-        name, str(r["n"]), r["plant"] + (f" ({r['workers']} proc.)" if r.get("workers", 1) > 1 else ""),
-        _num(r["duration_s"], "g"), str(r["repetitions"]),
-        _num(r["wall_s"]), _num(r["total_s"]), _num(r.get("floor_s")), _num(r.get("overhead"), ".2f"),
-        _num(r["rtf"], ".3g"), _num(r.get("us_per_fdm_step"), ".3g"),
-        *("(in controller)" if p == "plant" and r.get("fused") else _num(pf[p], ".3g") for p in PHASES + ("other",)),
-        _num(r.get("peak_mib"), ".0f"),
-    ]) + " |" + ("" if r.get("flew", True) else "  (did not fly to the end)"))
+    return (
+        "| "
+        + " | ".join(
+            [
+                name,
+                str(r["n"]),
+                r["plant"] + (f" ({r['workers']} proc.)" if r.get("workers", 1) > 1 else ""),
+                _num(r["duration_s"], "g"),
+                str(r["repetitions"]),
+                _num(r["wall_s"]),
+                _num(r["total_s"]),
+                _num(r.get("floor_s")),
+                _num(r.get("overhead"), ".2f"),
+                _num(r["rtf"], ".3g"),
+                _num(r.get("us_per_fdm_step"), ".3g"),
+                *(
+                    "(in controller)" if p == "plant" and r.get("fused") else _num(pf[p], ".3g")
+                    for p in (*PHASES, "other")
+                ),
+                _num(r.get("peak_mib"), ".0f"),
+            ]
+        )
+        + " |"
+        + ("" if r.get("flew", True) else "  (did not fly to the end)")
+    )
 
 
 def format_table(results: dict) -> str:
     """The bench as one markdown table, with the assignment, memory and machine lines below it."""
     m = results["machine"]
-    head = ("| scenario | n | plant | sim [s] | reps | loop [s] | total [s] | floor [s] | overhead | rtf "
-            "| floor us/step/f | plant | bridge | controller | logging | other | peak MiB |")
+    head = (
+        "| scenario | n | plant | sim [s] | reps | loop [s] | total [s] | floor [s] | overhead | rtf "
+        "| floor us/step/f | plant | bridge | controller | logging | other | peak MiB |"
+    )
     rule = "|" + "---|" * (head.count("|") - 1)
     lines = [
         f"formation bench ({'quick' if results['quick'] else 'full'}): medians of the repetitions; "
@@ -452,8 +571,8 @@ def format_table(results: dict) -> str:
         "(k proc.): JSBSim stepped by k processes, the plant column is the wall time of the parallel step.",
         f"paper: jsbsim loop / simplified loop = {paper['simplified']['speedup_vs_jsbsim']:.3g}; "
         f"rtf_total jsbsim {paper['jsbsim']['rtf_total']:.3g}, simplified {paper['simplified']['rtf_total']:.3g}",
-        "assignment [s]: " + "; ".join(
-            f"n = {k}: ray_scan {a['ray_scan'][k]:.3g}, hungarian {a['hungarian'][k]:.3g}" for k in sizes),
+        "assignment [s]: "
+        + "; ".join(f"n = {k}: ray_scan {a['ray_scan'][k]:.3g}, hungarian {a['hungarian'][k]:.3g}" for k in sizes),
         f"memory: n = {mem['n']} on jsbsim, {mem['duration_s']:g} s, peak RSS {mem['peak_mib']:.0f} MiB "
         "(subprocess, getrusage RUSAGE_CHILDREN)",
         f"machine: {m['cpu_model'] or m['machine']}, {m['cpu_count']} CPUs ({m['cpus_usable']} usable), "
@@ -465,8 +584,12 @@ def format_table(results: dict) -> str:
     ]
     goals = results.get("goals")
     if goals:
-        lines += ["", "goals (issue 6" + (", judged on the full bench; these are --quick's short flights" if
-                                         results["quick"] else "") + "):"]
+        lines += [
+            "",
+            "goals (issue 6"
+            + (", judged on the full bench; these are --quick's short flights" if results["quick"] else "")
+            + "):",
+        ]
         for g in goals.values():
             verdict = {True: "met", False: "NOT met", None: "not measured"}[g["met"]]
             lines.append(f"  {g['what']}: {_num(g['value'])} {g['comparison']} {g['threshold']:g}: {verdict}")

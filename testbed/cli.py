@@ -11,6 +11,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from controller.errors import ConfigError, FormationError
 
@@ -18,7 +19,7 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's own exit code is 2 too; keep one line
+    def error(self, message: str) -> NoReturn:  # argparse's own exit code is 2 too; keep one line
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
@@ -31,6 +32,7 @@ def _finite(name: str):
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be finite")
         return value
+
     return parse
 
 
@@ -49,18 +51,39 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 
     result = trim(args.plant, args.airspeed, math.radians(args.gamma_deg), args.altitude)
     d = result.as_dict()
-    print(json.dumps({k: d[k] for k in ("plant", "airspeed_mps", "altitude_m", "gamma_rad",
-                                         "density_kg_m3", "gravity_mps2", "alpha_rad",
-                                         "elevator_rad", "thrust_n", "theta_rad")}))
+    print(
+        json.dumps(
+            {
+                k: d[k]
+                for k in (
+                    "plant",
+                    "airspeed_mps",
+                    "altitude_m",
+                    "gamma_rad",
+                    "density_kg_m3",
+                    "gravity_mps2",
+                    "alpha_rad",
+                    "elevator_rad",
+                    "thrust_n",
+                    "theta_rad",
+                )
+            }
+        )
+    )
     return EXIT_OK
 
 
 def _cmd_response(args: argparse.Namespace) -> int:
     from testbed.response import ResponseSpec, run_response
 
-    spec = ResponseSpec(input=args.input, amplitude=args.amplitude, airspeed_mps=args.airspeed,
-                        altitude_m=args.altitude, gamma_rad=math.radians(args.gamma_deg),
-                        duration_s=args.duration)
+    spec = ResponseSpec(
+        input=args.input,
+        amplitude=args.amplitude,
+        airspeed_mps=args.airspeed,
+        altitude_m=args.altitude,
+        gamma_rad=math.radians(args.gamma_deg),
+        duration_s=args.duration,
+    )
     plants = ("jsbsim", "simplified") if args.plant == "both" else (args.plant,)
     summary = run_response(spec, plants, Path(args.out), realism=args.realism)
     print(f"wrote {args.out}/response.csv, response.png, summary.json")
@@ -75,9 +98,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from testbed.runner import run_scenario
 
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem / args.plant
-    result = run_scenario(args.scenario, plant=args.plant, duration_s=args.duration, seed=args.seed,
-                          out_dir=out, progress=sys.stderr.isatty() and not args.quiet,
-                          plots=not args.no_plots, workers=args.workers)
+    result = run_scenario(
+        args.scenario,
+        plant=args.plant,
+        duration_s=args.duration,
+        seed=args.seed,
+        out_dir=out,
+        progress=sys.stderr.isatty() and not args.quiet,
+        plots=not args.no_plots,
+        workers=args.workers,
+    )
     print(summary_table(result.summary))
     print(f"wrote {out}/log.csv, summary.json, scenario.resolved.yaml" + ("" if args.no_plots else ", plots/"))
     if not result.success:
@@ -90,8 +120,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from testbed.compare import compare_scenario
 
     out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem / "compare"
-    summary = compare_scenario(args.scenario, out, duration_s=args.duration, seed=args.seed,
-                               plants=tuple(args.plants.split(",")))
+    summary = compare_scenario(
+        args.scenario, out, duration_s=args.duration, seed=args.seed, plants=tuple(args.plants.split(","))
+    )
     print(f"wrote {out}/compare.csv, summary.json, plots/")
     for state, d in summary["difference"].items():
         print(f"  {state:14s} rms {d['rms']:.3e}  max {d['max_abs']:.3e}")
@@ -103,9 +134,13 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     from testbed.analyze import analyze_log
     from testbed.metrics import summary_table
 
-    summary = analyze_log(Path(args.log), Path(args.out) if args.out else None, plots=not args.no_plots,
-                          collision_radius_m=args.collision_radius,
-                          convergence_threshold_m=args.convergence_threshold)
+    summary = analyze_log(
+        Path(args.log),
+        Path(args.out) if args.out else None,
+        plots=not args.no_plots,
+        collision_radius_m=args.collision_radius,
+        convergence_threshold_m=args.convergence_threshold,
+    )
     print(summary_table(summary))
     return EXIT_OK
 
@@ -145,16 +180,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("response", help="open-loop response from trim, JSBSim against simplified")
     p.add_argument("--input", choices=("doublet", "thrust-step"), default="doublet")
-    p.add_argument("--amplitude", type=_finite("amplitude"), default=0.05,
-                   help="doublet: elevator [rad]; thrust-step: thrust [N]")
+    p.add_argument(
+        "--amplitude", type=_finite("amplitude"), default=0.05, help="doublet: elevator [rad]; thrust-step: thrust [N]"
+    )
     p.add_argument("--airspeed", type=_finite("airspeed"), default=30.0, help="airspeed [m/s]")
     p.add_argument("--altitude", type=_finite("altitude"), default=300.0, help="altitude [m]")
     p.add_argument("--gamma-deg", type=_finite("gamma-deg"), default=0.0, help="flight-path angle [deg]")
     p.add_argument("--duration", type=_finite("duration"), default=10.0, help="duration [s]")
     p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
-    p.add_argument("--realism", choices=("default", "on", "off"), default="default",
-                   help="servo, thrust lag, stall: each plant's default (JSBSim on, simplified off), "
-                        "or on/off for both")
+    p.add_argument(
+        "--realism",
+        choices=("default", "on", "off"),
+        default="default",
+        help="servo, thrust lag, stall: each plant's default (JSBSim on, simplified off), or on/off for both",
+    )
     p.add_argument("--out", default="out/response", help="output folder")
     p.set_defaults(func=_cmd_response)
 
@@ -166,9 +205,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--workers", type=_workers, default=None,
-                   help="processes stepping the JSBSim followers (default: 1 below 64 followers, else one per "
-                        "usable CPU); the log does not depend on it")
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        help="processes stepping the JSBSim followers (default: 1 below 64 followers, else one per "
+        "usable CPU); the log does not depend on it",
+    )
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("compare", help="fly a scenario on both plants and compare them")
@@ -176,17 +219,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output folder (default out/<scenario>/compare)")
     p.add_argument("--duration", type=_finite("duration"), default=None, help="override duration [s]")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
-    p.add_argument("--plants", default="jsbsim,simplified",
-                   help="the two plants, comma separated (default jsbsim,simplified)")
+    p.add_argument(
+        "--plants", default="jsbsim,simplified", help="the two plants, comma separated (default jsbsim,simplified)"
+    )
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("analyze", help="recompute the summary and plots from a log.csv")
     p.add_argument("log", help="a log.csv written by formation run")
     p.add_argument("--out", default=None, help="output folder (default: beside the log, analysis/)")
-    p.add_argument("--collision-radius", type=_finite("collision-radius"), default=None,
-                   help="[m]; default: from scenario.resolved.yaml beside the log, else 1.0")
-    p.add_argument("--convergence-threshold", type=_finite("convergence-threshold"), default=None,
-                   help="[m]; default: from scenario.resolved.yaml beside the log, else 0.5")
+    p.add_argument(
+        "--collision-radius",
+        type=_finite("collision-radius"),
+        default=None,
+        help="[m]; default: from scenario.resolved.yaml beside the log, else 1.0",
+    )
+    p.add_argument(
+        "--convergence-threshold",
+        type=_finite("convergence-threshold"),
+        default=None,
+        help="[m]; default: from scenario.resolved.yaml beside the log, else 0.5",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.set_defaults(func=_cmd_analyze)
 

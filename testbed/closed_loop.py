@@ -28,15 +28,23 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, \
-    controller_tick
-from controller.jit import compiled_entry, jit
+from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, controller_tick
+from controller.jit import compiled_entry, jit, record_array
 from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, state_rows
 from fdm_bridge.simplified_kernel import advance_period
 from testbed.logs import COLUMNS
 
-__all__ = ["EnvelopeRecord", "LogLayout", "FlightOutcome", "inside_envelope", "envelope_breach", "log_layout",
-           "fly_ticks", "run_closed_loop", "STATIC_FIELDS"]
+__all__ = [
+    "EnvelopeRecord",
+    "LogLayout",
+    "FlightOutcome",
+    "inside_envelope",
+    "envelope_breach",
+    "log_layout",
+    "fly_ticks",
+    "run_closed_loop",
+    "STATIC_FIELDS",
+]
 
 
 class EnvelopeRecord(NamedTuple):
@@ -57,8 +65,14 @@ INSIDE, NOT_FINITE, SLOW, FAST, STALL, STEEP, LOW = range(7)
 @jit
 def follower_breach(s, env: EnvelopeRecord) -> int:
     """INSIDE, or the first envelope limit follower state ``s`` (a plant-state record) breaks."""
-    if not (math.isfinite(s["x"]) and math.isfinite(s["z"]) and math.isfinite(s["V"]) and math.isfinite(s["gamma"])
-            and math.isfinite(s["alpha"]) and math.isfinite(s["q"])):
+    if not (
+        math.isfinite(s["x"])
+        and math.isfinite(s["z"])
+        and math.isfinite(s["V"])
+        and math.isfinite(s["gamma"])
+        and math.isfinite(s["alpha"])
+        and math.isfinite(s["q"])
+    ):
         return NOT_FINITE
     if s["V"] < env.airspeed_min_mps:
         return SLOW
@@ -116,8 +130,8 @@ FROM_TIME, FROM_STATIC, FROM_STATE, FROM_DIAGNOSTICS, FROM_LEADER, FROM_ERROR = 
 class LogLayout(NamedTuple):
     """Where each column of :data:`testbed.logs.COLUMNS` comes from, found by name once."""
 
-    source: np.ndarray   #: (columns,) int64, FROM_*
-    field: np.ndarray    #: (columns,) int64, the field's position in its source's record
+    source: np.ndarray  #: (columns,) int64, FROM_*
+    field: np.ndarray  #: (columns,) int64, the field's position in its source's record
 
 
 def log_layout(diagnostic_names: tuple[str, ...]) -> LogLayout:
@@ -151,8 +165,17 @@ def _floats(records: np.ndarray) -> np.ndarray:
 
 
 @jit
-def write_log_rows(t: float, static: np.ndarray, state: np.ndarray, diagnostics: np.ndarray, leader_x: float,
-                   leader_z: float, layout: LogLayout, block: np.ndarray, r0: int) -> None:
+def write_log_rows(
+    t: float,
+    static: np.ndarray,
+    state: np.ndarray,
+    diagnostics: np.ndarray,
+    leader_x: float,
+    leader_z: float,
+    layout: LogLayout,
+    block: np.ndarray,
+    r0: int,
+) -> None:
     """One logged tick, a row per follower, into block[r0:r0 + n] (float views of the records)."""
     for i in range(state.shape[0]):
         for c in range(layout.source.shape[0]):
@@ -185,22 +208,24 @@ class Flight(NamedTuple):
     """What the compiled ticks read and write besides the controller."""
 
     dt: float
-    t0: float                    #: the controller's reset time [s]
-    n_ticks: int                 #: the last tick
+    t0: float  #: the controller's reset time [s]
+    n_ticks: int  #: the last tick
     log_every: int
     leader_positions: np.ndarray  #: (n_ticks + 1, 2) [m]
     leader_velocities: np.ndarray  #: (n_ticks + 1, 2) [m/s]
-    leader: np.ndarray           #: (2, 2) this tick's broadcast
-    envelope: EnvelopeRecord
-    state: np.ndarray            #: (n,) plant-state records, the state at t
-    state_rows: np.ndarray       #: (8, n) float view of ``state`` (what a plant's read_state fills)
-    static_floats: np.ndarray    #: (n, len(STATIC_FIELDS))
-    state_floats: np.ndarray     #: (n, 8)
+    leader: np.ndarray  #: (2, 2) this tick's broadcast
+    envelope: np.ndarray  #: (1,) record array of the EnvelopeRecord
+    state: np.ndarray  #: (n,) plant-state records, the state at t
+    state_rows: np.ndarray  #: (8, n) float view of ``state`` (what a plant's read_state fills)
+    static_floats: np.ndarray  #: (n, len(STATIC_FIELDS))
+    state_floats: np.ndarray  #: (n, 8)
     diagnostics_floats: np.ndarray  #: (n, diagnostics) view of the controller's diagnostics
     layout: LogLayout
-    block: np.ndarray            #: (rows, len(COLUMNS)) the log rows not yet written
-    inner_commands: np.ndarray   #: (n_ticks + 1, 2, n) V_bar, gamma_bar for the inner loops alone; (0, 2, n) = the full law
-    progress: np.ndarray         #: (3,) int64: next tick, rows in the block, status
+    block: np.ndarray  #: (rows, len(COLUMNS)) the log rows not yet written
+    inner_commands: (
+        np.ndarray
+    )  #: (n_ticks + 1, 2, n) V_bar, gamma_bar for the inner loops alone; (0, 2, n) = the full law
+    progress: np.ndarray  #: (3,) int64: next tick, rows in the block, status
 
 
 @jit
@@ -214,7 +239,7 @@ def fly_ticks(F: Flight, K: ControllerConstants, B: ControllerBuffers, plant_ste
     full = F.inner_commands.shape[0] == 0
     while True:
         # 1. read: F.state holds the plant at t = k dt.  2. envelope.
-        if not inside_envelope(F.state, F.envelope):
+        if not inside_envelope(F.state, F.envelope[0]):
             F.progress[2] = OUTSIDE
             break
         # 3. control
@@ -230,8 +255,17 @@ def fly_ticks(F: Flight, K: ControllerConstants, B: ControllerBuffers, plant_ste
         controller_tick(t - F.t0, full, F.state, F.leader, K, B)
         # 4. log
         if k % F.log_every == 0 or k == F.n_ticks:
-            write_log_rows(t, F.static_floats, F.state_floats, F.diagnostics_floats, F.leader[0, 0],
-                           F.leader[0, 1], F.layout, F.block, rows)
+            write_log_rows(
+                t,
+                F.static_floats,
+                F.state_floats,
+                F.diagnostics_floats,
+                F.leader[0, 0],
+                F.leader[0, 1],
+                F.layout,
+                F.block,
+                rows,
+            )
             rows += n
         if k == F.n_ticks:
             F.progress[2] = DONE
@@ -258,12 +292,22 @@ class FlightOutcome:
     interrupted: bool
 
 
-def run_closed_loop(plant: Plant, controller: FormationController, *, n_ticks: int, log_every: int,
-                    leader_positions: np.ndarray, leader_velocities: np.ndarray, envelope: EnvelopeRecord,
-                    static: np.ndarray, write_block: Callable[[np.ndarray], None], block_ticks: int,
-                    inner_commands: np.ndarray | None = None,
-                    progress: Callable[[float, float], None] | None = None,
-                    timing: dict | None = None) -> FlightOutcome:
+def run_closed_loop(
+    plant: Plant,
+    controller: FormationController,
+    *,
+    n_ticks: int,
+    log_every: int,
+    leader_positions: np.ndarray,
+    leader_velocities: np.ndarray,
+    envelope: EnvelopeRecord,
+    static: np.ndarray,
+    write_block: Callable[[np.ndarray], None],
+    block_ticks: int,
+    inner_commands: np.ndarray | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    timing: dict | None = None,
+) -> FlightOutcome:
     """Fly ticks 0 .. n_ticks of ``plant`` under ``controller`` (both reset), logging as it goes.
 
     Args:
@@ -288,15 +332,27 @@ def run_closed_loop(plant: Plant, controller: FormationController, *, n_ticks: i
     plant.read_state(rows_view)
     diagnostics = controller.buffers.diagnostics
     block = np.empty((max(1, block_ticks) * n, len(COLUMNS)))
-    F = Flight(dt=dt, t0=controller.t0, n_ticks=int(n_ticks), log_every=int(log_every),
-               leader_positions=np.ascontiguousarray(leader_positions, dtype=float),
-               leader_velocities=np.ascontiguousarray(leader_velocities, dtype=float), leader=np.zeros((2, 2)),
-               envelope=envelope, state=state, state_rows=rows_view, static_floats=_floats(static),
-               state_floats=_floats(state), diagnostics_floats=_floats(diagnostics),
-               layout=log_layout(diagnostics.dtype.names),
-               block=block, inner_commands=(np.zeros((0, 2, n)) if inner_commands is None
-                                            else np.ascontiguousarray(inner_commands, dtype=float)),
-               progress=np.zeros(3, np.int64))
+    F = Flight(
+        dt=dt,
+        t0=controller.t0,
+        n_ticks=int(n_ticks),
+        log_every=int(log_every),
+        leader_positions=np.ascontiguousarray(leader_positions, dtype=float),
+        leader_velocities=np.ascontiguousarray(leader_velocities, dtype=float),
+        leader=np.zeros((2, 2)),
+        envelope=record_array(envelope),
+        state=state,
+        state_rows=rows_view,
+        static_floats=_floats(static),
+        state_floats=_floats(state),
+        diagnostics_floats=_floats(diagnostics),
+        layout=log_layout(tuple(diagnostics.dtype.names or ())),
+        block=block,
+        inner_commands=(
+            np.zeros((0, 2, n)) if inner_commands is None else np.ascontiguousarray(inner_commands, dtype=float)
+        ),
+        progress=np.zeros(3, np.int64),
+    )
     plant_step = plant.compiled_step()
     if plant_step is not None:
         timing["fused"] = True

@@ -35,13 +35,13 @@ def compare_scenario(scenario, out_dir: Path, duration_s=None, seed=None, plants
     results = {}
     for i, plant in enumerate(plants):
         key = plant if plants[0] != plants[1] else f"{plant}_{i + 1}"
-        results[key] = run_scenario(scenario, plant=plant, duration_s=duration_s, seed=seed,
-                                    out_dir=out_dir / key, plots=False)
+        results[key] = run_scenario(
+            scenario, plant=plant, duration_s=duration_s, seed=seed, out_dir=out_dir / key, plots=False
+        )
     (ka, ra), (kb, rb) = results.items()
     both = pd.concat([ra.log.assign(plant=ka), rb.log.assign(plant=kb)], ignore_index=True)
     both.to_csv(out_dir / "compare.csv", index=False, float_format="%.12g")
-    summary = {"plants": {k: r.summary for k, r in results.items()},
-               "difference": log_differences(ra.log, rb.log)}
+    summary = {"plants": {k: r.summary for k, r in results.items()}, "difference": log_differences(ra.log, rb.log)}
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     plot_comparison(both, out_dir / "plots")
     return summary
@@ -69,8 +69,16 @@ def plot_comparison(both: pd.DataFrame, out_dir: Path) -> list[Path]:
     paths.append(out_dir / "trajectories.png")
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
-    panels = (("V", "V [m/s]"), ("gamma", "gamma [rad]"), ("alpha", "alpha [rad]"), ("q", "q [rad/s]"),
-              ("e_x", "e_x [m]"), ("e_z", "e_z [m]"), ("thrust_n", "thrust [N]"), ("elevator_rad", "elevator [rad]"))
+    panels = (
+        ("V", "V [m/s]"),
+        ("gamma", "gamma [rad]"),
+        ("alpha", "alpha [rad]"),
+        ("q", "q [rad/s]"),
+        ("e_x", "e_x [m]"),
+        ("e_z", "e_z [m]"),
+        ("thrust_n", "thrust [N]"),
+        ("elevator_rad", "elevator [rad]"),
+    )
     fig, axes = plt.subplots(4, 2, figsize=(12, 11), sharex=True)
     for ax, (col, label) in zip(axes.flat, panels):
         for (plant, uav), g in both.groupby(["plant", "uav"]):

@@ -76,8 +76,7 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-def config_error(source: str, path: str, value: Any, allowed: str,
-                 kind: type[Exception] = ConfigError) -> Exception:
+def config_error(source: str, path: str, value: Any, allowed: str, kind: type[Exception] = ConfigError) -> Exception:
     """The one-line error ``"<source>: <path> = <value!r>: <allowed>"`` (not raised: ``raise config_error(...)``).
 
     ``source`` empty: no ``"<source>: "`` prefix; ``path`` empty: ``<root>``.  Long values are cut to
@@ -127,7 +126,8 @@ def describe_type(tp: Any) -> str:
 
 def _plural(tp: Any) -> str:
     return {float: "finite numbers", int: "integers", bool: "booleans", str: "strings"}.get(
-        tp, f"items, each {describe_type(tp)}")
+        tp, f"items, each {describe_type(tp)}"
+    )
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -162,8 +162,8 @@ def _init_names(cls: type) -> list[str]:
 def _field_default(f: dataclasses.Field) -> Any:
     if f.default is not dataclasses.MISSING:
         return f.default
-    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
-        return f.default_factory()  # type: ignore[misc]
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
     return dataclasses.MISSING
 
 
@@ -204,8 +204,9 @@ def _build_dataclass(cls: type, data: Any, path: str, source: str, base: Any, nu
     names = [f.name for f in fields]
     for key, value in data.items():
         if not isinstance(key, str) or key not in names:
-            raise config_error(source, _join(path, str(key)), value,
-                               f"unknown field of {cls.__name__}; allowed: {', '.join(names)}")
+            raise config_error(
+                source, _join(path, str(key)), value, f"unknown field of {cls.__name__}; allowed: {', '.join(names)}"
+            )
     if base is not None and not isinstance(base, cls):
         base = None
     kwargs: dict[str, Any] = {}
@@ -213,13 +214,22 @@ def _build_dataclass(cls: type, data: Any, path: str, source: str, base: Any, nu
     for f in fields:
         default = getattr(base, f.name) if base is not None else _field_default(f)
         if f.name in data:
-            kwargs[f.name] = _build_value(hints[f.name], data[f.name], _join(path, f.name), source,
-                                          default if default is not dataclasses.MISSING else None)
+            kwargs[f.name] = _build_value(
+                hints[f.name],
+                data[f.name],
+                _join(path, f.name),
+                source,
+                default if default is not dataclasses.MISSING else None,
+            )
         elif default is not dataclasses.MISSING:
             kwargs[f.name] = default
         else:
-            raise ConfigError(_one_line(f"{source + ': ' if source else ''}{_join(path, f.name)} is missing: "
-                                        f"required, {describe_type(hints[f.name])}"))
+            raise ConfigError(
+                _one_line(
+                    f"{source + ': ' if source else ''}{_join(path, f.name)} is missing: "
+                    f"required, {describe_type(hints[f.name])}"
+                )
+            )
         reference[f.name] = kwargs[f.name] if default is dataclasses.MISSING else default
     try:
         return cls(**kwargs)
@@ -227,8 +237,9 @@ def _build_dataclass(cls: type, data: Any, path: str, source: str, base: Any, nu
         raise _post_init_error(cls, data, kwargs, reference, path, source, exc) from None
 
 
-def _post_init_error(cls: type, data: Mapping, kwargs: dict, reference: dict, path: str, source: str,
-                     exc: Exception) -> Exception:
+def _post_init_error(
+    cls: type, data: Mapping, kwargs: dict, reference: dict, path: str, source: str, exc: Exception
+) -> Exception:
     """Blame the first given field that the dataclass refuses on its own, else the whole mapping."""
     kind = type(exc) if isinstance(exc, ConfigError) else ConfigError
     try:
@@ -241,8 +252,13 @@ def _post_init_error(cls: type, data: Mapping, kwargs: dict, reference: dict, pa
             try:
                 cls(**{**reference, name: kwargs[name]})
             except ValueError as single:
-                return config_error(source, _join(path, name), data[name], _allowed_text(str(single), name),
-                                    kind=type(single) if isinstance(single, ConfigError) else ConfigError)
+                return config_error(
+                    source,
+                    _join(path, name),
+                    data[name],
+                    _allowed_text(str(single), name),
+                    kind=type(single) if isinstance(single, ConfigError) else ConfigError,
+                )
     return config_error(source, path, dict(data), _one_line(str(exc)), kind=kind)
 
 
@@ -286,8 +302,9 @@ def _build_value(tp: Any, value: Any, path: str, source: str, base: Any, nullabl
                 raise config_error(source, path, value, f"must be {shown}")
             return number
         if isinstance(value, str) and _FLOAT_TEXT.match(value.strip()):
-            raise config_error(source, path, value,
-                               f"must be {shown}, not text (YAML 1.1 reads 1e-3 as text: write 1.0e-3)")
+            raise config_error(
+                source, path, value, f"must be {shown}, not text (YAML 1.1 reads 1e-3 as text: write 1.0e-3)"
+            )
         raise config_error(source, path, value, f"must be {shown}")
     if tp is str:
         if isinstance(value, str):

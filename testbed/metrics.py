@@ -46,18 +46,46 @@ __all__ = [
 ]
 
 REQUIRED_COLUMNS: tuple[str, ...] = (
-    "t", "uav", "x", "z", "e_x", "e_z", "b_x", "b_z", "c", "l", "l_bound",
-    "thrust_cmd_n", "elevator_cmd_rad",
+    "t",
+    "uav",
+    "x",
+    "z",
+    "e_x",
+    "e_z",
+    "b_x",
+    "b_z",
+    "c",
+    "l",
+    "l_bound",
+    "thrust_cmd_n",
+    "elevator_cmd_rad",
 )
 
 #: Keys of :func:`summarize`, in order: the first 18 are fixed by the project.
 SUMMARY_KEYS: tuple[str, ...] = (
-    "plant", "duration_s", "n_followers", "collision_radius_m",
-    "min_separation_m", "min_separation_pair", "min_separation_time_s", "collisions",
-    "convergence_time_s", "final_position_error_m",
-    "thrust_min_n", "thrust_max_n", "elevator_min_rad", "elevator_max_rad",
-    "ppc_violation", "region_violation", "diverged", "wall_time_s",
-    "thrust_peak_time_s", "region_excess_max_m", "ppc_margin_min", "per_follower", "divergence",
+    "plant",
+    "duration_s",
+    "n_followers",
+    "collision_radius_m",
+    "min_separation_m",
+    "min_separation_pair",
+    "min_separation_time_s",
+    "collisions",
+    "convergence_time_s",
+    "final_position_error_m",
+    "thrust_min_n",
+    "thrust_max_n",
+    "elevator_min_rad",
+    "elevator_max_rad",
+    "ppc_violation",
+    "region_violation",
+    "diverged",
+    "wall_time_s",
+    "thrust_peak_time_s",
+    "region_excess_max_m",
+    "ppc_margin_min",
+    "per_follower",
+    "divergence",
 )
 
 #: final_position_error_m averages |e| over the last this many seconds of the run.
@@ -70,6 +98,7 @@ _BLOCK_ELEMENTS = 2_000_000
 # --------------------------------------------------------------------------------------------
 # Omega_ib geometry
 # --------------------------------------------------------------------------------------------
+
 
 def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any) -> np.ndarray:
     """Euclidean distance [m] from a position to its closed collision-avoidance region Omega_ib.
@@ -108,12 +137,11 @@ def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any) -> np.ndarray:
     the half-disk of radius c past the slot united with the half-disk of radius B on the start
     side, and the result is the smaller of the exact distances to the two half-disks.
     """
-    e_x, e_z, b_x, b_z, c = np.broadcast_arrays(*(np.asarray(a, dtype=float)
-                                                  for a in (e_x, e_z, b_x, b_z, c)))
+    e_x, e_z, b_x, b_z, c = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (e_x, e_z, b_x, b_z, c)))
     with np.errstate(invalid="ignore", divide="ignore"):
         B = np.hypot(b_x, b_z)
-        s = -(e_x * b_x + e_z * b_z) / B                 # l1, eq. (19)
-        lat = np.abs(e_x * b_z - e_z * b_x) / B          # |l|, eq. (16)
+        s = -(e_x * b_x + e_z * b_z) / B  # l1, eq. (19)
+        lat = np.abs(e_x * b_z - e_z * b_x) / B  # |l|, eq. (16)
         r = np.hypot(e_x, e_z)
         h = np.sqrt(np.maximum(B * B - c * c, 0.0))
 
@@ -124,9 +152,8 @@ def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any) -> np.ndarray:
         corner = np.hypot(s + h, lat - c)
         behind_far = np.where(lat * B <= c * r, r - B, corner)
         narrow = np.where(
-            s >= 0.0, past,
-            np.where(lat <= c, behind_in_strip,
-                     np.where(s >= -h, beside_edge, behind_far)))
+            s >= 0.0, past, np.where(lat <= c, behind_in_strip, np.where(s >= -h, beside_edge, behind_far))
+        )
 
         # c >= B: union of two half-disks.
         to_front = np.where(s >= 0.0, past, np.hypot(s, np.maximum(lat - c, 0.0)))
@@ -153,15 +180,15 @@ def region_outline(b_x: float, b_z: float, c: float, n_points: int = 60) -> np.n
     B = math.hypot(b_x, b_z)
     if not (math.isfinite(B) and B > 0.0 and math.isfinite(c) and c > 0.0):
         raise ConfigError(f"region_outline: need ||b|| > 0 and c > 0, got b = ({b_x}, {b_z}) m, c = {c} m")
-    u = np.array([-b_x, -b_z]) / B                 # along track, start -> slot
-    n = np.array([b_z, -b_x]) / B                  # lateral, b'_i of eq. (17)
+    u = np.array([-b_x, -b_z]) / B  # along track, start -> slot
+    n = np.array([b_z, -b_x]) / B  # lateral, b'_i of eq. (17)
     th = np.linspace(-np.pi / 2, np.pi / 2, n_points)
-    front = np.column_stack([c * np.cos(th), c * np.sin(th)])          # (s, l), l from -c to +c
+    front = np.column_stack([c * np.cos(th), c * np.sin(th)])  # (s, l), l from -c to +c
     if c < B:
-        phi0 = math.asin(c / B)                                       # corners C_i, D_i
-        phi = np.linspace(phi0, -phi0, n_points)                      # l from +c to -c
+        phi0 = math.asin(c / B)  # corners C_i, D_i
+        phi = np.linspace(phi0, -phi0, n_points)  # l from +c to -c
     else:
-        phi = np.linspace(np.pi / 2, -np.pi / 2, n_points)                # (0, B) to (0, -B)
+        phi = np.linspace(np.pi / 2, -np.pi / 2, n_points)  # (0, B) to (0, -B)
     back = np.column_stack([-B * np.cos(phi), B * np.sin(phi)])
     # The straight pieces join the arcs' end points: (0, c) -> (-h, c) and (-h, -c) -> (0, -c)
     # (for c >= B: (0, c) -> (0, B) and (0, -B) -> (0, -c)).
@@ -172,6 +199,7 @@ def region_outline(b_x: float, b_z: float, c: float, n_points: int = 60) -> np.n
 # --------------------------------------------------------------------------------------------
 # Log handling
 # --------------------------------------------------------------------------------------------
+
 
 def _plain(value: Any) -> Any:
     """Recursively turn numpy scalars/arrays into plain Python, non-finite floats into None and
@@ -191,7 +219,7 @@ def _plain(value: Any) -> Any:
         return v if math.isfinite(v) else None
     if value is None or isinstance(value, str):
         return value
-    return str(value)                      # anything else (a Path, an enum, ...) as text
+    return str(value)  # anything else (a Path, an enum, ...) as text
 
 
 def _num(value: Any) -> float | None:
@@ -221,8 +249,10 @@ def log_grid(log: pd.DataFrame, columns: tuple[str, ...]) -> tuple[np.ndarray, n
     seen = np.bincount(flat, minlength=len(ticks) * len(uavs))
     if np.any(seen > 1):
         k = int(np.flatnonzero(seen[flat] > 1)[0])
-        raise ConfigError(f"log has more than one row for uav {uav_raw[k]} at t = {t[k]} s "
-                          "(docs/log-format.md: one row per follower per logged tick)")
+        raise ConfigError(
+            f"log has more than one row for uav {uav_raw[k]} at t = {t[k]} s "
+            "(docs/log-format.md: one row per follower per logged tick)"
+        )
     out = {}
     for col in columns:
         a = np.full(len(ticks) * len(uavs), np.nan)
@@ -280,7 +310,7 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
     # Squared distances of follower i to every j > i (contiguous slices, no
     # gather), tick blocks of at most _BLOCK_ELEMENTS elements.  NaN distances count as inf.
     has_nan = bool(np.isnan(x).any() or np.isnan(z).any())
-    pair_min = np.full(P, np.inf)                        # squared, then rooted below
+    pair_min = np.full(P, np.inf)  # squared, then rooted below
     tick_min = np.full(T, np.inf)
     tick_i = np.zeros(T, dtype=np.intp)
     tick_j = np.zeros(T, dtype=np.intp)
@@ -291,9 +321,9 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
         xb, zb = x[k0:k1], z[k0:k1]
         rows = np.arange(k1 - k0)
         for i in range(n - 1):
-            dx = xb[:, i + 1:] - xb[:, i:i + 1]
-            dz = zb[:, i + 1:] - zb[:, i:i + 1]
-            d2 = dx * dx + dz * dz                       # (K, n - 1 - i)
+            dx = xb[:, i + 1 :] - xb[:, i : i + 1]
+            dz = zb[:, i + 1 :] - zb[:, i : i + 1]
+            d2 = dx * dx + dz * dz  # (K, n - 1 - i)
             if has_nan:
                 d2[np.isnan(d2)] = np.inf
             seg = slice(offset[i], offset[i + 1])
@@ -309,13 +339,11 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
     return pair_min, tick_min, np.column_stack([tick_i, tick_j])
 
 
-def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarray,
-                radius: float) -> dict[str, Any]:
+def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarray, radius: float) -> dict[str, Any]:
     """Minimum separation (global and per follower) and collision intervals, block by block."""
     T, n = x.shape
     if n < 2:
-        return {"min": None, "pair": None, "time": None, "collisions": [],
-                "per_follower": [None] * n}
+        return {"min": None, "pair": None, "time": None, "collisions": [], "per_follower": [None] * n}
     iu, ju = np.triu_indices(n, k=1)
     pair_min, tick_min, tick_pair = separation_minima(x, z)
 
@@ -325,9 +353,11 @@ def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarra
 
     if np.isfinite(tick_min).any():
         k = int(np.argmin(tick_min))
-        best = {"min": float(tick_min[k]),
-                "pair": [int(uavs[tick_pair[k, 0]]), int(uavs[tick_pair[k, 1]])],
-                "time": float(ticks[k])}
+        best = {
+            "min": float(tick_min[k]),
+            "pair": [int(uavs[tick_pair[k, 0]]), int(uavs[tick_pair[k, 1]])],
+            "time": float(ticks[k]),
+        }
     else:
         best = {"min": None, "pair": None, "time": None}
 
@@ -336,21 +366,24 @@ def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarra
     hit = np.flatnonzero(pair_min < radius)
     step = max(1, _BLOCK_ELEMENTS // T)
     for q0 in range(0, len(hit), step):
-        pairs = hit[q0:q0 + step]
+        pairs = hit[q0 : q0 + step]
         d = np.hypot(x[:, iu[pairs]] - x[:, ju[pairs]], z[:, iu[pairs]] - z[:, ju[pairs]])
-        below = d < radius                               # NaN counts as not below
-        edge = np.diff(np.vstack([np.zeros((1, len(pairs)), bool), below,
-                                  np.zeros((1, len(pairs)), bool)]).astype(np.int8), axis=0)
-        sp, sk = np.nonzero(edge.T == 1)                 # sorted by pair, then tick
-        _, ek = np.nonzero(edge.T == -1)                 # run ends (exclusive), same order
+        below = d < radius  # NaN counts as not below
+        edge = np.diff(
+            np.vstack([np.zeros((1, len(pairs)), bool), below, np.zeros((1, len(pairs)), bool)]).astype(np.int8), axis=0
+        )
+        sp, sk = np.nonzero(edge.T == 1)  # sorted by pair, then tick
+        _, ek = np.nonzero(edge.T == -1)  # run ends (exclusive), same order
         for col, a, b in zip(sp, sk, ek):
             p = pairs[col]
-            collisions.append({
-                "pair": [int(uavs[iu[p]]), int(uavs[ju[p]])],
-                "t_start_s": float(ticks[a]),
-                "t_end_s": float(ticks[b - 1]),
-                "min_distance_m": float(np.nanmin(d[a:b, col])),
-            })
+            collisions.append(
+                {
+                    "pair": [int(uavs[iu[p]]), int(uavs[ju[p]])],
+                    "t_start_s": float(ticks[a]),
+                    "t_end_s": float(ticks[b - 1]),
+                    "min_distance_m": float(np.nanmin(d[a:b, col])),
+                }
+            )
     collisions.sort(key=lambda c: (c["t_start_s"], c["pair"]))
     best["collisions"] = collisions
     best["per_follower"] = [_num(v) for v in follower_min]
@@ -373,9 +406,17 @@ def _check_positive(name: str, value: Any, allow_zero: bool = False) -> float:
     return v
 
 
-def summarize(log: pd.DataFrame, *, plant: str, collision_radius_m: float,
-              convergence_threshold_m: float, wall_time_s: float, diverged: bool = False,
-              divergence: dict | None = None, region_tolerance_m: float = 1e-3) -> dict:
+def summarize(
+    log: pd.DataFrame,
+    *,
+    plant: str,
+    collision_radius_m: float,
+    convergence_threshold_m: float,
+    wall_time_s: float,
+    diverged: bool = False,
+    divergence: dict | None = None,
+    region_tolerance_m: float = 1e-3,
+) -> dict:
     """Summary of one run as a JSON-ready dict (keys in the order of :data:`SUMMARY_KEYS`).
 
     Args:
@@ -427,15 +468,16 @@ def summarize(log: pd.DataFrame, *, plant: str, collision_radius_m: float,
     ticks, uavs, g = log_grid(log, cols)
     n = len(uavs)
 
-    err = np.hypot(g["e_x"], g["e_z"])                     # (T, n)
+    err = np.hypot(g["e_x"], g["e_z"])  # (T, n)
     conv_each = _first_time_staying(err <= threshold, ticks)
     conv_all = _first_time_staying((err <= threshold).all(axis=1, keepdims=True), ticks)[0]
     window = ticks >= ticks[-1] - FINAL_WINDOW_S
     with np.errstate(invalid="ignore"):
         w = err[window]
         counts = np.isfinite(w).sum(axis=0)
-        final_each = np.where(counts > 0, np.nansum(np.where(np.isfinite(w), w, 0.0), axis=0)
-                              / np.maximum(counts, 1), np.nan)
+        final_each = np.where(
+            counts > 0, np.nansum(np.where(np.isfinite(w), w, 0.0), axis=0) / np.maximum(counts, 1), np.nan
+        )
 
     sep = _separation(ticks, uavs, g["x"], g["z"], radius)
 
@@ -460,8 +502,13 @@ def summarize(log: pd.DataFrame, *, plant: str, collision_radius_m: float,
         slots = [int(first[u]) if pd.notna(first.get(u)) else None for u in uavs]
 
     per_follower = [
-        {"uav": int(u), "slot": slots[k], "final_error_m": _num(final_each[k]),
-         "convergence_time_s": _num(conv_each[k]), "min_separation_m": sep["per_follower"][k]}
+        {
+            "uav": int(u),
+            "slot": slots[k],
+            "final_error_m": _num(final_each[k]),
+            "convergence_time_s": _num(conv_each[k]),
+            "min_separation_m": sep["per_follower"][k],
+        }
         for k, u in enumerate(uavs)
     ]
 
@@ -497,6 +544,7 @@ def summarize(log: pd.DataFrame, *, plant: str, collision_radius_m: float,
 # Text table
 # --------------------------------------------------------------------------------------------
 
+
 def _fmt(value: Any) -> str:
     if value is None:
         return "-"
@@ -522,8 +570,13 @@ def summary_table(summary: Mapping[str, Any]) -> str:
         elif key == "collisions":
             rows.append((key, str(len(value))))
             for c in value:
-                rows.append(("", f"UAV {c['pair'][0]}-{c['pair'][1]}: {_fmt(c['t_start_s'])} .. "
-                                 f"{_fmt(c['t_end_s'])} s, min {_fmt(c['min_distance_m'])} m"))
+                rows.append(
+                    (
+                        "",
+                        f"UAV {c['pair'][0]}-{c['pair'][1]}: {_fmt(c['t_start_s'])} .. "
+                        f"{_fmt(c['t_end_s'])} s, min {_fmt(c['min_distance_m'])} m",
+                    )
+                )
         elif key == "divergence":
             if value is None:
                 rows.append((key, "-"))
@@ -542,5 +595,5 @@ def summary_table(summary: Mapping[str, Any]) -> str:
     width = max(len(k) for k, _ in rows) if rows else 0
     lines = [f"{k.ljust(width)}  {v}" for k, v in rows]
     if extra:
-        lines += ["", "per follower:"] + extra
+        lines += ["", "per follower:", *extra]
     return "\n".join(lines)

@@ -38,13 +38,19 @@ __all__ = ["DEFAULT_LIMITS", "FIGURES", "make_plots"]
 #: Input limits drawn on inputs.png (Section 4: T in (0, 120) N, |delta_e| < 0.8 rad).
 DEFAULT_LIMITS: dict[str, float] = {"thrust_min_n": 0.0, "thrust_max_n": 120.0, "elevator_max_rad": 0.8}
 
-FIGURES: tuple[str, ...] = ("trajectories.png", "tracking_errors.png", "lateral_error.png",
-                            "inputs.png", "adaptive.png", "separation.png")
+FIGURES: tuple[str, ...] = (
+    "trajectories.png",
+    "tracking_errors.png",
+    "lateral_error.png",
+    "inputs.png",
+    "adaptive.png",
+    "separation.png",
+)
 
 _REQUIRED = ("t", "uav", "x", "z")
-_LEGEND_MAX = 10          # label followers individually up to this many
-_PANELS_MAX = 8           # one lateral-error panel per follower up to this many
-_PAIRS_MAX = 40           # pairs drawn on separation.png beyond _LEGEND_MAX followers
+_LEGEND_MAX = 10  # label followers individually up to this many
+_PANELS_MAX = 8  # one lateral-error panel per follower up to this many
+_PAIRS_MAX = 40  # pairs drawn on separation.png beyond _LEGEND_MAX followers
 _SNAPSHOTS = 5
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 _DPI = 110
@@ -64,9 +70,8 @@ def _missing(log: pd.DataFrame, cols: Sequence[str]) -> list[str]:
 
 
 def _note(ax, text: str) -> None:
-    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=9,
-            wrap=True, color="0.3")
-    ax.set_axis_off()          # not set_xticks([]): that would clear the ticks of shared axes
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=9, wrap=True, color="0.3")
+    ax.set_axis_off()  # not set_xticks([]): that would clear the ticks of shared axes
 
 
 def _legend(ax, **kw) -> None:
@@ -75,8 +80,15 @@ def _legend(ax, **kw) -> None:
         ax.legend(handles, labels, **{"fontsize": 7, **kw})
 
 
-def _figure(nrows: int, ncols: int, size: tuple[float, float], title: str, name: str,
-            sharex: bool = False, margins: dict | None = None):
+def _figure(
+    nrows: int,
+    ncols: int,
+    size: tuple[float, float],
+    title: str,
+    name: str,
+    sharex: bool = False,
+    margins: dict | None = None,
+):
     """A figure with constrained layout, or fixed ``margins`` (subplots_adjust keywords): the
     layout pass costs as much as drawing, so the 10-panel grid uses fixed margins."""
     fig = Figure(figsize=size, layout=None if margins else "constrained")
@@ -145,12 +157,16 @@ def _trajectories(run: _Run, path: Path, title: str) -> Path:
     # Row of each follower nearest to each snapshot time: snap[u][k].
     snap = {u: _nearest(p["t"].to_numpy(), times) for u, p in run.parts.items()}
 
-    def at(col_x: np.ndarray | str, col_z: np.ndarray | str, k: int, frame: dict | None = None):
+    def at(col_x: str | None, col_z: str | None, k: int, frame: dict | None = None):
         if frame is not None:
-            return (np.array([frame[u][0][snap[u][k]] for u in run.uavs]),
-                    np.array([frame[u][1][snap[u][k]] for u in run.uavs]))
-        return (np.array([run.parts[u][col_x].to_numpy()[snap[u][k]] for u in run.uavs]),
-                np.array([run.parts[u][col_z].to_numpy()[snap[u][k]] for u in run.uavs]))
+            return (
+                np.array([frame[u][0][snap[u][k]] for u in run.uavs]),
+                np.array([frame[u][1][snap[u][k]] for u in run.uavs]),
+            )
+        return (
+            np.array([run.parts[u][col_x].to_numpy()[snap[u][k]] for u in run.uavs]),
+            np.array([run.parts[u][col_z].to_numpy()[snap[u][k]] for u in run.uavs]),
+        )
 
     # Inertial frame.
     if run.has("leader_x", "leader_z"):
@@ -166,14 +182,12 @@ def _trajectories(run: _Run, path: Path, title: str) -> Path:
     for k, (t_s, m) in enumerate(zip(times, markers)):
         ax.scatter(*at("x", "z", k), c=colors, marker=m, s=36, zorder=3)
         if has_e:
-            ax.scatter(*at(None, None, k, slot_track), facecolors="none", edgecolors=colors,
-                       marker=m, s=49, zorder=3)
+            ax.scatter(*at(None, None, k, slot_track), facecolors="none", edgecolors=colors, marker=m, s=49, zorder=3)
         ax.plot([], [], m, color="k", ls="none", label=f"t = {t_s:.3g} s")
     ax.plot([], [], "--", color="k", lw=0.8, label="slot track (hollow: slot)" if has_e else None)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title("inertial frame" + ("" if has_e else " (no e_x, e_z: slot tracks not drawn)"),
-                 fontsize=10)
+    ax.set_title("inertial frame" + ("" if has_e else " (no e_x, e_z: slot tracks not drawn)"), fontsize=10)
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=5)
 
@@ -181,11 +195,15 @@ def _trajectories(run: _Run, path: Path, title: str) -> Path:
     # own slot: then every region is centred on the origin).
     frame = "leader-fixed frame"
     if run.has("leader_x", "leader_z"):
-        rel = {u: (p["x"].to_numpy() - p["leader_x"].to_numpy(), p["z"].to_numpy() - p["leader_z"].to_numpy())
-               for u, p in run.parts.items()}
+        rel = {
+            u: (p["x"].to_numpy() - p["leader_x"].to_numpy(), p["z"].to_numpy() - p["leader_z"].to_numpy())
+            for u, p in run.parts.items()
+        }
     elif run.has("slot_x", "slot_z", "e_x", "e_z"):
-        rel = {u: (p["slot_x"].to_numpy() + p["e_x"].to_numpy(), p["slot_z"].to_numpy() + p["e_z"].to_numpy())
-               for u, p in run.parts.items()}
+        rel = {
+            u: (p["slot_x"].to_numpy() + p["e_x"].to_numpy(), p["slot_z"].to_numpy() + p["e_z"].to_numpy())
+            for u, p in run.parts.items()
+        }
     elif has_e:
         frame = "relative to each follower's slot (no leader_x, slot_x in the log)"
         rel = {u: (p["e_x"].to_numpy(), p["e_z"].to_numpy()) for u, p in run.parts.items()}
@@ -208,21 +226,36 @@ def _trajectories(run: _Run, path: Path, title: str) -> Path:
         for u, (sx, sz) in slots.items():
             part = run.parts[u]
             try:
-                poly = region_outline(*(float(part[k].iloc[0]) for k in ("b_x", "b_z", "c")))
+                b_x, b_z, c_region = (float(part[k].iloc[0]) for k in ("b_x", "b_z", "c"))
+                poly = region_outline(b_x, b_z, c_region)
             except ConfigError:
                 continue
             polys.append(poly + np.array([sx, sz]))
             poly_colors.append(run.colors[u])
-        axl.add_collection(PolyCollection(polys, facecolors=[(*c[:3], 0.12) for c in poly_colors],
-                                          edgecolors=[(*c[:3], 0.8) for c in poly_colors], linewidths=0.6))
+        axl.add_collection(
+            PolyCollection(
+                polys,
+                facecolors=[(*c[:3], 0.12) for c in poly_colors],
+                edgecolors=[(*c[:3], 0.8) for c in poly_colors],
+                linewidths=0.6,
+            )
+        )
     for u in run.uavs:
         axl.plot(*rel[u], "-", color=run.colors[u], lw=1.2, label=run.label(u))
-    axl.scatter([rel[u][0][0] for u in run.uavs], [rel[u][1][0] for u in run.uavs], c=colors,
-                marker="o", s=25, zorder=3)
+    axl.scatter(
+        [rel[u][0][0] for u in run.uavs], [rel[u][1][0] for u in run.uavs], c=colors, marker="o", s=25, zorder=3
+    )
     if slots:
-        axl.scatter([slots[u][0] for u in slots], [slots[u][1] for u in slots],
-                    c=[run.colors[u] for u in slots], marker="*", s=100, edgecolors="k",
-                    linewidths=0.5, zorder=4)
+        axl.scatter(
+            [slots[u][0] for u in slots],
+            [slots[u][1] for u in slots],
+            c=[run.colors[u] for u in slots],
+            marker="*",
+            s=100,
+            edgecolors="k",
+            linewidths=0.5,
+            zorder=4,
+        )
     for k, m in enumerate(markers):
         axl.scatter(*at(None, None, k, rel), c=colors, marker=m, s=25, alpha=0.8, zorder=3)
     axl.plot([], [], "o", color="k", ls="none", label="start p_i(0)")
@@ -256,8 +289,9 @@ def _lines(ax, run: _Run, col: str, unit: str | None, legend: bool = False) -> N
 
 def _tracking_errors(run: _Run, path: Path, title: str) -> Path:
     fig, axes = _figure(2, 2, (12, 7), title, "tracking errors (Fig. 5)", sharex=True)
-    for k, (ax, (col, unit)) in enumerate(zip(axes.flat, (("e_x", "m"), ("e_z", "m"), ("e_V", "m/s"),
-                                                           ("e_gamma", "rad")))):
+    for k, (ax, (col, unit)) in enumerate(
+        zip(axes.flat, (("e_x", "m"), ("e_z", "m"), ("e_V", "m/s"), ("e_gamma", "rad")))
+    ):
         _lines(ax, run, col, unit, legend=(k == 0))
     _label_bottom(axes)
     return _save(fig, path)
@@ -272,8 +306,9 @@ def _lateral(run: _Run, path: Path, title: str) -> Path:
     if run.n <= _PANELS_MAX:
         ncols = 1 if run.n == 1 else 2
         nrows = -(-run.n // ncols)
-        fig, axes = _figure(nrows, ncols, (6 * ncols, 2.6 * nrows + 0.8), title, "lateral error l_i (Fig. 8)",
-                            sharex=True)
+        fig, axes = _figure(
+            nrows, ncols, (6 * ncols, 2.6 * nrows + 0.8), title, "lateral error l_i (Fig. 8)", sharex=True
+        )
         for ax, (u, part) in zip(axes.flat, run.parts.items()):
             ax.plot(part["t"], part["l"], color=run.colors[u], lw=1.2, label="l")
             if has_bound:
@@ -283,7 +318,7 @@ def _lateral(run: _Run, path: Path, title: str) -> Path:
             ax.set_ylabel("l [m]")
             ax.grid(True, alpha=0.3)
         _legend(axes.flat[0], loc="best")
-        for ax in list(axes.flat)[run.n:]:
+        for ax in list(axes.flat)[run.n :]:
             ax.set_axis_off()
         _label_bottom(axes)
         if not has_bound:
@@ -344,17 +379,32 @@ def _input_panel(ax, run: _Run, cmd: str, desired: str, lo: float, hi: float, un
 
 def _inputs(run: _Run, path: Path, title: str, limits: Mapping[str, float]) -> Path:
     fig, axes = _figure(2, 1, (11, 7), title, "control inputs (Figs. 9-10)", sharex=True)
-    _input_panel(axes[0, 0], run, "thrust_cmd_n", "thrust_desired_n",
-                 limits["thrust_min_n"], limits["thrust_max_n"], "N")
-    _input_panel(axes[1, 0], run, "elevator_cmd_rad", "elevator_desired_rad",
-                 -limits["elevator_max_rad"], limits["elevator_max_rad"], "rad")
+    _input_panel(
+        axes[0, 0], run, "thrust_cmd_n", "thrust_desired_n", limits["thrust_min_n"], limits["thrust_max_n"], "N"
+    )
+    _input_panel(
+        axes[1, 0],
+        run,
+        "elevator_cmd_rad",
+        "elevator_desired_rad",
+        -limits["elevator_max_rad"],
+        limits["elevator_max_rad"],
+        "rad",
+    )
     _label_bottom(axes)
     return _save(fig, path)
 
 
 def _adaptive(run: _Run, path: Path, title: str) -> Path:
-    fig, axes = _figure(2, 5, (17, 6), title, "adaptive estimates chi_hat (Figs. 11-12)", sharex=True,
-                        margins=dict(left=0.045, right=0.99, bottom=0.09, top=0.88, wspace=0.38, hspace=0.25))
+    fig, axes = _figure(
+        2,
+        5,
+        (17, 6),
+        title,
+        "adaptive estimates chi_hat (Figs. 11-12)",
+        sharex=True,
+        margins=dict(left=0.045, right=0.99, bottom=0.09, top=0.88, wspace=0.38, hspace=0.25),
+    )
     for k, ax in enumerate(axes.flat, start=1):
         col = f"chi_hat_{k}"
         _lines(ax, run, col, None, legend=(k == 1))
@@ -379,14 +429,20 @@ def _separation(run: _Run, path: Path, title: str, radius: float) -> Path:
     else:
         chosen = np.argsort(pair_min, kind="stable")[:_PAIRS_MAX]
         what = f"the {len(chosen)} closest of {len(iu)} pairs"
-        ax.plot(ticks, np.where(np.isfinite(tick_min), tick_min, np.nan), "-", color="k", lw=1.6,
-                label="min over all pairs", zorder=3)
+        ax.plot(
+            ticks,
+            np.where(np.isfinite(tick_min), tick_min, np.nan),
+            "-",
+            color="k",
+            lw=1.6,
+            label="min over all pairs",
+            zorder=3,
+        )
     colors = _colors(len(chosen))
     for c, p in zip(colors, chosen):
         i, j = iu[p], ju[p]
         d = np.hypot(x[:, i] - x[:, j], z[:, i] - z[:, j])
-        ax.plot(ticks, d, color=c, lw=0.9,
-                label=f"{uavs[i]}-{uavs[j]}" if len(chosen) <= 15 else None)
+        ax.plot(ticks, d, color=c, lw=0.9, label=f"{uavs[i]}-{uavs[j]}" if len(chosen) <= 15 else None)
     ax.axhline(radius, color="r", ls="--", lw=1.2, label=f"collision radius {radius:g} m")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance [m]")
@@ -396,8 +452,14 @@ def _separation(run: _Run, path: Path, title: str, radius: float) -> Path:
     return _save(fig, path)
 
 
-def make_plots(log: pd.DataFrame, out_dir: str | Path, *, title: str = "",
-               collision_radius_m: float = 1.0, limits: Mapping[str, float] | None = None) -> list[Path]:
+def make_plots(
+    log: pd.DataFrame,
+    out_dir: str | Path,
+    *,
+    title: str = "",
+    collision_radius_m: float = 1.0,
+    limits: Mapping[str, float] | None = None,
+) -> list[Path]:
     """Write the six figures of :data:`FIGURES` into ``out_dir`` (created) and return their paths.
 
     Args:
@@ -416,8 +478,7 @@ def make_plots(log: pd.DataFrame, out_dir: str | Path, *, title: str = "",
     limits = dict(limits or {})
     unknown = sorted(set(limits) - set(DEFAULT_LIMITS))
     if unknown:
-        raise TypeError(f"make_plots: unknown limits key(s) {', '.join(unknown)}; "
-                        f"allowed: {', '.join(DEFAULT_LIMITS)}")
+        raise TypeError(f"make_plots: unknown limits key(s) {', '.join(unknown)}; allowed: {', '.join(DEFAULT_LIMITS)}")
     limits = {**DEFAULT_LIMITS, **{k: float(v) for k, v in limits.items()}}
     miss = _missing(log, _REQUIRED)
     if miss:
@@ -427,8 +488,12 @@ def make_plots(log: pd.DataFrame, out_dir: str | Path, *, title: str = "",
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run = _Run(log)
-    names = dict(zip(("trajectories", "tracking", "lateral", "inputs", "adaptive", "separation"),
-                     (out / name for name in FIGURES)))
+    names = dict(
+        zip(
+            ("trajectories", "tracking", "lateral", "inputs", "adaptive", "separation"),
+            (out / name for name in FIGURES),
+        )
+    )
     return [
         _trajectories(run, names["trajectories"], title),
         _tracking_errors(run, names["tracking"], title),
@@ -437,4 +502,3 @@ def make_plots(log: pd.DataFrame, out_dir: str | Path, *, title: str = "",
         _adaptive(run, names["adaptive"], title),
         _separation(run, names["separation"], title, collision_radius_m),
     ]
-

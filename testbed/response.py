@@ -63,7 +63,10 @@ def fly_response(spec: ResponseSpec, plant: str, realism: RealismOptions | None 
     """Fly one plant open loop; one row per control tick (t = 0 included)."""
     p = make_plant(plant, 1, spec.altitude_m, spec.rates, realism)
     try:
-        trim = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[spec.airspeed_mps], gamma=[spec.gamma_rad]))
+        start = InitialConditions(
+            x=np.array([0.0]), z=np.array([0.0]), V=np.array([spec.airspeed_mps]), gamma=np.array([spec.gamma_rad])
+        )
+        trim = p.reset(start)
         n_ticks = int(round(spec.duration_s * spec.rates.control_rate_hz))
         dt = spec.rates.control_dt_s
         rows = []
@@ -103,9 +106,15 @@ def plot_response(log: pd.DataFrame, path: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = (("V", "V [m/s]"), ("gamma", "gamma [rad]"), ("alpha", "alpha [rad]"),
-              ("q", "q [rad/s]"), ("z", "z [m]"), ("elevator_rad", "elevator [rad]"),
-              ("thrust_n", "thrust [N]"))
+    panels = (
+        ("V", "V [m/s]"),
+        ("gamma", "gamma [rad]"),
+        ("alpha", "alpha [rad]"),
+        ("q", "q [rad/s]"),
+        ("z", "z [m]"),
+        ("elevator_rad", "elevator [rad]"),
+        ("thrust_n", "thrust [N]"),
+    )
     fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
     for ax, (col, label) in zip(axes.flat, panels):
         for plant, style in (("jsbsim", "-"), ("simplified", "--")):
@@ -124,8 +133,7 @@ def plot_response(log: pd.DataFrame, path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path,
-                 realism: str = "default") -> dict:
+def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path, realism: str = "default") -> dict:
     """Fly ``plants``, write response.csv, response.png and summary.json into ``out_dir``."""
     if realism not in ("default", "on", "off"):
         raise ConfigError(f"realism = {realism!r}: must be default, on or off")
@@ -133,12 +141,18 @@ def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path,
     out_dir.mkdir(parents=True, exist_ok=True)
     log = pd.concat([fly_response(spec, p, options) for p in plants], ignore_index=True)
     log.to_csv(out_dir / "response.csv", index=False, float_format="%.10g")
-    title = (f"{spec.input} {spec.amplitude:g} at {spec.airspeed_mps:g} m/s, {spec.altitude_m:g} m "
-             f"(realism {realism})")
+    title = f"{spec.input} {spec.amplitude:g} at {spec.airspeed_mps:g} m/s, {spec.altitude_m:g} m (realism {realism})"
     plot_response(log, out_dir / "response.png", title)
-    summary = {"input": spec.input, "amplitude": spec.amplitude, "airspeed_mps": spec.airspeed_mps,
-               "altitude_m": spec.altitude_m, "gamma_rad": spec.gamma_rad,
-               "duration_s": spec.duration_s, "realism": realism, "plants": list(plants)}
+    summary = {
+        "input": spec.input,
+        "amplitude": spec.amplitude,
+        "airspeed_mps": spec.airspeed_mps,
+        "altitude_m": spec.altitude_m,
+        "gamma_rad": spec.gamma_rad,
+        "duration_s": spec.duration_s,
+        "realism": realism,
+        "plants": list(plants),
+    }
     if set(plants) == {"jsbsim", "simplified"}:
         summary["difference"] = compare_plants(log)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

@@ -49,11 +49,11 @@ class RunResult:
 class Formation:
     """What Algorithm 1 and Section 2.3 fix at t = 0, in the leader-fixed frame."""
 
-    starts: np.ndarray        #: p_bar_i(0), (n, 2) [m]
+    starts: np.ndarray  #: p_bar_i(0), (n, 2) [m]
     slot_numbers: np.ndarray  #: 1-based slot of each follower, (n,)
     slot_offsets: np.ndarray  #: p_bar_id, (n, 2) [m]
-    eps_bar: np.ndarray       #: smallest distance from segment i to any other, (n,) [m]
-    c: np.ndarray             #: collision-avoidance radius c_i, (n,) [m]
+    eps_bar: np.ndarray  #: smallest distance from segment i to any other, (n,) [m]
+    c: np.ndarray  #: collision-avoidance radius c_i, (n,) [m]
 
     @property
     def b(self) -> np.ndarray:
@@ -72,8 +72,7 @@ def plan_formation(scenario) -> Formation:
         # A baseline law flown on crossing segments (e.g. the APF's bad allocation): no region of
         # the paper exists; c_i only sizes the logged envelope and region (half the collision radius).
         eps_bar = np.where(eps_bar > 0.0, eps_bar, scenario.collision_radius_m)
-    c = avoidance_radius(eps_bar, scenario.avoidance_fraction,
-                         c_max=None if np.all(np.isfinite(eps_bar)) else 1.0)
+    c = avoidance_radius(eps_bar, scenario.avoidance_fraction, c_max=None if np.all(np.isfinite(eps_bar)) else 1.0)
     return Formation(starts=starts, slot_numbers=slot + 1, slot_offsets=offsets, eps_bar=eps_bar, c=c)
 
 
@@ -87,9 +86,14 @@ def communication_graph(scenario) -> CommunicationGraph:
 def envelope_record(scenario) -> EnvelopeRecord:
     """The scenario's flight envelope as the closed loop checks it."""
     env = scenario.envelope
-    return EnvelopeRecord(airspeed_min_mps=env.airspeed_min_mps, airspeed_max_mps=env.airspeed_max_mps,
-                          alpha_max_rad=env.alpha_max_rad, gamma_max_rad=env.gamma_max_rad,
-                          origin_altitude_m=scenario.origin_altitude_m, altitude_min_m=env.altitude_min_m)
+    return EnvelopeRecord(
+        airspeed_min_mps=env.airspeed_min_mps,
+        airspeed_max_mps=env.airspeed_max_mps,
+        alpha_max_rad=env.alpha_max_rad,
+        gamma_max_rad=env.gamma_max_rad,
+        origin_altitude_m=scenario.origin_altitude_m,
+        altitude_min_m=env.altitude_min_m,
+    )
 
 
 def _progress(fraction: float, t: float) -> None:
@@ -99,9 +103,16 @@ def _progress(fraction: float, t: float) -> None:
     sys.stderr.flush()
 
 
-def run_scenario(scenario, plant: str = "simplified", duration_s: float | None = None, seed: int | None = None,
-                 out_dir: Path | str | None = None, progress: bool = False, plots: bool = False,
-                 workers: int | None = None) -> RunResult:
+def run_scenario(
+    scenario,
+    plant: str = "simplified",
+    duration_s: float | None = None,
+    seed: int | None = None,
+    out_dir: Path | str | None = None,
+    progress: bool = False,
+    plots: bool = False,
+    workers: int | None = None,
+) -> RunResult:
     """Fly ``scenario`` (a YAML path or a loaded :class:`~testbed.scenario.Scenario`) on ``plant``.
 
     Writes ``log.csv``, ``summary.json`` and ``scenario.resolved.yaml`` (and ``plots/`` if asked)
@@ -123,6 +134,7 @@ def run_scenario(scenario, plant: str = "simplified", duration_s: float | None =
         raise ConfigError(f"duration = {duration_s!r} s: must be in (0, 3600]")
     seed = scenario.seed if seed is None else int(seed)
     import dataclasses
+
     scenario = dataclasses.replace(scenario, duration_s=duration, seed=seed)
 
     tmp = None
@@ -133,15 +145,25 @@ def run_scenario(scenario, plant: str = "simplified", duration_s: float | None =
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
     try:
-        return _fly(scenario, plant, out, progress, plots, dump_scenario, summarize, user_dir=tmp is None,
-                    workers=workers)
+        return _fly(
+            scenario, plant, out, progress, plots, dump_scenario, summarize, user_dir=tmp is None, workers=workers
+        )
     finally:
         if tmp is not None:
             tmp.cleanup()
 
 
-def _fly(scenario, plant_kind, out: Path, progress: bool, plots: bool, dump_scenario, summarize,
-         user_dir: bool, workers: int | None = None) -> RunResult:
+def _fly(
+    scenario,
+    plant_kind,
+    out: Path,
+    progress: bool,
+    plots: bool,
+    dump_scenario,
+    summarize,
+    user_dir: bool,
+    workers: int | None = None,
+) -> RunResult:
     wall0 = time.perf_counter()
     n = scenario.n
     formation = plan_formation(scenario)
@@ -150,21 +172,34 @@ def _fly(scenario, plant_kind, out: Path, progress: bool, plots: bool, dump_scen
     params = scenario.effective_controller()
     if workers is not None and not (isinstance(workers, int) and 1 <= workers <= 64):
         raise ConfigError(f"workers = {workers!r}: must be an integer in 1 .. 64")
-    plant = make_plant(plant_kind, n, scenario.origin_altitude_m, rates, scenario.realism,
-                       workers=None if workers is None else min(workers, n))
+    plant = make_plant(
+        plant_kind,
+        n,
+        scenario.origin_altitude_m,
+        rates,
+        scenario.realism,
+        workers=None if workers is None else min(workers, n),
+    )
     dump_scenario(scenario, out / "scenario.resolved.yaml")
     try:
         leader = scenario.leader
         followers = scenario.followers
-        start = plant.reset(InitialConditions(
-            x=[f.position_m[0] for f in followers], z=[f.position_m[1] for f in followers],
-            V=[f.airspeed_mps for f in followers], gamma=[f.gamma_rad for f in followers]))
+        start = plant.reset(
+            InitialConditions(
+                x=np.array([f.position_m[0] for f in followers]),
+                z=np.array([f.position_m[1] for f in followers]),
+                V=np.array([f.airspeed_mps for f in followers]),
+                gamma=np.array([f.gamma_rad for f in followers]),
+            )
+        )
         nominal = nominal_airframe(load_airframe(), environment_at(scenario.origin_altitude_m))
         geometry = SlotGeometry(b=formation.b, c=formation.c)
-        controller = FormationController(params, nominal, geometry, formation.slot_offsets,
-                                         communication_graph(scenario), dt)
-        controller.reset(0.0, LeaderBroadcast(leader.position(0.0), leader.velocity(0.0)),
-                         start.thrust_n, start.elevator_rad)
+        controller = FormationController(
+            params, nominal, geometry, formation.slot_offsets, communication_graph(scenario), dt
+        )
+        controller.reset(
+            0.0, LeaderBroadcast(leader.position(0.0), leader.velocity(0.0)), start.thrust_n, start.elevator_rad
+        )
         n_ticks = int(round(scenario.duration_s * rates.control_rate_hz))
         # The leader's broadcast for every tick at once (the same values as tick by tick).
         times = np.arange(n_ticks + 1) * dt
@@ -175,12 +210,19 @@ def _fly(scenario, plant_kind, out: Path, progress: bool, plots: bool, dump_scen
         loop0 = clock()
         with CsvLogWriter(out / "log.csv", flush_every=flush_every) as writer:
             outcome = run_closed_loop(
-                plant, controller, n_ticks=n_ticks, log_every=log_every,
-                leader_positions=leader.position(times), leader_velocities=leader.velocity(times),
+                plant,
+                controller,
+                n_ticks=n_ticks,
+                log_every=log_every,
+                leader_positions=leader.position(times),
+                leader_velocities=leader.velocity(times),
                 envelope=envelope_record(scenario),
                 static=static_records(formation.slot_numbers, formation.slot_offsets, formation.b, formation.c),
-                write_block=writer.write_block, block_ticks=flush_every,
-                progress=_progress if progress else None, timing=timing)
+                write_block=writer.write_block,
+                block_ticks=flush_every,
+                progress=_progress if progress else None,
+                timing=timing,
+            )
             divergence, interrupted = outcome.divergence, outcome.interrupted
             c0 = clock()
         timing["logging_s"] += clock() - c0  # the final flush happens on leaving the writer
@@ -193,28 +235,50 @@ def _fly(scenario, plant_kind, out: Path, progress: bool, plots: bool, dump_scen
     timing.update(plant.timing)  # again: a plant reports its workers on closing
     wall = time.perf_counter() - wall0
     log = read_csv_log(out / "log.csv")
-    summary = summarize(log, plant=plant_kind, collision_radius_m=scenario.collision_radius_m,
-                        convergence_threshold_m=scenario.convergence_threshold_m, wall_time_s=wall,
-                        diverged=divergence is not None, divergence=divergence)
+    summary = summarize(
+        log,
+        plant=plant_kind,
+        collision_radius_m=scenario.collision_radius_m,
+        convergence_threshold_m=scenario.convergence_threshold_m,
+        wall_time_s=wall,
+        diverged=divergence is not None,
+        divergence=divergence,
+    )
     summary = {"scenario": scenario.name, "seed": scenario.seed, **summary}
     if interrupted:
         summary["interrupted"] = True
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if plots and len(log):
         from testbed.plots import make_plots
-        make_plots(log, out / "plots", title=f"{scenario.name} on {plant_kind}",
-                   collision_radius_m=scenario.collision_radius_m,
-                   limits={"thrust_min_n": scenario.limits.thrust_min_n,
-                           "thrust_max_n": scenario.limits.thrust_max_n,
-                           "elevator_max_rad": scenario.limits.elevator_max_rad})
+
+        make_plots(
+            log,
+            out / "plots",
+            title=f"{scenario.name} on {plant_kind}",
+            collision_radius_m=scenario.collision_radius_m,
+            limits={
+                "thrust_min_n": scenario.limits.thrust_min_n,
+                "thrust_max_n": scenario.limits.thrust_max_n,
+                "elevator_max_rad": scenario.limits.elevator_max_rad,
+            },
+        )
     if divergence is not None:
         message = f"diverged at t = {divergence['time_s']:.2f} s: {divergence['reason']}"
     elif interrupted:
         message = "interrupted by the user; the log holds the flight up to that point"
     else:
         message = f"flew {scenario.duration_s:g} s"
-    formation_info = {"slot_numbers": formation.slot_numbers.tolist(), "c": formation.c.tolist(),
-                      "eps_bar": formation.eps_bar.tolist()}
-    return RunResult(log=log, summary=summary, success=divergence is None and not interrupted,
-                     message=message, out_dir=out if user_dir else None, formation=formation_info,
-                     timing=timing)
+    formation_info = {
+        "slot_numbers": formation.slot_numbers.tolist(),
+        "c": formation.c.tolist(),
+        "eps_bar": formation.eps_bar.tolist(),
+    }
+    return RunResult(
+        log=log,
+        summary=summary,
+        success=divergence is None and not interrupted,
+        message=message,
+        out_dir=out if user_dir else None,
+        formation=formation_info,
+        timing=timing,
+    )

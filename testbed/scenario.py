@@ -309,11 +309,13 @@ class Scenario:
     def effective_controller(self) -> ControllerParams:
         """``controller`` with the thrust and elevator limits replaced by ``limits``."""
         c = self.controller
-        thrust = dataclasses.replace(c.velocity.thrust, t_min=self.limits.thrust_min_n,
-                                     t_max=self.limits.thrust_max_n)
+        thrust = dataclasses.replace(c.velocity.thrust, t_min=self.limits.thrust_min_n, t_max=self.limits.thrust_max_n)
         elevator = dataclasses.replace(c.flight_path.elevator, delta_max=self.limits.elevator_max_rad)
-        return dataclasses.replace(c, velocity=dataclasses.replace(c.velocity, thrust=thrust),
-                                   flight_path=dataclasses.replace(c.flight_path, elevator=elevator))
+        return dataclasses.replace(
+            c,
+            velocity=dataclasses.replace(c.velocity, thrust=thrust),
+            flight_path=dataclasses.replace(c.flight_path, elevator=elevator),
+        )
 
     def resolved(self) -> Scenario:
         """This scenario with the graph written out and the limits pushed into the controller.
@@ -345,7 +347,8 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
             break
         if first is not None:
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r} (first given on line {first + 1})", key_node.start_mark)
+                None, None, f"duplicate key {key!r} (first given on line {first + 1})", key_node.start_mark
+            )
         seen[key] = key_node.start_mark.line
     return loader.construct_mapping(node, deep=deep)
 
@@ -393,7 +396,9 @@ def load_scenario(path_or_mapping: str | os.PathLike | Mapping[str, Any], source
             raise ConfigError(f"{source}: cannot read the scenario file: {reason}") from None
         data = _parse_yaml(text, source)
         if not isinstance(data, Mapping):
-            raise config_error(source, "", data, "a scenario file must hold one YAML mapping (name: ..., followers: ...)")
+            raise config_error(
+                source, "", data, "a scenario file must hold one YAML mapping (name: ..., followers: ...)"
+            )
     scenario = build(Scenario, data, "", source)
     validate(scenario, source)
     return scenario.resolved()
@@ -402,8 +407,10 @@ def load_scenario(path_or_mapping: str | os.PathLike | Mapping[str, Any], source
 def scenario_to_yaml(scenario: Scenario) -> str:
     """The :meth:`Scenario.resolved` scenario as YAML text, every field written out."""
     plain = to_plain(scenario.resolved())
-    header = ("# Resolved scenario (testbed.scenario.dump_scenario): every default written out.\n"
-              "# Schema: docs/scenarios.md.  realism: null = the plant's default (JSBSim on, simplified off).\n")
+    header = (
+        "# Resolved scenario (testbed.scenario.dump_scenario): every default written out.\n"
+        "# Schema: docs/scenarios.md.  realism: null = the plant's default (JSBSim on, simplified off).\n"
+    )
     return header + yaml.safe_dump(plain, sort_keys=False, default_flow_style=None, width=100, allow_unicode=True)
 
 
@@ -457,14 +464,22 @@ def validate(scenario: Scenario, source: str = "") -> None:
     try:
         r.to_plant_rates()
     except RateError:
-        fail("rates.fdm_hz", r.fdm_hz, f"must be an integer multiple of rates.control_hz = {r.control_hz!r} "
-             f"(ratio {r.fdm_hz / r.control_hz:.6g})", RateError)
+        fail(
+            "rates.fdm_hz",
+            r.fdm_hz,
+            f"must be an integer multiple of rates.control_hz = {r.control_hz!r} (ratio {r.fdm_hz / r.control_hz:.6g})",
+            RateError,
+        )
     if not (0.0 < s.log_rate_hz <= r.control_hz):
         fail("log_rate_hz", s.log_rate_hz, f"must be in (0, rates.control_hz = {r.control_hz!r}] Hz")
     ratio = r.control_hz / s.log_rate_hz
     if abs(ratio - round(ratio)) > _RATIO_TOL * ratio:
-        fail("log_rate_hz", s.log_rate_hz, f"rates.control_hz = {r.control_hz!r} divided by it must be an integer "
-             f"(ratio {ratio:.6g}): a log row is written every k-th control tick")
+        fail(
+            "log_rate_hz",
+            s.log_rate_hz,
+            f"rates.control_hz = {r.control_hz!r} divided by it must be an integer "
+            f"(ratio {ratio:.6g}): a log row is written every k-th control tick",
+        )
 
     # -- metrics and collision avoidance ------------------------------------------------------
     if not (s.collision_radius_m > 0.0):
@@ -489,8 +504,11 @@ def validate(scenario: Scenario, source: str = "") -> None:
     if not (env.airspeed_min_mps > 0.0):
         fail("envelope.airspeed_min_mps", env.airspeed_min_mps, "must be > 0 m/s")
     if not (env.airspeed_max_mps > env.airspeed_min_mps):
-        fail("envelope.airspeed_max_mps", env.airspeed_max_mps,
-             f"must be > envelope.airspeed_min_mps = {env.airspeed_min_mps!r} m/s")
+        fail(
+            "envelope.airspeed_max_mps",
+            env.airspeed_max_mps,
+            f"must be > envelope.airspeed_min_mps = {env.airspeed_min_mps!r} m/s",
+        )
     for name in ("alpha_max_rad", "gamma_max_rad"):
         value = getattr(env, name)
         if not (0.0 < value < math.pi / 2):
@@ -509,24 +527,42 @@ def validate(scenario: Scenario, source: str = "") -> None:
     for i, f in enumerate(s.followers):
         p = f"followers[{i}]"
         if names[i] in names[:i]:
-            fail(f"{p}.name", f.name, f"follower names must be unique: follower {names.index(names[i]) + 1} is "
-                 f"also {names[i]!r} (an empty name means 'uav<number>')")
+            fail(
+                f"{p}.name",
+                f.name,
+                f"follower names must be unique: follower {names.index(names[i]) + 1} is "
+                f"also {names[i]!r} (an empty name means 'uav<number>')",
+            )
         if not (env.airspeed_min_mps < f.airspeed_mps < env.airspeed_max_mps):
-            fail(f"{p}.airspeed_mps", f.airspeed_mps, f"must be inside the envelope ({_fmt(env.airspeed_min_mps)}, "
-                 f"{_fmt(env.airspeed_max_mps)}) m/s")
+            fail(
+                f"{p}.airspeed_mps",
+                f.airspeed_mps,
+                f"must be inside the envelope ({_fmt(env.airspeed_min_mps)}, {_fmt(env.airspeed_max_mps)}) m/s",
+            )
         if not (abs(f.gamma_rad) < env.gamma_max_rad):
-            fail(f"{p}.gamma_rad", f.gamma_rad, f"|gamma| must be < envelope.gamma_max_rad = {_fmt(env.gamma_max_rad)} rad")
+            fail(
+                f"{p}.gamma_rad",
+                f.gamma_rad,
+                f"|gamma| must be < envelope.gamma_max_rad = {_fmt(env.gamma_max_rad)} rad",
+            )
         height = s.origin_altitude_m + f.position_m[1]
         if not (height > env.altitude_min_m):
-            fail(f"{p}.position_m", list(f.position_m), f"starts {_fmt(height)} m above ground (origin_altitude_m + z); "
-                 f"must be above envelope.altitude_min_m = {_fmt(env.altitude_min_m)} m")
+            fail(
+                f"{p}.position_m",
+                list(f.position_m),
+                f"starts {_fmt(height)} m above ground (origin_altitude_m + z); "
+                f"must be above envelope.altitude_min_m = {_fmt(env.altitude_min_m)} m",
+            )
     try:
         check_assumptions(s.initial_positions_lfrf(), s.slot_offsets())
     except AssumptionError as exc:
         prefix = f"{source}: " if source else ""
-        raise ScenarioAssumptionError(" ".join(
-            f"{prefix}followers[*].position_m - leader.initial_position_m (starts, LFRF) and followers[*].slot_m: "
-            f"{exc}".split())) from None
+        raise ScenarioAssumptionError(
+            " ".join(
+                f"{prefix}followers[*].position_m - leader.initial_position_m (starts, LFRF) and followers[*].slot_m: "
+                f"{exc}".split()
+            )
+        ) from None
 
     # -- graph --------------------------------------------------------------------------------
     if s.graph is not None:
@@ -544,17 +580,36 @@ def _check_controller_limits(s: Scenario, fail) -> None:
     """The controller's own limit fields must be left at their defaults or equal ``limits``."""
     default = ControllerParams()
     pairs = (
-        ("controller.velocity.thrust.t_min", s.controller.velocity.thrust.t_min,
-         default.velocity.thrust.t_min, "limits.thrust_min_n", s.limits.thrust_min_n),
-        ("controller.velocity.thrust.t_max", s.controller.velocity.thrust.t_max,
-         default.velocity.thrust.t_max, "limits.thrust_max_n", s.limits.thrust_max_n),
-        ("controller.flight_path.elevator.delta_max", s.controller.flight_path.elevator.delta_max,
-         default.flight_path.elevator.delta_max, "limits.elevator_max_rad", s.limits.elevator_max_rad),
+        (
+            "controller.velocity.thrust.t_min",
+            s.controller.velocity.thrust.t_min,
+            default.velocity.thrust.t_min,
+            "limits.thrust_min_n",
+            s.limits.thrust_min_n,
+        ),
+        (
+            "controller.velocity.thrust.t_max",
+            s.controller.velocity.thrust.t_max,
+            default.velocity.thrust.t_max,
+            "limits.thrust_max_n",
+            s.limits.thrust_max_n,
+        ),
+        (
+            "controller.flight_path.elevator.delta_max",
+            s.controller.flight_path.elevator.delta_max,
+            default.flight_path.elevator.delta_max,
+            "limits.elevator_max_rad",
+            s.limits.elevator_max_rad,
+        ),
     )
     for path, value, default_value, limit_path, limit in pairs:
         if value != limit and value != default_value:
-            fail(path, value, f"must equal {limit_path} = {limit!r} (set the input limits in `limits` only; "
-                 "they are pushed into the controller)")
+            fail(
+                path,
+                value,
+                f"must equal {limit_path} = {limit!r} (set the input limits in `limits` only; "
+                "they are pushed into the controller)",
+            )
 
 
 def _check_graph(g: GraphSpec, n: int, fail) -> None:
@@ -588,20 +643,29 @@ def _check_leader_path(s: Scenario, fail) -> None:
     lo, hi = max(lo, env.airspeed_min_mps), min(hi, env.airspeed_max_mps)
     for k, bad in ((int(np.argmin(speed)), speed.min() <= lo), (int(np.argmax(speed)), speed.max() >= hi)):
         if bad:
-            fail("leader.velocity_mps", list(s.leader.velocity_mps),
-                 f"the leader flies at {_fmt(speed[k])} m/s at t = {_fmt(t[k])} s (with its sine); the followers "
-                 f"fly its speed, so it must stay inside ({_fmt(lo)}, {_fmt(hi)}) m/s (envelope airspeeds and "
-                 "controller.speed_command_limits)")
+            fail(
+                "leader.velocity_mps",
+                list(s.leader.velocity_mps),
+                f"the leader flies at {_fmt(speed[k])} m/s at t = {_fmt(t[k])} s (with its sine); the followers "
+                f"fly its speed, so it must stay inside ({_fmt(lo)}, {_fmt(hi)}) m/s (envelope airspeeds and "
+                "controller.speed_command_limits)",
+            )
     g_lim = min(env.gamma_max_rad, c.flight_path_command_limit)
     k = int(np.argmax(np.abs(gamma)))
     if abs(gamma[k]) >= g_lim:
-        fail("leader.velocity_mps", list(s.leader.velocity_mps),
-             f"the leader's flight-path angle is {_fmt(gamma[k])} rad at t = {_fmt(t[k])} s (with its sine); it must "
-             f"stay inside +-{_fmt(g_lim)} rad (envelope.gamma_max_rad and controller.flight_path_command_limit)")
+        fail(
+            "leader.velocity_mps",
+            list(s.leader.velocity_mps),
+            f"the leader's flight-path angle is {_fmt(gamma[k])} rad at t = {_fmt(t[k])} s (with its sine); it must "
+            f"stay inside +-{_fmt(g_lim)} rad (envelope.gamma_max_rad and controller.flight_path_command_limit)",
+        )
     lowest = int(np.argmin(s.slot_offsets()[:, 1]))
     height = s.origin_altitude_m + s.leader.position(t)[:, 1] + s.followers[lowest].slot_m[1]
     k = int(np.argmin(height))
     if height[k] <= s.envelope.altitude_min_m:
-        fail(f"followers[{lowest}].slot_m", list(s.followers[lowest].slot_m),
-             f"this slot is {_fmt(height[k])} m above ground at t = {_fmt(t[k])} s (origin_altitude_m + leader z + "
-             f"slot z); must stay above envelope.altitude_min_m = {_fmt(s.envelope.altitude_min_m)} m")
+        fail(
+            f"followers[{lowest}].slot_m",
+            list(s.followers[lowest].slot_m),
+            f"this slot is {_fmt(height[k])} m above ground at t = {_fmt(t[k])} s (origin_altitude_m + leader z + "
+            f"slot z); must stay above envelope.altitude_min_m = {_fmt(s.envelope.altitude_min_m)} m",
+        )

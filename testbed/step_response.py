@@ -39,19 +39,34 @@ class StepResult:
     divergence: dict | None = None
 
 
-def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_rad: float = 0.0, *,
-                    airspeed_mps: float = 30.0, altitude_m: float = 300.0, duration_s: float = 15.0,
-                    step_time_s: float = 1.0, band: float = 0.05, rates: PlantRates = PlantRates(),
-                    realism: RealismOptions | None = None,
-                    params: ControllerParams = ControllerParams()) -> StepResult:
+def inner_loop_step(
+    plant: str,
+    speed_step_mps: float = 0.0,
+    flight_path_step_rad: float = 0.0,
+    *,
+    airspeed_mps: float = 30.0,
+    altitude_m: float = 300.0,
+    duration_s: float = 15.0,
+    step_time_s: float = 1.0,
+    band: float = 0.05,
+    rates: PlantRates = PlantRates(),
+    realism: RealismOptions | None = None,
+    params: ControllerParams = ControllerParams(),
+) -> StepResult:
     """Step V_bar by ``speed_step_mps`` or gamma_bar by ``flight_path_step_rad`` at ``step_time_s``."""
     if (speed_step_mps == 0.0) == (flight_path_step_rad == 0.0):
         raise ValueError("step exactly one of speed_step_mps, flight_path_step_rad")
     p = make_plant(plant, 1, altitude_m, rates, realism)
     nominal = nominal_airframe(load_airframe(), environment_at(altitude_m))
     # The position law is not used; a geometry and graph are needed to build the object.
-    ctl = FormationController(params, nominal, SlotGeometry(np.array([[-20.0, 0.0]]), np.array([0.5])),
-                              np.zeros((1, 2)), CommunicationGraph.from_edges(1, [1], []), rates.control_dt_s)
+    ctl = FormationController(
+        params,
+        nominal,
+        SlotGeometry(np.array([[-20.0, 0.0]]), np.array([0.5])),
+        np.zeros((1, 2)),
+        CommunicationGraph.from_edges(1, [1], []),
+        rates.control_dt_s,
+    )
     n = int(round(duration_s * rates.control_rate_hz))
     times = np.arange(n + 1) * rates.control_dt_s
     on = times >= step_time_s
@@ -61,16 +76,28 @@ def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_ra
     env = EnvelopeSpec()
     blocks: list[np.ndarray] = []
     try:
-        start = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[airspeed_mps], gamma=[0.0]))
-        ctl.reset(0.0, LeaderBroadcast(np.zeros(2), np.array([airspeed_mps, 0.0])), start.thrust_n,
-                  start.elevator_rad)
+        start = p.reset(InitialConditions(x=np.zeros(1), z=np.zeros(1), V=np.array([airspeed_mps]), gamma=np.zeros(1)))
+        ctl.reset(0.0, LeaderBroadcast(np.zeros(2), np.array([airspeed_mps, 0.0])), start.thrust_n, start.elevator_rad)
         outcome = run_closed_loop(
-            p, ctl, n_ticks=n, log_every=1, leader_positions=np.zeros((n + 1, 2)),
+            p,
+            ctl,
+            n_ticks=n,
+            log_every=1,
+            leader_positions=np.zeros((n + 1, 2)),
             leader_velocities=np.zeros((n + 1, 2)),
-            envelope=EnvelopeRecord(env.airspeed_min_mps, env.airspeed_max_mps, env.alpha_max_rad, env.gamma_max_rad,
-                                    altitude_m, env.altitude_min_m),
+            envelope=EnvelopeRecord(
+                env.airspeed_min_mps,
+                env.airspeed_max_mps,
+                env.alpha_max_rad,
+                env.gamma_max_rad,
+                altitude_m,
+                env.altitude_min_m,
+            ),
             static=static_records(np.ones(1), np.zeros((1, 2)), np.array([[-20.0, 0.0]]), np.array([0.5])),
-            write_block=lambda block: blocks.append(block.copy()), block_ticks=n + 1, inner_commands=commands)
+            write_block=lambda block: blocks.append(block.copy()),
+            block_ticks=n + 1,
+            inner_commands=commands,
+        )
     finally:
         p.close()
     log = np.concatenate(blocks)
@@ -83,11 +110,20 @@ def inner_loop_step(plant: str, speed_step_mps: float = 0.0, flight_path_step_ra
     step = speed_step_mps or flight_path_step_rad
     after = t >= step_time_s
     outside = np.flatnonzero(after & (np.abs(y - step) > band * abs(step)))
-    settled = None if (len(outside) and outside[-1] == n - 1) else (
-        (t[outside[-1]] - step_time_s) if len(outside) else 0.0)
+    settled = (
+        None if (len(outside) and outside[-1] == n - 1) else ((t[outside[-1]] - step_time_s) if len(outside) else 0.0)
+    )
     overshoot = max(0.0, float(np.max((y[after] - step) / step))) * 100.0
-    return StepResult(plant=plant, speed_step_mps=speed_step_mps, flight_path_step_rad=flight_path_step_rad,
-                      settle_time_s=settled, overshoot_pct=overshoot, final_error=float(y[-1] - step),
-                      thrust_range_n=(float(thrust.min()), float(thrust.max())),
-                      elevator_range_rad=(float(elevator.min()), float(elevator.max())), t=t, response=y,
-                      divergence=outcome.divergence)
+    return StepResult(
+        plant=plant,
+        speed_step_mps=speed_step_mps,
+        flight_path_step_rad=flight_path_step_rad,
+        settle_time_s=settled,
+        overshoot_pct=overshoot,
+        final_error=float(y[-1] - step),
+        thrust_range_n=(float(thrust.min()), float(thrust.max())),
+        elevator_range_rad=(float(elevator.min()), float(elevator.max())),
+        t=t,
+        response=y,
+        divergence=outcome.divergence,
+    )

@@ -13,12 +13,15 @@ def xml_airframe():
     from fdm_bridge.airframe import AeroCoefficients, Airframe
 
     props = declared_properties()
-    coef = AeroCoefficients(**{k.split("/")[-1]: v for k, v in props.items()
-                               if k.startswith("aero/coef/")})
-    return Airframe(name="aerosonde", coefficients=coef,
-                    elevator_limit_rad=props["fcs/elevator-limit-rad"],
-                    thrust_min_n=props["propulsion/thrust-min-n"],
-                    thrust_max_n=props["propulsion/thrust-max-n"], **metrics())
+    coef = AeroCoefficients(**{k.split("/")[-1]: v for k, v in props.items() if k.startswith("aero/coef/")})
+    return Airframe(
+        name="aerosonde",
+        coefficients=coef,
+        elevator_limit_rad=props["fcs/elevator-limit-rad"],
+        thrust_min_n=props["propulsion/thrust-min-n"],
+        thrust_max_n=props["propulsion/thrust-max-n"],
+        **metrics(),
+    )
 
 
 @pytest.fixture(scope="session")

@@ -11,8 +11,13 @@ from pathlib import Path
 
 from aircraft import aircraft_root
 
-UNIT_TO_SI = {"M": 1.0, "M2": 1.0, "KG": 1.0, "KG*M2": 1.0,
-              "SLUG*FT2": 4.4482216152605 * 0.3048}  # lbf s^2 ft = (N / 0.3048 m) s^2 ... exact
+UNIT_TO_SI = {
+    "M": 1.0,
+    "M2": 1.0,
+    "KG": 1.0,
+    "KG*M2": 1.0,
+    "SLUG*FT2": 4.4482216152605 * 0.3048,
+}  # lbf s^2 ft = (N / 0.3048 m) s^2 ... exact
 
 
 def xml_path(name: str = "aerosonde") -> Path:
@@ -22,8 +27,7 @@ def xml_path(name: str = "aerosonde") -> Path:
 def declared_properties(name: str = "aerosonde") -> dict[str, float]:
     """Every ``<property value="...">name</property>`` of the XML."""
     root = ET.parse(xml_path(name)).getroot()
-    return {el.text.strip(): float(el.attrib["value"]) for el in root.iter("property")
-            if "value" in el.attrib}
+    return {el.text.strip(): float(el.attrib["value"]) for el in root.iter("property") if "value" in el.attrib}
 
 
 def _si(root: ET.Element, path: str) -> float:
@@ -33,8 +37,10 @@ def _si(root: ET.Element, path: str) -> float:
 
 def metrics(name: str = "aerosonde") -> dict[str, float]:
     root = ET.parse(xml_path(name)).getroot()
-    return {"mass_kg": _si(root, "mass_balance/emptywt"),
-            "iyy_kg_m2": _si(root, "mass_balance/iyy"),
-            "wing_area_m2": _si(root, "metrics/wingarea"),
-            "span_m": _si(root, "metrics/wingspan"),
-            "chord_m": _si(root, "metrics/chord")}
+    return {
+        "mass_kg": _si(root, "mass_balance/emptywt"),
+        "iyy_kg_m2": _si(root, "mass_balance/iyy"),
+        "wing_area_m2": _si(root, "metrics/wingarea"),
+        "span_m": _si(root, "metrics/wingspan"),
+        "chord_m": _si(root, "metrics/chord"),
+    }

@@ -49,8 +49,12 @@ def _check_run(r, plant, where):
 @pytest.mark.slow
 def test_bench_quick_produces_its_figures(tmp_path):
     out = tmp_path / "bench.json"
-    proc = subprocess.run([sys.executable, "-m", "testbed.cli", "bench", "--quick", "--json", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-m", "testbed.cli", "bench", "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "| paper_diamond | 4 | jsbsim |" in proc.stdout and "assignment [s]" in proc.stdout
     res = json.loads(out.read_text())

@@ -19,8 +19,9 @@ def scenario(name, duration=None, **controller):
 
 def test_claim_4_commands_exceed_the_limits_only_without_saturation_handling():
     """Fig. 10: with `none` the commanded inputs leave their range; with IDSBC they never do."""
-    none = run_scenario(scenario("paper_diamond", 5.0, thrust_saturation="none", elevator_saturation="none"),
-                        plant="simplified")
+    none = run_scenario(
+        scenario("paper_diamond", 5.0, thrust_saturation="none", elevator_saturation="none"), plant="simplified"
+    )
     idsbc = run_scenario(scenario("paper_diamond", 5.0), plant="simplified")
     T, d = none.log.thrust_cmd_n, none.log.elevator_cmd_rad
     assert T.min() < 0.0 or T.max() > 120.0 or d.abs().max() > 0.8
@@ -47,7 +48,7 @@ def test_claim_6_backstepping_on_table_1_does_not_collide():
     paper = run_scenario(scenario("paper_diamond", 10.0), plant="simplified")
     assert r.summary["collisions"] == [] and paper.summary["collisions"] == []
     d, t, pair = closest_approach(r.log)
-    dp, tp, pp = closest_approach(paper.log)
+    dp, _tp, pp = closest_approach(paper.log)
     assert pair == pp == [2, 4] and abs(d - dp) < 0.05 and 4.0 < t < 8.0 and d > 5.0
 
 

@@ -9,21 +9,34 @@ import pytest
 
 
 def formation(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
 
 
+# Every test that gets past argument parsing is a `formation` process of about 3 s (imports): the
+# fast lane keeps only the ones argparse refuses.
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", ["jsbsim", "simplified"])
 def test_trim_prints_one_json_object(plant):
     r = formation("trim", "--airspeed", "30", "--altitude", "300", "--plant", plant)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    for key in ("plant", "airspeed_mps", "altitude_m", "gamma_rad", "density_kg_m3", "alpha_rad",
-                "elevator_rad", "thrust_n"):
+    for key in (
+        "plant",
+        "airspeed_mps",
+        "altitude_m",
+        "gamma_rad",
+        "density_kg_m3",
+        "alpha_rad",
+        "elevator_rad",
+        "thrust_n",
+    ):
         assert key in d
     assert d["plant"] == plant and -0.1 < d["elevator_rad"] < 0.0 and 12.0 < d["thrust_n"] < 15.0
 
 
+@pytest.mark.slow
 def test_no_trim_exits_1_naming_the_limit():
     r = formation("trim", "--airspeed", "12", "--altitude", "300")
     assert r.returncode == 1
@@ -31,10 +44,15 @@ def test_no_trim_exits_1_naming_the_limit():
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("args, field", [(("--airspeed", "-3"), "airspeed"),
-                                         (("--airspeed", "fast"), "airspeed"),
-                                         (("--altitude", "nan"), "altitude"),
-                                         (("--plant", "xplane"), "plant")])
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        pytest.param(("--airspeed", "-3"), "airspeed", marks=pytest.mark.slow),  # refused after the imports
+        (("--airspeed", "fast"), "airspeed"),
+        (("--altitude", "nan"), "altitude"),
+        (("--plant", "xplane"), "plant"),
+    ],
+)
 def test_bad_input_exits_2_in_one_line(args, field):
     r = formation("trim", *args)
     assert r.returncode == 2
@@ -42,10 +60,22 @@ def test_bad_input_exits_2_in_one_line(args, field):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_response_writes_csv_plot_and_summary(tmp_path):
     out = tmp_path / "resp"
-    r = formation("response", "--input", "thrust-step", "--amplitude", "5", "--duration", "3",
-                  "--plant", "both", "--out", str(out))
+    r = formation(
+        "response",
+        "--input",
+        "thrust-step",
+        "--amplitude",
+        "5",
+        "--duration",
+        "3",
+        "--plant",
+        "both",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     log = pd.read_csv(out / "response.csv")
     for col in ("t", "plant", "x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad"):

@@ -7,8 +7,9 @@ import pytest
 
 
 def formation(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True,
-                          timeout=600, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, timeout=600, cwd=cwd
+    )
 
 
 def write(tmp_path, text, name="s.yaml"):
@@ -36,7 +37,13 @@ BAD = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD))
+# Each case is a `formation` process (about 3 s, most of it imports): one stays in the fast lane.
+FAST_CASE = "unknown key"
+
+
+@pytest.mark.parametrize(
+    "case", [pytest.param(c, marks=() if c == FAST_CASE else pytest.mark.slow) for c in sorted(BAD)]
+)
 def test_bad_scenarios_exit_2_with_one_line(tmp_path, case):
     text, field = BAD[case]
     r = formation("run", str(write(tmp_path, text)), "--plant", "simplified", "--out", str(tmp_path / "o"))
@@ -46,6 +53,7 @@ def test_bad_scenarios_exit_2_with_one_line(tmp_path, case):
     assert len(lines) == 1 and field in lines[0] and "s.yaml" in lines[0], lines
 
 
+@pytest.mark.slow
 def test_missing_file_and_bad_log(tmp_path):
     r = formation("run", str(tmp_path / "nope.yaml"))
     assert r.returncode == 2 and "nope.yaml" in r.stderr and "Traceback" not in r.stderr
@@ -62,6 +70,7 @@ def test_bad_workers_exit_2_with_one_line(tmp_path, value):
     assert len(lines) == 1 and "workers" in lines[0] and repr(value) in lines[0] and "1 .. 64" in lines[0], lines
 
 
+@pytest.mark.slow
 def test_run_then_analyze(tmp_path):
     out = tmp_path / "run"
     r = formation("run", "scenarios/paper_diamond.yaml", "--plant", "simplified", "--duration", "3", "--out", str(out))

@@ -31,10 +31,25 @@ def jsbsim_run(request):
 
 def check_figures(name, result):
     s = result.summary
-    print(name, s["plant"], {k: s[k] for k in ("min_separation_m", "convergence_time_s", "final_position_error_m",
-                                                "thrust_max_n", "thrust_peak_time_s", "elevator_min_rad",
-                                                "elevator_max_rad", "ppc_margin_min", "region_excess_max_m",
-                                                "wall_time_s")})
+    print(
+        name,
+        s["plant"],
+        {
+            k: s[k]
+            for k in (
+                "min_separation_m",
+                "convergence_time_s",
+                "final_position_error_m",
+                "thrust_max_n",
+                "thrust_peak_time_s",
+                "elevator_min_rad",
+                "elevator_max_rad",
+                "ppc_margin_min",
+                "region_excess_max_m",
+                "wall_time_s",
+            )
+        },
+    )
     assert result.success, result.message
     assert not s["diverged"]
     assert s["min_separation_m"] >= 1.0 and s["collisions"] == []

@@ -13,8 +13,10 @@ CASES = [(3.0, 0.0), (-3.0, 0.0), (0.0, 0.1), (0.0, -0.1)]
 @pytest.mark.parametrize("dV, dgamma", CASES)
 def test_inner_loop_step_settles_inside_the_limits(plant, dV, dgamma):
     r = inner_loop_step(plant, dV, dgamma, duration_s=12.0)
-    print(f"{plant} dV={dV} dgamma={dgamma}: settle {r.settle_time_s} s, overshoot {r.overshoot_pct:.1f} %, "
-          f"T {r.thrust_range_n}, elevator {r.elevator_range_rad}")
+    print(
+        f"{plant} dV={dV} dgamma={dgamma}: settle {r.settle_time_s} s, overshoot {r.overshoot_pct:.1f} %, "
+        f"T {r.thrust_range_n}, elevator {r.elevator_range_rad}"
+    )
     # Measured: gamma steps settle in 0.9 s (overshoot 12-20 %), +3 m/s in 0.6-0.9 s, -3 m/s in
     # about 4 s (drag alone decelerates the aircraft, ~1 m/s^2).  Asked: settled within 8 s,
     # at most 50 % overshoot, final error within 1 % of the step.

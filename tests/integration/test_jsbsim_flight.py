@@ -39,8 +39,7 @@ def test_climb_gains_altitude_at_V_sin_gamma():
 def test_followers_share_the_scenario_origin():
     """Two followers with different starts keep their x and z offsets in the shared frame (1 mm)."""
     p = make_plant("jsbsim", 2, 300.0, RATES)
-    _, states = fly_held(p, InitialConditions(x=[0.0, -12.0], z=[0.0, 5.0], V=[30.0, 30.0],
-                                              gamma=[0.0, 0.0]), 2.0)
+    _, states = fly_held(p, InitialConditions(x=[0.0, -12.0], z=[0.0, 5.0], V=[30.0, 30.0], gamma=[0.0, 0.0]), 2.0)
     s = states[-1]
     assert s.x[0] - s.x[1] == pytest.approx(12.0, abs=1e-3)
     assert s.z[1] - s.z[0] == pytest.approx(5.0, abs=1e-3)
@@ -50,8 +49,9 @@ def test_followers_share_the_scenario_origin():
 def test_nose_up_command_raises_q(kind):
     """The convention of fdm_bridge.conventions on both plants: nose-up elevator -> q > 0."""
     p = make_plant(kind, 1, 300.0, RATES)
-    _, states = fly_held(p, InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0]), 0.2,
-                         d_elevator=NOSE_UP_ELEVATOR_SIGN * 0.05)
+    _, states = fly_held(
+        p, InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0]), 0.2, d_elevator=NOSE_UP_ELEVATOR_SIGN * 0.05
+    )
     assert states[-1].q[0] > 0.01
 
 
@@ -68,8 +68,9 @@ def test_doublet_plants_agree_and_the_difference_is_integration_error():
     diffs = {}
     for fdm_rate in (200.0, 400.0):
         spec = ResponseSpec(input="doublet", amplitude=0.05, rates=PlantRates(100.0, fdm_rate))
-        log = __import__("pandas").concat([fly_response(spec, k, RealismOptions.off())
-                                           for k in ("jsbsim", "simplified")])
+        log = __import__("pandas").concat(
+            [fly_response(spec, k, RealismOptions.off()) for k in ("jsbsim", "simplified")]
+        )
         diffs[fdm_rate] = compare_plants(log)
     d = diffs[200.0]
     print({k: (f"{v['rms']:.2e}", f"{v['max_abs']:.2e}") for k, v in d.items()})

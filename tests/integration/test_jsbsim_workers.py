@@ -13,16 +13,19 @@ from fdm_bridge.jsbsim_workers import ParallelJSBSimPlant, _blocks, default_work
 from testbed.runner import run_scenario
 
 N = 5
-INITIAL = InitialConditions(x=np.arange(N) * -3.0, z=np.linspace(-4.0, 4.0, N), V=np.linspace(27.0, 33.0, N),
-                            gamma=np.linspace(-0.05, 0.05, N))
+INITIAL = InitialConditions(
+    x=np.arange(N) * -3.0, z=np.linspace(-4.0, 4.0, N), V=np.linspace(27.0, 33.0, N), gamma=np.linspace(-0.05, 0.05, N)
+)
 
 
 def _fly(plant, ticks=40):
     start = plant.reset(INITIAL)
     states = [plant.state()]
     for k in range(ticks):  # a different command per follower and per tick
-        plant.advance(start.thrust_n + 5.0 * np.sin(0.3 * k + np.arange(N)),
-                      start.elevator_rad + 0.02 * np.cos(0.2 * k + np.arange(N)))
+        plant.advance(
+            start.thrust_n + 5.0 * np.sin(0.3 * k + np.arange(N)),
+            start.elevator_rad + 0.02 * np.cos(0.2 * k + np.arange(N)),
+        )
         out = np.empty((8, N))
         plant.read_state(out)
         states.append(out)
@@ -31,8 +34,11 @@ def _fly(plant, ticks=40):
 
 
 def _array(s):
-    return s if isinstance(s, np.ndarray) else np.vstack([s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust_n,
-                                                          s.elevator_rad])
+    return (
+        s
+        if isinstance(s, np.ndarray)
+        else np.vstack([s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust_n, s.elevator_rad])
+    )
 
 
 @pytest.mark.parametrize("workers", [2, 3])
@@ -40,8 +46,10 @@ def test_workers_reproduce_the_single_process_plant(workers):
     rates = PlantRates()
     start_1, states_1 = _fly(JSBSimPlant(N, 300.0, rates))
     start_w, states_w = _fly(ParallelJSBSimPlant(N, 300.0, rates, workers=workers))
-    for a, b in zip((start_1.alpha_rad, start_1.elevator_rad, start_1.thrust_n),
-                    (start_w.alpha_rad, start_w.elevator_rad, start_w.thrust_n)):
+    for a, b in zip(
+        (start_1.alpha_rad, start_1.elevator_rad, start_1.thrust_n),
+        (start_w.alpha_rad, start_w.elevator_rad, start_w.thrust_n),
+    ):
         assert np.array_equal(a, b)
     for k, (a, b) in enumerate(zip(states_1, states_w)):
         assert np.array_equal(_array(a), _array(b)), f"tick {k}"
@@ -51,8 +59,13 @@ def test_workers_reproduce_the_single_process_plant(workers):
 def test_a_run_with_workers_writes_the_same_log(tmp_path):
     logs = {}
     for workers in (1, 2):
-        r = run_scenario("scenarios/paper_diamond.yaml", plant="jsbsim", duration_s=1.0,
-                         out_dir=tmp_path / str(workers), workers=workers)
+        r = run_scenario(
+            "scenarios/paper_diamond.yaml",
+            plant="jsbsim",
+            duration_s=1.0,
+            out_dir=tmp_path / str(workers),
+            workers=workers,
+        )
         assert r.success, r.message
         assert r.timing.get("workers", 1) == workers
         logs[workers] = (tmp_path / str(workers) / "log.csv").read_bytes()

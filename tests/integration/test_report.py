@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from testbed.report import closest_approach, deadlock_interval, run_report
 
@@ -37,6 +38,7 @@ def test_deadlock_interval():
     assert deadlock_interval(log, 20.0) is None
 
 
+@pytest.mark.slow
 def test_a_short_report_on_the_simplified_plant(tmp_path):
     path = run_report(tmp_path, plants=("simplified",), durations={"paper": 3.0, "saturation": 2.0, "two": 3.0})
     text = path.read_text()

@@ -23,12 +23,16 @@ def test_same_scenario_and_seed_give_byte_identical_logs(tmp_path):
 def test_analyze_reproduces_the_runs_summary(tmp_path):
     r = run_scenario("scenarios/paper_diamond.yaml", plant="simplified", duration_s=SHORT, out_dir=tmp_path)
     again = analyze_log(tmp_path / "log.csv", tmp_path / "analysis", plots=False)
-    assert {k: v for k, v in again.items() if k != "wall_time_s"} == \
-        {k: v for k, v in r.summary.items() if k != "wall_time_s"}
+    assert {k: v for k, v in again.items() if k != "wall_time_s"} == {
+        k: v for k, v in r.summary.items() if k != "wall_time_s"
+    }
 
 
+@pytest.mark.slow
 def test_compare_of_a_plant_with_itself_is_zero(tmp_path):
-    s = compare_scenario("scenarios/paper_diamond.yaml", tmp_path, duration_s=SHORT, plants=("simplified", "simplified"))
+    s = compare_scenario(
+        "scenarios/paper_diamond.yaml", tmp_path, duration_s=SHORT, plants=("simplified", "simplified")
+    )
     assert all(d["rms"] == 0.0 and d["max_abs"] == 0.0 for d in s["difference"].values())
     assert (tmp_path / "compare.csv").is_file() and (tmp_path / "plots" / "states.png").is_file()
 
@@ -39,16 +43,32 @@ def test_resolved_scenario_reproduces_the_run(tmp_path):
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_leaves_a_readable_log(tmp_path):
     """Kill a `formation run` part-way (SIGKILL: nothing can clean up); the CSV up to the last
     flush (every 1 s of flight) must parse and hold whole ticks."""
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "testbed.cli", "run", "scenarios/paper_diamond.yaml",
-                             "--plant", "jsbsim", "--out", str(out), "--no-plots", "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "testbed.cli",
+            "run",
+            "scenarios/paper_diamond.yaml",
+            "--plant",
+            "jsbsim",
+            "--out",
+            str(out),
+            "--no-plots",
+            "--quiet",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     log = out / "log.csv"
     try:
         import time
+
         deadline = time.time() + 120
         while time.time() < deadline:
             if log.is_file() and log.stat().st_size > 200_000:
@@ -66,8 +86,10 @@ def test_divergence_stops_cleanly_and_keeps_the_log(tmp_path):
     """A flight that leaves its envelope stops cleanly, says when and why, and keeps its log.
     Here the envelope caps the airspeed at 31 m/s, which the followers pass within 0.5 s of
     accelerating towards their slots (they reach 33 m/s)."""
-    from testbed.scenario import load_scenario
     import dataclasses
+
+    from testbed.scenario import load_scenario
+
     sc = load_scenario("scenarios/paper_diamond.yaml")
     sc = dataclasses.replace(sc, envelope=dataclasses.replace(sc.envelope, airspeed_max_mps=31.0))
     r = run_scenario(sc, plant="simplified", duration_s=10.0, out_dir=tmp_path)

@@ -22,8 +22,10 @@ def test_trims_agree(V, gamma):
     """
     s = trim_simplified(V, gamma, 300.0)
     j = trim_jsbsim(V, gamma, 300.0, realism=RealismOptions())
-    print(f"V={V} gamma={gamma:.4f}: alpha {s.alpha_rad:.6f}/{j.alpha_rad:.6f}, "
-          f"elevator {s.elevator_rad:.6f}/{j.elevator_rad:.6f}, thrust {s.thrust_n:.4f}/{j.thrust_n:.4f}")
+    print(
+        f"V={V} gamma={gamma:.4f}: alpha {s.alpha_rad:.6f}/{j.alpha_rad:.6f}, "
+        f"elevator {s.elevator_rad:.6f}/{j.elevator_rad:.6f}, thrust {s.thrust_n:.4f}/{j.thrust_n:.4f}"
+    )
     assert abs(s.alpha_rad - j.alpha_rad) < 0.002
     assert abs(s.elevator_rad - j.elevator_rad) < 0.002
     assert abs(s.thrust_n - j.thrust_n) < 0.05 * s.thrust_n

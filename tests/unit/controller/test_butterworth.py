@@ -40,7 +40,10 @@ def _scipy_zoh_response(params: ButterworthParams, u: np.ndarray) -> np.ndarray:
     return y[:, 0]
 
 
-@pytest.mark.parametrize("params", [ButterworthParams(), ButterworthParams(cutoff=6.0), ButterworthParams(cutoff=30.0, s_coefficient=2.0 ** 0.5)])
+@pytest.mark.parametrize(
+    "params",
+    [ButterworthParams(), ButterworthParams(cutoff=6.0), ButterworthParams(cutoff=30.0, s_coefficient=2.0**0.5)],
+)
 def test_matches_scipy_zoh_dlsim(params: ButterworthParams) -> None:
     # Same discretisation, different realisation and arithmetic order: agreement to rounding,
     # 1e-12 relative to the output scale over 2000 steps of a stable filter.

@@ -217,7 +217,13 @@ def test_derivative_limit_and_validation() -> None:
     rec = DifferentiatorParams(derivative_limit=5.0).record(DT)
     assert differentiator_output(DifferentiatorState(0.0, -7.0), rec) == -5.0
     assert math.isnan(differentiator_output(DifferentiatorState(0.0, math.nan), rec))  # NaN is not hidden
-    for kwargs in (dict(kind="levant"), dict(lipschitz=0.0), dict(mu2=-1.0), dict(bandwidth=0.0), dict(derivative_limit=0.0)):
+    for kwargs in (
+        dict(kind="levant"),
+        dict(lipschitz=0.0),
+        dict(mu2=-1.0),
+        dict(bandwidth=0.0),
+        dict(derivative_limit=0.0),
+    ):
         with pytest.raises(ConfigError):
             DifferentiatorParams(**kwargs)
     for dt in (0.0, -0.01, math.inf, math.nan):

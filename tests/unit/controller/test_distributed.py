@@ -14,9 +14,24 @@ from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 
 # Aerosonde numbers (Beard & McLain); any plausible airframe serves this structural test.
-NOMINAL = NominalAirframe(mass_kg=13.5, iyy_kg_m2=1.135, wing_area_m2=0.55, chord_m=0.18994, CL0=0.28,
-                          CL_alpha=3.45, CL_q=0.0, CL_de=-0.36, CD_p=0.0437, k_induced=0.0232, Cm0=-0.02338,
-                          Cm_alpha=-0.38, Cm_q=-3.6, Cm_de=-0.5, density_kg_m3=1.19, gravity_mps2=9.78)
+NOMINAL = NominalAirframe(
+    mass_kg=13.5,
+    iyy_kg_m2=1.135,
+    wing_area_m2=0.55,
+    chord_m=0.18994,
+    CL0=0.28,
+    CL_alpha=3.45,
+    CL_q=0.0,
+    CL_de=-0.36,
+    CD_p=0.0437,
+    k_induced=0.0232,
+    Cm0=-0.02338,
+    Cm_alpha=-0.38,
+    Cm_q=-3.6,
+    Cm_de=-0.5,
+    density_kg_m3=1.19,
+    gravity_mps2=9.78,
+)
 STARTS = np.array([[-8.0, -8.0], [-10.0, 4.0], [-12.0, 3.0], [-9.0, 12.0]])
 SLOTS = np.array([[2.5, -5.0], [2.5, 5.0], [-2.5, 0.0], [-2.5, 10.0]])
 LEADER0 = np.array([10.0, 0.0])
@@ -26,21 +41,24 @@ DT = 0.01
 
 
 def leader(t):
-    return LeaderBroadcast(LEADER0 + np.array([30.0 * t, 0.5 * (1 - np.cos(0.2 * t))]),
-                           np.array([30.0, 0.1 * np.sin(0.2 * t)]))
+    return LeaderBroadcast(
+        LEADER0 + np.array([30.0 * t, 0.5 * (1 - np.cos(0.2 * t))]), np.array([30.0, 0.1 * np.sin(0.2 * t)])
+    )
 
 
 def fly(disturb=None, ticks=200):
     """Run the controller on kinematic followers (each moves at 30 m/s level); return commands (ticks, 2, n)."""
-    ctl = FormationController(ControllerParams(), NOMINAL, SlotGeometry(STARTS - LEADER0 - SLOTS, np.full(4, 0.5)),
-                              SLOTS, GRAPH, DT)
+    ctl = FormationController(
+        ControllerParams(), NOMINAL, SlotGeometry(STARTS - LEADER0 - SLOTS, np.full(4, 0.5)), SLOTS, GRAPH, DT
+    )
     ctl.reset(0.0, leader(0.0), np.full(4, 14.0), np.full(4, -0.077))
     x, z = STARTS[:, 0].copy(), STARTS[:, 1].copy()
     out = []
     for k in range(ticks):
         t = k * DT
-        meas = Measurements(x=x.copy(), z=z.copy(), V=np.full(4, 30.0), gamma=np.zeros(4),
-                            alpha=np.full(4, 0.04), q=np.zeros(4))
+        meas = Measurements(
+            x=x.copy(), z=z.copy(), V=np.full(4, 30.0), gamma=np.zeros(4), alpha=np.full(4, 0.04), q=np.zeros(4)
+        )
         if disturb is not None:
             disturb(k, ctl, meas)
         cmd, _ = ctl.update(t, meas, leader(t))
@@ -55,6 +73,7 @@ def perturb_estimate(follower):
             pos, vel = ctl.leader_estimate
             pos[follower] += [3.0, -2.0]
             ctl.set_leader_estimate(pos, vel)
+
     return disturb
 
 
@@ -63,6 +82,7 @@ def perturb_state(follower):
         if k >= 20:
             meas.z[follower] += 1.5
             meas.V[follower] -= 2.0
+
     return disturb
 
 
@@ -71,9 +91,18 @@ def undisturbed():
     return fly()
 
 
-@pytest.mark.parametrize("disturbed, make", [(0, perturb_estimate), (1, perturb_estimate), (2, perturb_estimate),
-                                             (3, perturb_estimate),
-                                             (0, perturb_state), (1, perturb_state), (2, perturb_state)])
+@pytest.mark.parametrize(
+    "disturbed, make",
+    [
+        (0, perturb_estimate),
+        (1, perturb_estimate),
+        (2, perturb_estimate),
+        (3, perturb_estimate),
+        (0, perturb_state),
+        (1, perturb_state),
+        (2, perturb_state),
+    ],
+)
 def test_commands_change_only_where_a_path_reaches(disturbed, make):
     cmds = fly(make(disturbed))
     base = undisturbed()

@@ -38,6 +38,7 @@ B_TABLE1 = P0 - np.array([10.0, 0.0]) - D_IL
 
 # -- the scalar kernels, follower by follower -----------------------------------------------------
 
+
 def _l1(e: np.ndarray, geo: SlotGeometry) -> np.ndarray:
     """l1_i for e_ip (n, 2), shape (n,)."""
     return np.array([along_track_error(e[i, 0], e[i, 1], geo.b_along[i, 0], geo.b_along[i, 1]) for i in range(geo.n)])
@@ -63,8 +64,10 @@ def _S(e: np.ndarray, geo: SlotGeometry) -> np.ndarray:
 def _mu_terms(e: np.ndarray, geo: SlotGeometry) -> list[MuMatrix]:
     l1 = _l1(e, geo)
     f = _f(l1, geo)
-    return [position_error_jacobian(e[i, 0], e[i, 1], l1[i], geo.b_along[i, 0], geo.b_along[i, 1], geo.tau[i], f[i])
-            for i in range(geo.n)]
+    return [
+        position_error_jacobian(e[i, 0], e[i, 1], l1[i], geo.b_along[i, 0], geo.b_along[i, 1], geo.tau[i], f[i])
+        for i in range(geo.n)
+    ]
 
 
 def _mu(e: np.ndarray, geo: SlotGeometry) -> np.ndarray:

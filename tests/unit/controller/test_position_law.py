@@ -51,14 +51,36 @@ def leader_velocity(t: float) -> np.ndarray:
 
 # -- the scalar kernel, follower by follower -------------------------------------------------------
 
-def _commands(t: float, e: np.ndarray, p_d_dot: np.ndarray, speed: np.ndarray, gamma: np.ndarray,
-              params: PositionLawParams = PositionLawParams(), geo: SlotGeometry = GEO) -> list[PositionCommand]:
+
+def _commands(
+    t: float,
+    e: np.ndarray,
+    p_d_dot: np.ndarray,
+    speed: np.ndarray,
+    gamma: np.ndarray,
+    params: PositionLawParams = PositionLawParams(),
+    geo: SlotGeometry = GEO,
+) -> list[PositionCommand]:
     """paper_position_command for every follower i at e_ip = e[i], p_dot_id = p_d_dot[i]."""
     geo_rec, law_rec = geo.record(), params.record()
-    return [paper_position_command(i, FollowerKinematics(float(e[i, 0]), float(e[i, 1]), float(p_d_dot[i, 0]),
-                                                         float(p_d_dot[i, 1]), float(speed[i]), float(gamma[i])),
-                                   float(t), geo_rec, PERF_REC, law_rec)
-            for i in range(geo.n)]
+    return [
+        paper_position_command(
+            i,
+            FollowerKinematics(
+                float(e[i, 0]),
+                float(e[i, 1]),
+                float(p_d_dot[i, 0]),
+                float(p_d_dot[i, 1]),
+                float(speed[i]),
+                float(gamma[i]),
+            ),
+            float(t),
+            geo_rec,
+            PERF_REC,
+            law_rec,
+        )
+        for i in range(geo.n)
+    ]
 
 
 _VECTORS = {"u": ("u_x", "u_z"), "u_raw": ("u_raw_x", "u_raw_z"), "p_dot_des": ("p_dot_des_x", "p_dot_des_z")}
@@ -86,17 +108,26 @@ def _stack(commands: list[PositionCommand], name: str) -> np.ndarray:
 
 def _lyapunov_rate(command: PositionCommand, i: int, u: np.ndarray, geo: SlotGeometry = GEO) -> float:
     """dV_i1/dt of follower i for the relative velocity u = p_dot_i - p_dot_id."""
-    return position_lyapunov_rate(command.terms, geo.b_lateral[i, 0], geo.b_lateral[i, 1], float(u[0]), float(u[1]),
-                                  command.varpi, command.varpi_dot)
+    return position_lyapunov_rate(
+        command.terms,
+        geo.b_lateral[i, 0],
+        geo.b_lateral[i, 1],
+        float(u[0]),
+        float(u[1]),
+        command.varpi,
+        command.varpi_dot,
+    )
 
 
-def _lyapunov(t: float, e: np.ndarray, params: PositionLawParams = PositionLawParams(),
-              geo: SlotGeometry = GEO) -> np.ndarray:
+def _lyapunov(
+    t: float, e: np.ndarray, params: PositionLawParams = PositionLawParams(), geo: SlotGeometry = GEO
+) -> np.ndarray:
     """V_i1 (22) of every follower at e_ip = e[i] and time t, from the state alone, shape (n,)."""
     varpi, geo_rec = performance_bound(float(t), PERF_REC), geo.record()
     limit = params.envelope_ratio_limit
-    return np.array([section_terms(float(e[i, 0]), float(e[i, 1]), i, geo_rec, varpi, limit).lyapunov
-                     for i in range(geo.n)])
+    return np.array(
+        [section_terms(float(e[i, 0]), float(e[i, 1]), i, geo_rec, varpi, limit).lyapunov for i in range(geo.n)]
+    )
 
 
 def _state(l1: np.ndarray, lateral_fraction: np.ndarray, t: float, geo: SlotGeometry = GEO) -> np.ndarray:
@@ -143,7 +174,9 @@ def test_inversion_of_g_ip() -> None:
     np.testing.assert_allclose(_stack(res, "flight_path_command") * speed, p_dot_des[:, 1], rtol=1e-14)
     for i in range(4):
         assert virtual_commands(p_dot_des[i, 0], p_dot_des[i, 1], speed[i], gamma[i]) == (
-            res[i].speed_command, res[i].flight_path_command)
+            res[i].speed_command,
+            res[i].flight_path_command,
+        )
 
 
 def test_norm_sig_keeps_command_on_the_line_elementwise_does_not() -> None:
@@ -220,8 +253,9 @@ def test_lyapunov_rate_matches_time_difference_along_kinematic_point() -> None:
     t=st.floats(0.0, 10.0),
     follower=st.integers(0, 3),
 )
-def test_norm_sig_law_makes_lyapunov_decrease_where_mu_is_regular(l1: float, fraction: float, t: float,
-                                                                  follower: int) -> None:
+def test_norm_sig_law_makes_lyapunov_decrease_where_mu_is_regular(
+    l1: float, fraction: float, t: float, follower: int
+) -> None:
     # With sig_mode="norm" every term of V_dot under exact tracking of p_dot_des is <= 0 where
     # det mu > 0 (module docstring of position_law); the sum is < 0 away from the slot.
     e = _state(np.full(4, l1), np.full(4, fraction), t)[follower]
@@ -251,8 +285,9 @@ def test_elementwise_sig_law_can_increase_lyapunov() -> None:
     assert positive > 0
 
 
-def _fly_kinematic(geo: SlotGeometry, p0: np.ndarray, d: np.ndarray, params: PositionLawParams, t_end: float,
-                   dt: float):
+def _fly_kinematic(
+    geo: SlotGeometry, p0: np.ndarray, d: np.ndarray, params: PositionLawParams, t_end: float, dt: float
+):
     """A point that follows p_dot_des exactly (explicit Euler), leader of Section 4.
 
     Returns V_i1, l1_i and inside_envelope of every step, each (steps, n)."""
@@ -304,8 +339,16 @@ def test_kinematic_point_stalls_at_spurious_minimum_for_table1() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(r=1.0), dict(r=9 / 7), dict(r=0.0), dict(sig_mode="vector"), dict(max_relative_speed=0.0), dict(k11=-1.0),
-     dict(envelope_ratio_limit=1.0), dict(mu_inverse="pinv")],
+    [
+        dict(r=1.0),
+        dict(r=9 / 7),
+        dict(r=0.0),
+        dict(sig_mode="vector"),
+        dict(max_relative_speed=0.0),
+        dict(k11=-1.0),
+        dict(envelope_ratio_limit=1.0),
+        dict(mu_inverse="pinv"),
+    ],
 )
 def test_params_validation(kwargs: dict) -> None:
     with pytest.raises(ConfigError):

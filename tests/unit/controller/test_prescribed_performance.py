@@ -112,8 +112,9 @@ def test_lateral_error_is_signed_distance_to_line() -> None:
     np.testing.assert_allclose(l, cross / np.linalg.norm(b, axis=1), rtol=1e-12, atol=1e-12)
     # Points on the line p_id + lambda b have l = 0 (rounding of ~1e-15 * |a|).
     on_line = rng.uniform(-3, 3, size=(50, 1)) * b
-    np.testing.assert_allclose(_map(lateral_error, on_line[:, 0], on_line[:, 1], b_lateral[:, 0], b_lateral[:, 1]),
-                               0.0, atol=1e-12)
+    np.testing.assert_allclose(
+        _map(lateral_error, on_line[:, 0], on_line[:, 1], b_lateral[:, 0], b_lateral[:, 1]), 0.0, atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.norm(b_lateral, axis=1), 1.0, rtol=1e-15)
 
 
@@ -140,13 +141,16 @@ def test_eps_rate_matches_time_difference_with_c_times_varpi_envelope() -> None:
 
     def eps_of(s: float) -> np.ndarray:
         varpi = performance_bound(s, REC)
-        return np.array([transformed_error(a * math.sin(s), envelope(ci, varpi))
-                         for a, ci in zip(amplitude.tolist(), c.tolist())])
+        return np.array(
+            [transformed_error(a * math.sin(s), envelope(ci, varpi)) for a, ci in zip(amplitude.tolist(), c.tolist())]
+        )
 
     fd = (eps_of(t + h) - eps_of(t - h)) / (2 * h)
     varpi, varpi_dot = performance_bound(t, REC), performance_bound_rate(t, REC)
-    rate = [transformed_error_rate(a * math.sin(t), a * math.cos(t), envelope(ci, varpi), varpi, varpi_dot)
-            for a, ci in zip(amplitude.tolist(), c.tolist())]
+    rate = [
+        transformed_error_rate(a * math.sin(t), a * math.cos(t), envelope(ci, varpi), varpi, varpi_dot)
+        for a, ci in zip(amplitude.tolist(), c.tolist())
+    ]
     np.testing.assert_allclose(rate, fd, rtol=1e-7)
 
 

@@ -25,7 +25,9 @@ def test_paper_centres_evenly_spaced() -> None:
     np.testing.assert_allclose(c[0], [20, -0.4, -0.4, 0, -1, -0.4], rtol=0, atol=0)
     np.testing.assert_allclose(c[-1], [40, 0.4, 0.4, 120, 1, 0.4], rtol=1e-15)
     # Node k at lower + k/9 (upper - lower): e.g. k = 3 -> V = 26.667, T = 40 N (rounding only).
-    np.testing.assert_allclose(c[3], [20 + 20 / 3, -0.4 + 0.8 / 3, -0.4 + 0.8 / 3, 40, -1 + 2 / 3, -0.4 + 0.8 / 3], rtol=1e-14)
+    np.testing.assert_allclose(
+        c[3], [20 + 20 / 3, -0.4 + 0.8 / 3, -0.4 + 0.8 / 3, 40, -1 + 2 / 3, -0.4 + 0.8 / 3], rtol=1e-14
+    )
     assert PAPER_BASIS.width == 18.0
     with pytest.raises(ValueError):
         c[0, 0] = 1.0  # read-only

@@ -32,7 +32,9 @@ from controller.saturation import (
 
 THRUST = ThrustDynamicsParams().record()
 ELEVATOR = ElevatorDynamicsParams().record()
-ANY_FLOAT = st.floats(allow_nan=False, allow_infinity=False) | st.sampled_from([0.0, -0.0, 1e300, -1e300, 5e-324, 30.0, -30.0])
+ANY_FLOAT = st.floats(allow_nan=False, allow_infinity=False) | st.sampled_from(
+    [0.0, -0.0, 1e300, -1e300, 5e-324, 30.0, -30.0]
+)
 
 
 def _each(function, values, rec: IdsbcRecord) -> np.ndarray:
@@ -72,11 +74,13 @@ def test_records_precompute_the_constants_and_the_elevator_is_the_thrust_form() 
 def test_maps_match_printed_forms_and_limits() -> None:
     # (26) and (34) as printed, for moderate arguments (no clipping active): rounding only.
     tf = np.linspace(-200.0, 200.0, 81)
-    np.testing.assert_allclose(_each(thrust_from_intermediate, tf, THRUST), 60.0 + 60.0 * np.tanh(2 * tf / 120.0),
-                               rtol=1e-15, atol=1e-13)
+    np.testing.assert_allclose(
+        _each(thrust_from_intermediate, tf, THRUST), 60.0 + 60.0 * np.tanh(2 * tf / 120.0), rtol=1e-15, atol=1e-13
+    )
     df = np.linspace(-3.0, 3.0, 61)
-    np.testing.assert_allclose(_each(thrust_from_intermediate, df, ELEVATOR), 0.8 * np.tanh(df / 0.8),
-                               rtol=1e-15, atol=1e-16)
+    np.testing.assert_allclose(
+        _each(thrust_from_intermediate, df, ELEVATOR), 0.8 * np.tanh(df / 0.8), rtol=1e-15, atol=1e-16
+    )
     assert thrust_from_intermediate(0.0, THRUST) == 60.0  # T_f(0) = 0 -> mid-range
     # tanh rounds to 1.0 here; the clip keeps the value one ulp inside.
     assert thrust_from_intermediate(1e4, THRUST) == np.nextafter(120.0, 0.0)
@@ -93,8 +97,9 @@ def test_sensitivities_match_derivatives() -> None:
     np.testing.assert_allclose(_each(thrust_sensitivity, tf, THRUST), fd, atol=1e-7)
     np.testing.assert_allclose(_each(thrust_sensitivity, tf, THRUST), 1.0 / np.cosh(2 * tf / 120.0) ** 2, rtol=1e-13)
     df = np.linspace(-2.0, 2.0, 41)
-    fd = (_each(thrust_from_intermediate, df + h, ELEVATOR)
-          - _each(thrust_from_intermediate, df - h, ELEVATOR)) / (2 * h)
+    fd = (_each(thrust_from_intermediate, df + h, ELEVATOR) - _each(thrust_from_intermediate, df - h, ELEVATOR)) / (
+        2 * h
+    )
     np.testing.assert_allclose(_each(thrust_sensitivity, df, ELEVATOR), fd, atol=1e-7)
     # No overflow (plain Python's math would raise OverflowError): exp underflows quietly to 0.
     assert thrust_sensitivity(1e300, THRUST) == 0.0

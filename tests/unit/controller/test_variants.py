@@ -113,11 +113,19 @@ def _parameters(function) -> list[str]:
 
 
 def test_variant_every_channel_offers_the_common_interface() -> None:
-    roles = (["initial_input", "rec"], ["state", "rec"], ["state", "rec"],
-             ["state", "desired", "desired_rate", "error", "input_gain", "dt", "rec"])
-    cases = [("none", ELEVATOR.record(), 0.1), ("idsbc", ElevatorDynamicsParams().record(), 0.1),
-             ("idsbc", ThrustDynamicsParams().record(), 13.0), ("dsbc", DsbcParams().record(ELEVATOR), 0.1),
-             ("asbc", AsbcParams().record(THRUST), 13.0)]
+    roles = (
+        ["initial_input", "rec"],
+        ["state", "rec"],
+        ["state", "rec"],
+        ["state", "desired", "desired_rate", "error", "input_gain", "dt", "rec"],
+    )
+    cases = [
+        ("none", ELEVATOR.record(), 0.1),
+        ("idsbc", ElevatorDynamicsParams().record(), 0.1),
+        ("idsbc", ThrustDynamicsParams().record(), 13.0),
+        ("dsbc", DsbcParams().record(ELEVATOR), 0.1),
+        ("asbc", AsbcParams().record(THRUST), 13.0),
+    ]
     for kind, rec, u0 in cases:
         start, output, compensation, step, state_type = CHANNELS[kind]
         assert [_parameters(f) for f in (start, output, compensation, step)] == list(roles), kind
@@ -161,15 +169,20 @@ def test_variant_none_follows_the_desired_input_exactly_for_many_steps() -> None
 
 # -- IDSBC: the paper's dynamic systems (26)-(28), (34)-(36) ---------------------------------------
 
-def _printed_idsbc_step(kind: str, u_f: float, zeta: float, chi: float, desired: float, rate_ff: float,
-                        error: float, gain: float) -> tuple[float, float, float]:
+
+def _printed_idsbc_step(
+    kind: str, u_f: float, zeta: float, chi: float, desired: float, rate_ff: float, error: float, gain: float
+) -> tuple[float, float, float]:
     """One Euler step of (24), (26)-(28) (thrust) or (30), (34)-(36) (elevator) written out from the
     printed equations with the paper's own symbols, T_bar = desired - zeta (eq. 25 / 31)."""
     if kind == "thrust":
         p = ThrustDynamicsParams()
         k_zeta, k_error, k_f, g_chi, h_chi, xi = p.k23, p.k24, p.k25, p.g23, p.h23, p.xi4
-        u = np.clip(p.t_max / 2 + p.t_max / 2 * np.tanh(2 * u_f / p.t_max),
-                    np.nextafter(p.t_min, np.inf), np.nextafter(p.t_max, -np.inf))   # (26)
+        u = np.clip(
+            p.t_max / 2 + p.t_max / 2 * np.tanh(2 * u_f / p.t_max),
+            np.nextafter(p.t_min, np.inf),
+            np.nextafter(p.t_max, -np.inf),
+        )  # (26)
         sech2 = 1.0 / np.cosh(2 * u_f / p.t_max) ** 2
     else:
         p = ElevatorDynamicsParams()
@@ -178,11 +191,14 @@ def _printed_idsbc_step(kind: str, u_f: float, zeta: float, chi: float, desired:
         u = np.clip(dmax * np.tanh(u_f / dmax), -np.nextafter(dmax, 0.0), np.nextafter(dmax, 0.0))  # (34)
         sech2 = 1.0 / np.cosh(u_f / dmax) ** 2
     command = desired - zeta
-    e_u = u - command - zeta                                                                # (24) / (30)
-    rate = -k_error * e_u - gain * error + rate_ff - k_zeta * zeta - e_u * chi / (2 * xi**2)   # (27) / (35)
-    deviation = k_f * sech2 * rate - rate                                                    # u_dot - u_bar_f
-    return (u_f + DT * k_f * rate, zeta + DT * (-k_zeta * zeta + deviation),
-            chi + DT * g_chi * (e_u**2 / (2 * xi**2) - h_chi * chi))                         # (28) / (36)
+    e_u = u - command - zeta  # (24) / (30)
+    rate = -k_error * e_u - gain * error + rate_ff - k_zeta * zeta - e_u * chi / (2 * xi**2)  # (27) / (35)
+    deviation = k_f * sech2 * rate - rate  # u_dot - u_bar_f
+    return (
+        u_f + DT * k_f * rate,
+        zeta + DT * (-k_zeta * zeta + deviation),
+        chi + DT * g_chi * (e_u**2 / (2 * xi**2) - h_chi * chi),
+    )  # (28) / (36)
 
 
 @pytest.mark.parametrize("kind", ["thrust", "elevator"])
@@ -212,8 +228,11 @@ def test_variant_idsbc_channel_is_the_papers_dynamic_system_step_by_step(kind: s
         for m in range(steps):
             ref = _printed_idsbc_step(kind, *ref, desired[m, i], rate_ff[m, i], error[m, i], gain[m, i])
             state = idsbc_step(state, desired[m, i], rate_ff[m, i], error[m, i], gain[m, i], DT, rec)
-            expected = (params.t_mid + params.t_half * np.tanh(ref[0] / params.t_half) if kind == "thrust"
-                        else params.delta_max * np.tanh(ref[0] / params.delta_max))
+            expected = (
+                params.t_mid + params.t_half * np.tanh(ref[0] / params.t_half)
+                if kind == "thrust"
+                else params.delta_max * np.tanh(ref[0] / params.delta_max)
+            )
             # Same arithmetic in another order at most: rounding only.
             np.testing.assert_allclose(idsbc_output(state, rec), expected, rtol=1e-13, atol=1e-15)
             np.testing.assert_allclose(idsbc_compensation(state, rec), ref[1], rtol=1e-12, atol=1e-12)
@@ -266,7 +285,9 @@ FINITE = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e100, max_
 
 @settings(max_examples=100, deadline=None)
 @given(desired=st.lists(FINITE, min_size=1, max_size=30), omega=st.lists(FINITE, min_size=1, max_size=30))
-def test_variant_dsbc_input_stays_strictly_inside_the_limits_for_any_input(desired: list[float], omega: list[float]) -> None:
+def test_variant_dsbc_input_stays_strictly_inside_the_limits_for_any_input(
+    desired: list[float], omega: list[float]
+) -> None:
     rec = DsbcParams(u_max=0.8).record()
     state = dsbc_start(0.0, rec)
     for x, w in zip(desired, omega):
@@ -310,8 +331,11 @@ def test_variant_dsbc_time_varying_upper_bound_of_the_dynamic_system() -> None:
     # omega_bar = 1 rad/s: u_bar = 0.0947, 0.365, 0.527, 0.679 rad at t = 0.1, 0.5, 1 s, inf
     # (u_M = 0.8 rad): insufficient input in the primary stage.
     rec = DsbcParams(u_max=0.8, c=1.0).record()
-    np.testing.assert_allclose(reachable_input_bound(np.array([0.1, 0.5, 1.0, np.inf]), 0.0, 1.0, rec),
-                               [0.09472, 0.36454, 0.52680, 0.67863], atol=5e-6)
+    np.testing.assert_allclose(
+        reachable_input_bound(np.array([0.1, 0.5, 1.0, np.inf]), 0.0, 1.0, rec),
+        [0.09472, 0.36454, 0.52680, 0.67863],
+        atol=5e-6,
+    )
     rng = np.random.default_rng(5)
     n, steps = 200, 300
     states = [dsbc_start(0.0, rec) for _ in range(n)]
@@ -377,6 +401,7 @@ def test_variant_dsbc_stays_strictly_inside_the_limits_through_a_long_saturation
 
 
 # -- ASBC: Chen, Ge, Ren (2011) ------------------------------------------------------------------------
+
 
 def test_variant_asbc_zeta_dynamics_by_hand_integration() -> None:
     # zeta_dot = -k zeta - (|e g du| + 0.5 (g du)^2)/zeta + g du for |zeta| >= sigma, written out.
@@ -507,9 +532,11 @@ def test_variant_asbc_parameter_checks() -> None:
 
 # -- the channels inside a compiled kernel ----------------------------------------------------------
 
+
 @jit
-def _fly_channel(start, step, output, compensation, u0, desired, desired_rate, error, input_gain, dt, rec,
-                 applied, compensated):
+def _fly_channel(
+    start, step, output, compensation, u0, desired, desired_rate, error, input_gain, dt, rec, applied, compensated
+):
     """What a per-tick kernel does with a channel: each follower i from u0[i], one step per row."""
     for i in range(u0.shape[0]):
         state = start(u0[i], rec)
@@ -523,8 +550,12 @@ def _fly_channel(start, step, output, compensation, u0, desired, desired_rate, e
 def test_variant_channels_run_inside_a_kernel_as_one_follower_at_a_time(kind: str) -> None:
     # The same functions called from a kernel (compiled, or plain Python with the JIT off) and
     # called one by one from here give the same values bit for bit.
-    rec = {"none": ELEVATOR.record(), "idsbc": ElevatorDynamicsParams().record(),
-           "dsbc": DsbcParams().record(ELEVATOR), "asbc": AsbcParams().record(ELEVATOR)}[kind]
+    rec = {
+        "none": ELEVATOR.record(),
+        "idsbc": ElevatorDynamicsParams().record(),
+        "dsbc": DsbcParams().record(ELEVATOR),
+        "asbc": AsbcParams().record(ELEVATOR),
+    }[kind]
     start, output, compensation, step, _ = CHANNELS[kind]
     rng = np.random.default_rng(3)
     steps, n = 300, 3
@@ -548,11 +579,13 @@ GEO_REC = GEO.record()
 PERF_REC = PerformanceBoundParams().record()
 
 
-def _kinematics(e: np.ndarray, p_d_dot: np.ndarray, i: int, speed: float = 30.0,
-                gamma: float = 0.0) -> FollowerKinematics:
+def _kinematics(
+    e: np.ndarray, p_d_dot: np.ndarray, i: int, speed: float = 30.0, gamma: float = 0.0
+) -> FollowerKinematics:
     """Follower i's kinematics for e_ip = e[i] and p_dot_id = p_d_dot[i]."""
-    return FollowerKinematics(float(e[i, 0]), float(e[i, 1]), float(p_d_dot[i, 0]), float(p_d_dot[i, 1]), float(speed),
-                              float(gamma))
+    return FollowerKinematics(
+        float(e[i, 0]), float(e[i, 1]), float(p_d_dot[i, 0]), float(p_d_dot[i, 1]), float(speed), float(gamma)
+    )
 
 
 def _p_dot_des(command: PositionCommand) -> list[float]:
@@ -567,8 +600,12 @@ def _fly(params: BacksteppingParams, p0: np.ndarray, p_d, p_d_dot, t_end: float,
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         e, pdd = y.reshape(n, 2) - p_d(t), p_d_dot(t)
-        return np.array([_p_dot_des(backstepping_position_command(i, _kinematics(e, pdd, i), t, geo_rec, PERF_REC, rec))
-                         for i in range(n)]).ravel()
+        return np.array(
+            [
+                _p_dot_des(backstepping_position_command(i, _kinematics(e, pdd, i), t, geo_rec, PERF_REC, rec))
+                for i in range(n)
+            ]
+        ).ravel()
 
     return solve_ivp(rhs, (0.0, t_end), p0.ravel(), rtol=1e-10, atol=1e-10, dense_output=True, max_step=0.1)
 
@@ -608,7 +645,7 @@ def test_variant_backstepping_relative_velocity_by_hand() -> None:
         for e_x, e_z in e.tolist():
             v = np.array([e_x, e_z])
             norm = np.linalg.norm(v)
-            sig = np.sign(v) * np.abs(v) ** 0.6 if mode == "elementwise" else v * (norm ** -0.4 if norm > 0 else 0.0)
+            sig = np.sign(v) * np.abs(v) ** 0.6 if mode == "elementwise" else v * (norm**-0.4 if norm > 0 else 0.0)
             np.testing.assert_allclose(backstepping_relative_velocity(e_x, e_z, rec), -1.5 * v - 0.7 * sig, rtol=1e-14)
 
 
@@ -634,8 +671,9 @@ def test_variant_backstepping_result_fields_match_position_law() -> None:
         assert (ours.varpi, ours.varpi_dot) == (ref.varpi, ref.varpi_dot)
         assert ours.speed_command * np.cos(gamma[i]) == pytest.approx(ours.p_dot_des_x, rel=1e-14)
         assert ours.flight_path_command * speed[i] == pytest.approx(ours.p_dot_des_z, rel=1e-14)
-        assert (ours.p_dot_des_x - pdd[i, 0], ours.p_dot_des_z - pdd[i, 1]) == pytest.approx((ours.u_x, ours.u_z),
-                                                                                            rel=1e-14, abs=1e-14)
+        assert (ours.p_dot_des_x - pdd[i, 0], ours.p_dot_des_z - pdd[i, 1]) == pytest.approx(
+            (ours.u_x, ours.u_z), rel=1e-14, abs=1e-14
+        )
         u, u_raw = np.array([ours.u_x, ours.u_z]), np.array([ours.u_raw_x, ours.u_raw_z])
         assert np.linalg.norm(u) <= 3.0 * (1 + 1e-15) and ours.speed_limited
         cosine = u @ u_raw / (np.linalg.norm(u) * np.linalg.norm(u_raw))
@@ -702,8 +740,9 @@ def _repulsion(p: np.ndarray, params: ApfParams) -> np.ndarray:
     return np.array([repulsion(i, x, z, rec) for i in range(p.shape[0])])
 
 
-def _rk4_apf(p0: np.ndarray, slots: np.ndarray, t_end: float, params: ApfParams = ApfParams(),
-             dt: float = 0.02) -> tuple[np.ndarray, float]:
+def _rk4_apf(
+    p0: np.ndarray, slots: np.ndarray, t_end: float, params: ApfParams = ApfParams(), dt: float = 0.02
+) -> tuple[np.ndarray, float]:
     """Fixed-step RK4 of p_dot = p_dot_des (static slots); returns (final p (2, 2), min separation).
 
     The geometry (b_i = p_i(0) - p_id, c_i = 0.5 m) enters the logged terms only."""
@@ -713,9 +752,12 @@ def _rk4_apf(p0: np.ndarray, slots: np.ndarray, t_end: float, params: ApfParams 
     def f(p: np.ndarray) -> np.ndarray:
         x, z = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
         e = p - slots
-        return np.array([_p_dot_des(apf_position_command(i, x, z, _kinematics(e, zeros, i), 0.0, geo_rec, PERF_REC,
-                                                         rec))
-                         for i in range(2)])
+        return np.array(
+            [
+                _p_dot_des(apf_position_command(i, x, z, _kinematics(e, zeros, i), 0.0, geo_rec, PERF_REC, rec))
+                for i in range(2)
+            ]
+        )
 
     p = p0.copy()
     d_min = np.inf
@@ -757,8 +799,9 @@ def test_variant_apf_repulsion_is_minus_the_gradient_of_khatibs_potential() -> N
     x, z, rec = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]), params.record()
     e = p - GOOD.mean(axis=0)
     for i in range(4):
-        np.testing.assert_allclose(apf_relative_velocity(i, x, z, e[i, 0], e[i, 1], rec),
-                                   -params.k_att * e[i] - grad[i], rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(
+            apf_relative_velocity(i, x, z, e[i, 0], e[i, 1], rec), -params.k_att * e[i] - grad[i], rtol=1e-6, atol=1e-6
+        )
 
 
 def test_variant_apf_bad_allocation_is_stuck() -> None:
@@ -778,8 +821,9 @@ def test_variant_apf_bad_allocation_is_stuck() -> None:
 def test_variant_apf_good_allocation_converges() -> None:
     # Separation 10 + 10 exp(-k t) >= 10 m > rho_0: no repulsion, e(t) = e(0) exp(-k_att t).
     p, d_min = _rk4_apf(START, GOOD, 40.0)
-    np.testing.assert_allclose(np.linalg.norm(p - GOOD, axis=1),
-                               np.linalg.norm(START - GOOD, axis=1) * np.exp(-0.5 * 40.0), rtol=1e-6)
+    np.testing.assert_allclose(
+        np.linalg.norm(p - GOOD, axis=1), np.linalg.norm(START - GOOD, axis=1) * np.exp(-0.5 * 40.0), rtol=1e-6
+    )
     assert np.all(np.linalg.norm(p - GOOD, axis=1) < 1e-7)
     assert d_min >= 10.0
 

@@ -3,8 +3,17 @@
 import numpy as np
 import pytest
 
-from fdm_bridge.aero import (LINEAR_LIFT, StallRecord, airframe_record, lift_coefficient_alpha, logistic,
-                             longitudinal_forces, pitch_effectiveness, stall_blend, stall_record)
+from fdm_bridge.aero import (
+    LINEAR_LIFT,
+    StallRecord,
+    airframe_record,
+    lift_coefficient_alpha,
+    logistic,
+    longitudinal_forces,
+    pitch_effectiveness,
+    stall_blend,
+    stall_record,
+)
 from fdm_bridge.options import RealismOptions
 
 STALL = StallRecord(enabled=True, rate=50.0, alpha0_rad=0.4712)
@@ -14,8 +23,9 @@ def test_stall_blend_matches_the_printed_formula():
     """The overflow-free form equals Beard & McLain's eq. (4.10) where the latter is finite (1e-12 abs)."""
     M, a0 = STALL.rate, STALL.alpha0_rad
     alpha = np.linspace(-1.0, 1.0, 401)
-    printed = ((1 + np.exp(-M * (alpha - a0)) + np.exp(M * (alpha + a0)))
-               / ((1 + np.exp(-M * (alpha - a0))) * (1 + np.exp(M * (alpha + a0)))))
+    printed = (1 + np.exp(-M * (alpha - a0)) + np.exp(M * (alpha + a0))) / (
+        (1 + np.exp(-M * (alpha - a0))) * (1 + np.exp(M * (alpha + a0)))
+    )
     np.testing.assert_allclose([stall_blend(a, M, a0) for a in alpha], printed, atol=1e-12)
     assert all(np.isfinite(stall_blend(a, M, a0)) for a in (-1e6, 1e6))
 
@@ -43,8 +53,7 @@ def test_lift_stops_growing_past_stall(xml_airframe):
     flat = 2.0 * np.sin(alpha[tail]) ** 2 * np.cos(alpha[tail])
     np.testing.assert_allclose(cl[tail], flat, atol=2.5e-3 * 3.0)  # |CL_lin - flat| < 3 there
     c = xml_airframe.coefficients
-    np.testing.assert_allclose([lift_coefficient_alpha(a, af, LINEAR_LIFT) for a in alpha],
-                               c.CL0 + c.CL_alpha * alpha)
+    np.testing.assert_allclose([lift_coefficient_alpha(a, af, LINEAR_LIFT) for a in alpha], c.CL0 + c.CL_alpha * alpha)
     # the flat plate is odd in alpha: past stall on the negative side the lift is negative
     assert lift_coefficient_alpha(-0.8, af, STALL) < -0.5
 
@@ -59,9 +68,9 @@ def test_forces_closed_form(xml_airframe):
     assert L == pytest.approx(qbar_s * (cl_lin + c.CL_q * af.chord_m * q / (2 * V) + c.CL_de * de), rel=1e-12)
     AR = af.span_m**2 / af.wing_area_m2
     assert D == pytest.approx(qbar_s * (c.CD_p + cl_lin**2 / (np.pi * c.oswald_e * AR)), rel=1e-12)
-    assert M == pytest.approx(qbar_s * af.chord_m * (c.Cm0 + c.Cm_alpha * alpha
-                                                     + c.Cm_q * af.chord_m * q / (2 * V) + c.Cm_de * de),
-                              rel=1e-12)
+    assert M == pytest.approx(
+        qbar_s * af.chord_m * (c.Cm0 + c.Cm_alpha * alpha + c.Cm_q * af.chord_m * q / (2 * V) + c.Cm_de * de), rel=1e-12
+    )
 
 
 def test_stall_changes_lift_only(xml_airframe):
@@ -83,8 +92,11 @@ def test_records_carry_the_options(xml_airframe):
     assert not stall_record(RealismOptions.off()).enabled
     af = airframe_record(xml_airframe)
     assert af.induced_drag_factor == xml_airframe.induced_drag_factor
-    assert (af.mass_kg, af.Cm_de, af.thrust_max_n) == (xml_airframe.mass_kg, xml_airframe.coefficients.Cm_de,
-                                                       xml_airframe.thrust_max_n)
+    assert (af.mass_kg, af.Cm_de, af.thrust_max_n) == (
+        xml_airframe.mass_kg,
+        xml_airframe.coefficients.Cm_de,
+        xml_airframe.thrust_max_n,
+    )
 
 
 def test_elevator_effectiveness_sign_and_size(xml_airframe):

@@ -21,8 +21,9 @@ def plant(xml_airframe, env, realism=RealismOptions.off(), n=1):
 def test_trim_balances_forces_and_moment(xml_airframe, isa_300m, V, gamma):
     """Residuals of the force balance, recomputed here from L, D, M (tolerance: 1e-9 N, 1e-9 N m)."""
     t = trim_simplified(V, gamma, 300.0, airframe=xml_airframe, environment=isa_300m)
-    L, D, M = longitudinal_forces(V, t.alpha_rad, 0.0, t.elevator_rad, isa_300m.density_kg_m3,
-                                  airframe_record(xml_airframe), LINEAR_LIFT)
+    L, D, M = longitudinal_forces(
+        V, t.alpha_rad, 0.0, t.elevator_rad, isa_300m.density_kg_m3, airframe_record(xml_airframe), LINEAR_LIFT
+    )
     W = xml_airframe.mass_kg * isa_300m.gravity_mps2
     along = t.thrust_n * np.cos(t.alpha_rad) - D - W * np.sin(gamma)
     normal = L + t.thrust_n * np.sin(t.alpha_rad) - W * np.cos(gamma)
@@ -110,7 +111,7 @@ def test_thrust_lag_is_first_order(xml_airframe, isa_300m):
     r = RealismOptions(servo=False, thrust_lag=True, stall=False)
     p = plant(xml_airframe, isa_300m, r)
     start = p.reset(InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0]))
-    for k in range(1, 51):
+    for _ in range(1, 51):
         s = p.step(start.thrust_n + 10.0, start.elevator_rad)
         assert s.thrust_n[0] - start.thrust_n[0] == pytest.approx(10 * (1 - np.exp(-s.t_s / 0.1)), abs=1e-6)
 

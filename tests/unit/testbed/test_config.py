@@ -65,12 +65,31 @@ def _message(exc_info) -> str:
 
 
 def test_nested_tree_is_built_with_types_converted():
-    obj = build(Outer, {"count": 3, "label": "y", "flag": True, "point": [1, 2.5], "ids": [4, 5, 6],
-                        "edges": [[1, 2], [2, 3]], "inner": {"gain": 3, "limit": 0.5},
-                        "items": [{"gain": 1}, {"mode": "b"}], "maybe": {"gain": 4.0}})
-    assert obj == Outer(count=3, label="y", flag=True, point=(1.0, 2.5), ids=(4, 5, 6), edges=((1, 2), (2, 3)),
-                        inner=Inner(gain=3.0, limit=0.5, mode="b"), items=(Inner(gain=1.0), Inner(mode="b")),
-                        maybe=Inner(gain=4.0))
+    obj = build(
+        Outer,
+        {
+            "count": 3,
+            "label": "y",
+            "flag": True,
+            "point": [1, 2.5],
+            "ids": [4, 5, 6],
+            "edges": [[1, 2], [2, 3]],
+            "inner": {"gain": 3, "limit": 0.5},
+            "items": [{"gain": 1}, {"mode": "b"}],
+            "maybe": {"gain": 4.0},
+        },
+    )
+    assert obj == Outer(
+        count=3,
+        label="y",
+        flag=True,
+        point=(1.0, 2.5),
+        ids=(4, 5, 6),
+        edges=((1, 2), (2, 3)),
+        inner=Inner(gain=3.0, limit=0.5, mode="b"),
+        items=(Inner(gain=1.0), Inner(mode="b")),
+        maybe=Inner(gain=4.0),
+    )
     assert isinstance(obj.point[0], float) and isinstance(obj.inner.gain, float)  # int accepted for float
     assert obj.derived == 6.0  # init=False: computed, never read
 
@@ -167,8 +186,11 @@ def test_to_plain_converts_tuples_and_arrays_and_round_trips():
     assert plain["point"] == [1.0, 2.0] and plain["edges"] == [[1, 2]] and "derived" not in plain
     assert plain["inner"] == {"gain": 2.0, "limit": None, "mode": "b"}
     assert build(Outer, plain) == obj
-    assert to_plain({"a": np.array([[1.0, 2.0]]), "b": np.float64(3.0), "c": np.int64(4)}) == \
-        {"a": [[1.0, 2.0]], "b": 3.0, "c": 4}
+    assert to_plain({"a": np.array([[1.0, 2.0]]), "b": np.float64(3.0), "c": np.int64(4)}) == {
+        "a": [[1.0, 2.0]],
+        "b": 3.0,
+        "c": 4,
+    }
     assert type(to_plain(np.int64(4))) is int
     with pytest.raises(TypeError):
         to_plain(object())

@@ -114,8 +114,13 @@ def test_region_excess_matches_brute_force_distance(bx, bz, c):
 
 
 @settings(max_examples=200, deadline=None)
-@given(ex=st.floats(-30, 30), ez=st.floats(-30, 30), angle=st.floats(0, 2 * math.pi),
-       B=st.floats(0.5, 20), ratio=st.floats(0.01, 0.95))
+@given(
+    ex=st.floats(-30, 30),
+    ez=st.floats(-30, 30),
+    angle=st.floats(0, 2 * math.pi),
+    B=st.floats(0.5, 20),
+    ratio=st.floats(0.01, 0.95),
+)
 def test_region_excess_is_zero_exactly_on_members(ex, ez, angle, B, ratio):
     """Zero (up to 1e-9 m of round-off) on members of the independent predicate, positive off them
     unless within 1e-9 m of the boundary, and never more than the distance to the slot (a member)."""
@@ -140,13 +145,13 @@ def test_region_excess_c_not_smaller_than_b():
     """Outside the paper's range (c >= ||b||) the region is half-disk(c) past the slot united with
     half-disk(||b||) on the start side.  b = (-1, 0), c = 2 (s = e_x, l = e_z)."""
     cases = [
-        (0.0, 1.5, 0.0),        # s = 0 in the front half-disk (r = 1.5 <= 2)
-        (-0.5, 0.0, 0.0),       # in the back half-disk
+        (0.0, 1.5, 0.0),  # s = 0 in the front half-disk (r = 1.5 <= 2)
+        (-0.5, 0.0, 0.0),  # in the back half-disk
         # s < 0, l = 1.5: back half-disk distance r - 1 = sqrt(2.5) - 1 = 0.58; front half-disk
         # distance to its diameter {s = 0, |l| <= 2}: |s| = 0.5.  min = 0.5.
         (-0.5, 1.5, 0.5),
-        (3.0, 0.0, 1.0),        # past the slot: 3 - 2
-        (-3.0, 0.0, 2.0),       # behind: 3 - 1
+        (3.0, 0.0, 1.0),  # past the slot: 3 - 2
+        (-3.0, 0.0, 2.0),  # behind: 3 - 1
     ]
     for e_x, e_z, expected in cases:
         np.testing.assert_allclose(region_excess(e_x, e_z, -1.0, 0.0, 2.0), expected, rtol=0, atol=1e-12)
@@ -233,21 +238,36 @@ def _synthetic_log(bump: bool = True, shuffle: bool = True) -> pd.DataFrame:
     e2 = B[1] * np.exp(-t / 2)[:, None]
     e3 = B[2] * np.clip(1 - t / 4, 0.0, None)[:, None]
     if bump:
-        in_bump = (t >= 12.0 - 1e-9) & (t < 13.0 - 1e-9)          # ticks 12.0 .. 12.9
+        in_bump = (t >= 12.0 - 1e-9) & (t < 13.0 - 1e-9)  # ticks 12.0 .. 12.9
         e3[in_bump] = 0.8 * np.array([0.8, 0.6])
-    e = np.stack([e1, e2, e3], axis=1)                           # (T, 3, 2)
+    e = np.stack([e1, e2, e3], axis=1)  # (T, 3, 2)
     lat = np.zeros((len(t), 3))
-    lat[30, 1] = 0.3                                              # t = 3.0, UAV2
-    thrust = np.column_stack([np.full_like(t, 12.0), 12 + 100 * np.exp(-(t - 1.5) ** 2), np.full_like(t, 12.0)])
-    thrust[70, 2] = 5.0                                           # t = 7.0, UAV3
+    lat[30, 1] = 0.3  # t = 3.0, UAV2
+    thrust = np.column_stack([np.full_like(t, 12.0), 12 + 100 * np.exp(-((t - 1.5) ** 2)), np.full_like(t, 12.0)])
+    thrust[70, 2] = 5.0  # t = 7.0, UAV3
     elev = np.column_stack([-0.07 + 0.2 * np.cos(np.pi * t / 2), np.full_like(t, -0.07), np.full_like(t, -0.07)])
     rows = []
     for i in range(3):
-        rows.append(pd.DataFrame({
-            "t": t, "uav": i + 1, "slot": SLOTS[i], "x": x[:, i], "z": z[:, i],
-            "e_x": e[:, i, 0], "e_z": e[:, i, 1], "b_x": B[i, 0], "b_z": B[i, 1], "c": C_I,
-            "l": lat[:, i], "l_bound": _bound(t), "thrust_cmd_n": thrust[:, i], "elevator_cmd_rad": elev[:, i],
-        }))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "t": t,
+                    "uav": i + 1,
+                    "slot": SLOTS[i],
+                    "x": x[:, i],
+                    "z": z[:, i],
+                    "e_x": e[:, i, 0],
+                    "e_z": e[:, i, 1],
+                    "b_x": B[i, 0],
+                    "b_z": B[i, 1],
+                    "c": C_I,
+                    "l": lat[:, i],
+                    "l_bound": _bound(t),
+                    "thrust_cmd_n": thrust[:, i],
+                    "elevator_cmd_rad": elev[:, i],
+                }
+            )
+        )
     log = pd.concat(rows, ignore_index=True)
     if shuffle:
         log = log.sample(frac=1.0, random_state=3).reset_index(drop=True)
@@ -255,8 +275,7 @@ def _synthetic_log(bump: bool = True, shuffle: bool = True) -> pd.DataFrame:
 
 
 def _summary(log=None, **kw):
-    args = dict(plant="simplified", collision_radius_m=RADIUS, convergence_threshold_m=THRESHOLD,
-                wall_time_s=1.25)
+    args = dict(plant="simplified", collision_radius_m=RADIUS, convergence_threshold_m=THRESHOLD, wall_time_s=1.25)
     args.update(kw)
     return summarize(_synthetic_log() if log is None else log, **args)
 
@@ -265,15 +284,30 @@ def test_summary_keys_in_order():
     s = _summary()
     assert tuple(s) == SUMMARY_KEYS
     assert list(s)[:18] == [
-        "plant", "duration_s", "n_followers", "collision_radius_m", "min_separation_m",
-        "min_separation_pair", "min_separation_time_s", "collisions", "convergence_time_s",
-        "final_position_error_m", "thrust_min_n", "thrust_max_n", "elevator_min_rad",
-        "elevator_max_rad", "ppc_violation", "region_violation", "diverged", "wall_time_s"]
+        "plant",
+        "duration_s",
+        "n_followers",
+        "collision_radius_m",
+        "min_separation_m",
+        "min_separation_pair",
+        "min_separation_time_s",
+        "collisions",
+        "convergence_time_s",
+        "final_position_error_m",
+        "thrust_min_n",
+        "thrust_max_n",
+        "elevator_min_rad",
+        "elevator_max_rad",
+        "ppc_violation",
+        "region_violation",
+        "diverged",
+        "wall_time_s",
+    ]
 
 
 def test_summary_values_match_closed_forms():
     s = _summary()
-    tol = dict(rtol=0, atol=1e-9)        # closed forms evaluated at exact ticks
+    tol = dict(rtol=0, atol=1e-9)  # closed forms evaluated at exact ticks
     assert s["plant"] == "simplified"
     assert s["duration_s"] == T_END
     assert s["n_followers"] == 3
@@ -286,8 +320,7 @@ def test_summary_values_match_closed_forms():
     assert len(s["collisions"]) == len(expected)
     for got, (pair, t0, t1, dmin) in zip(s["collisions"], expected):
         assert got["pair"] == pair
-        np.testing.assert_allclose([got["t_start_s"], got["t_end_s"], got["min_distance_m"]],
-                                   [t0, t1, dmin], **tol)
+        np.testing.assert_allclose([got["t_start_s"], got["t_end_s"], got["min_distance_m"]], [t0, t1, dmin], **tol)
 
     np.testing.assert_allclose(s["convergence_time_s"], 13.0, **tol)
     np.testing.assert_allclose(s["final_position_error_m"], 8 / 101, **tol)
@@ -318,8 +351,15 @@ def test_summary_values_match_closed_forms():
 
 
 def test_summary_json_round_trip_and_plain_types():
-    s = _summary(diverged=True, divergence={"reason": "nan state", "t_s": np.float64(3.5),
-                                             "uav": np.int64(2), "state": np.array([1.0, np.nan])})
+    s = _summary(
+        diverged=True,
+        divergence={
+            "reason": "nan state",
+            "t_s": np.float64(3.5),
+            "uav": np.int64(2),
+            "state": np.array([1.0, np.nan]),
+        },
+    )
     text = json.dumps(s, allow_nan=False)
     back = json.loads(text)
     assert back == s
@@ -335,6 +375,7 @@ def test_summary_json_round_trip_and_plain_types():
                 walk(w)
         else:
             assert v is None or type(v) in (bool, int, float, str), type(v)
+
     walk(s)
 
 
@@ -343,7 +384,7 @@ def test_region_tolerance_and_clean_run():
     # Without the bump only round-off at t = 0 (e = b on arc C_iD_i) remains.
     assert clean["region_violation"] is False
     assert clean["region_excess_max_m"] < 1e-12
-    np.testing.assert_allclose(clean["convergence_time_s"], 9.6, rtol=0, atol=1e-9)   # UAV1 last
+    np.testing.assert_allclose(clean["convergence_time_s"], 9.6, rtol=0, atol=1e-9)  # UAV1 last
     loose = _summary(region_tolerance_m=0.5)
     assert loose["region_violation"] is False
     np.testing.assert_allclose(loose["region_excess_max_m"], 0.3, rtol=0, atol=1e-9)
@@ -366,7 +407,9 @@ def test_short_run_uses_whole_run_and_never_converges():
     np.testing.assert_allclose(pf[3]["final_error_m"], 102.5 / 51, rtol=1e-12)
     # Collisions of the first 5 s: [1,3] from 4.1 to the last tick 5.0, [1,2] from 4.4 to 5.0.
     assert [(c["pair"], c["t_start_s"], c["t_end_s"]) for c in s["collisions"]] == [
-        ([1, 3], 4.1, 5.0), ([1, 2], 4.4, 5.0)]
+        ([1, 3], 4.1, 5.0),
+        ([1, 2], 4.4, 5.0),
+    ]
 
 
 def test_one_follower():
@@ -388,9 +431,9 @@ def test_diverged_tail_with_nan_is_ignored():
     log.loc[bad, "thrust_cmd_n"] = np.inf
     s = _summary(log, diverged=True)
     json.dumps(s, allow_nan=False)
-    assert s["convergence_time_s"] is None                   # NaN error never counts as converged
+    assert s["convergence_time_s"] is None  # NaN error never counts as converged
     np.testing.assert_allclose(s["min_separation_m"], 6.0, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(s["thrust_max_n"], 112.0, rtol=0, atol=1e-9)   # inf ignored
+    np.testing.assert_allclose(s["thrust_max_n"], 112.0, rtol=0, atol=1e-9)  # inf ignored
     np.testing.assert_allclose(s["region_excess_max_m"], 0.3, rtol=0, atol=1e-9)
 
 
@@ -400,7 +443,7 @@ def test_missing_row_of_an_interrupted_tick():
     log = log[~((log.uav == 3) & (log.t == T_END))]
     s = _summary(log)
     np.testing.assert_allclose(s["min_separation_m"], 6.0, rtol=0, atol=1e-9)
-    assert s["convergence_time_s"] is None        # UAV3 is not known to be within at t = 20
+    assert s["convergence_time_s"] is None  # UAV3 is not known to be within at t = 20
 
 
 def test_bad_input_is_rejected():
@@ -418,7 +461,7 @@ def test_bad_input_is_rejected():
     with pytest.raises(ConfigError, match="region_tolerance_m"):
         _summary(region_tolerance_m=-1.0)
     with pytest.raises(TypeError):
-        _summary(colision_radius_m=1.0)      # misspelt keyword
+        _summary(colision_radius_m=1.0)  # misspelt keyword
     assert set(REQUIRED_COLUMNS) <= set(log.columns)
 
 
@@ -442,6 +485,7 @@ def test_summary_table_lists_scalars_aligned():
 # ----------------------------------------------------------------------------------------------
 # Separation: block-wise minima against the direct computation, and speed at scale
 # ----------------------------------------------------------------------------------------------
+
 
 def test_separation_minima_matches_direct_computation():
     rng = np.random.default_rng(11)
@@ -471,20 +515,33 @@ def test_summary_is_fast_for_256_followers():
     z = np.repeat(gz[None, :], T, axis=0)
     z[:, 37] = 10 + 4.7 * np.exp(-(((t - 7.0) / 0.5) ** 2))
     zeros = np.zeros(T * n)
-    log = pd.DataFrame({"t": np.repeat(t, n), "uav": np.tile(k + 1, T), "x": x.ravel(), "z": z.ravel(),
-                        "e_x": zeros, "e_z": zeros, "b_x": -5.0, "b_z": 0.0, "c": 0.5, "l": zeros,
-                        "l_bound": 0.1, "thrust_cmd_n": 12.0, "elevator_cmd_rad": -0.07})
+    log = pd.DataFrame(
+        {
+            "t": np.repeat(t, n),
+            "uav": np.tile(k + 1, T),
+            "x": x.ravel(),
+            "z": z.ravel(),
+            "e_x": zeros,
+            "e_z": zeros,
+            "b_x": -5.0,
+            "b_z": 0.0,
+            "c": 0.5,
+            "l": zeros,
+            "l_bound": 0.1,
+            "thrust_cmd_n": 12.0,
+            "elevator_cmd_rad": -0.07,
+        }
+    )
     t0 = time.perf_counter()
     s = summarize(log, plant="simplified", collision_radius_m=1.0, convergence_threshold_m=0.5, wall_time_s=0.0)
     elapsed = time.perf_counter() - t0
-    assert elapsed < 6.0, elapsed          # about 0.5 s on the development machine
+    assert elapsed < 6.0, elapsed  # about 0.5 s on the development machine
     np.testing.assert_allclose(s["min_separation_m"], 0.3, rtol=0, atol=1e-9)
     assert s["min_separation_pair"] == [38, 54]
     np.testing.assert_allclose(s["min_separation_time_s"], 7.0, rtol=0, atol=1e-12)
     assert len(s["collisions"]) == 1
     c = s["collisions"][0]
     assert c["pair"] == [38, 54]
-    np.testing.assert_allclose([c["t_start_s"], c["t_end_s"], c["min_distance_m"]], [6.8, 7.2, 0.3],
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose([c["t_start_s"], c["t_end_s"], c["min_distance_m"]], [6.8, 7.2, 0.3], rtol=0, atol=1e-9)
     pf = {f["uav"]: f["min_separation_m"] for f in s["per_follower"]}
     np.testing.assert_allclose([pf[38], pf[54], pf[1]], [0.3, 0.3, 5.0], rtol=0, atol=1e-9)

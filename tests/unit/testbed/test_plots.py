@@ -27,7 +27,7 @@ def _full_log(n: int = 4, duration: float = 6.0, dt: float = 0.05) -> pd.DataFra
     rng = np.random.default_rng(0)
     if n <= 4:
         p0, d = P0[:n], D_IL[:n]
-    else:                                   # a column of followers behind a column of slots
+    else:  # a column of followers behind a column of slots
         p0 = np.column_stack([np.full(n, -10.0), 3.0 * np.arange(n)])
         d = np.column_stack([np.full(n, 5.0), 3.0 * np.arange(n) + 0.5])
     parts = []
@@ -37,21 +37,44 @@ def _full_log(n: int = 4, duration: float = 6.0, dt: float = 0.05) -> pd.DataFra
         pos = lead + d[i] + e
         bound = 0.5 * (0.45 * np.exp(-0.8 * t) + 0.05)
         cols = {
-            "t": t, "uav": i + 1, "slot": i + 1, "x": pos[:, 0], "z": pos[:, 1],
-            "V": 30 + e[:, 0] * -0.5, "gamma": 0.02 * np.exp(-t), "alpha": 0.03 + 0.01 * np.exp(-t),
-            "q": -0.01 * np.exp(-t), "thrust_n": 12 + 90 * np.exp(-2 * t),
+            "t": t,
+            "uav": i + 1,
+            "slot": i + 1,
+            "x": pos[:, 0],
+            "z": pos[:, 1],
+            "V": 30 + e[:, 0] * -0.5,
+            "gamma": 0.02 * np.exp(-t),
+            "alpha": 0.03 + 0.01 * np.exp(-t),
+            "q": -0.01 * np.exp(-t),
+            "thrust_n": 12 + 90 * np.exp(-2 * t),
             "elevator_rad": -0.07 + 0.05 * np.exp(-t),
-            "thrust_cmd_n": 12 + 100 * np.exp(-2 * t), "elevator_cmd_rad": -0.07 + 0.06 * np.exp(-t),
-            "thrust_desired_n": 12 + 300 * np.exp(-2 * t), "elevator_desired_rad": -0.07 + 1.2 * np.exp(-t),
-            "leader_x": lead[:, 0], "leader_z": lead[:, 1],
-            "leader_x_est": lead[:, 0], "leader_z_est": lead[:, 1],
-            "leader_vx_est": np.full_like(t, 30.0), "leader_vz_est": 0.1 * np.sin(0.2 * t),
-            "x_des": lead[:, 0] + d[i, 0], "z_des": lead[:, 1] + d[i, 1],
-            "e_x": e[:, 0], "e_z": e[:, 1], "slot_x": d[i, 0], "slot_z": d[i, 1],
-            "b_x": b[0], "b_z": b[1], "c": 0.5,
-            "e_V": -0.5 * np.exp(-t), "e_gamma": 0.01 * np.exp(-t), "e_alpha": 0.0, "e_q": 0.0,
-            "e_T": 0.0, "e_delta": 0.0,
-            "l": 0.1 * bound * np.sin(3 * t + i), "l_bound": bound,
+            "thrust_cmd_n": 12 + 100 * np.exp(-2 * t),
+            "elevator_cmd_rad": -0.07 + 0.06 * np.exp(-t),
+            "thrust_desired_n": 12 + 300 * np.exp(-2 * t),
+            "elevator_desired_rad": -0.07 + 1.2 * np.exp(-t),
+            "leader_x": lead[:, 0],
+            "leader_z": lead[:, 1],
+            "leader_x_est": lead[:, 0],
+            "leader_z_est": lead[:, 1],
+            "leader_vx_est": np.full_like(t, 30.0),
+            "leader_vz_est": 0.1 * np.sin(0.2 * t),
+            "x_des": lead[:, 0] + d[i, 0],
+            "z_des": lead[:, 1] + d[i, 1],
+            "e_x": e[:, 0],
+            "e_z": e[:, 1],
+            "slot_x": d[i, 0],
+            "slot_z": d[i, 1],
+            "b_x": b[0],
+            "b_z": b[1],
+            "c": 0.5,
+            "e_V": -0.5 * np.exp(-t),
+            "e_gamma": 0.01 * np.exp(-t),
+            "e_alpha": 0.0,
+            "e_q": 0.0,
+            "e_T": 0.0,
+            "e_delta": 0.0,
+            "l": 0.1 * bound * np.sin(3 * t + i),
+            "l_bound": bound,
         }
         for k in range(1, 11):
             cols[f"chi_hat_{k}"] = 0.1 * k * (1 - np.exp(-t)) + 0.01 * rng.normal(size=t.size)
@@ -64,21 +87,24 @@ def _check_pngs(paths, out_dir: Path):
     for p in paths:
         assert p.parent == out_dir
         data = p.read_bytes()
-        assert len(data) > 5_000, (p.name, len(data))   # a drawn figure, not an empty canvas
+        assert len(data) > 5_000, (p.name, len(data))  # a drawn figure, not an empty canvas
         assert data[:8] == PNG_MAGIC
 
 
+# Drawing the six figures takes about 4 s: the fast lane draws them once, for the sparse log.
+@pytest.mark.slow
 def test_four_followers_full_log(tmp_path):
-    out = tmp_path / "plots" / "run1"                   # created, parents too
-    paths = make_plots(_full_log(), out, title="table1 simplified", collision_radius_m=1.0,
-                       limits={"thrust_max_n": 120.0})
+    out = tmp_path / "plots" / "run1"  # created, parents too
+    paths = make_plots(
+        _full_log(), out, title="table1 simplified", collision_radius_m=1.0, limits={"thrust_max_n": 120.0}
+    )
     _check_pngs(paths, out)
 
 
+@pytest.mark.slow
 def test_one_follower_minimal_log(tmp_path):
     """Only the metric columns and one follower: the missing panels are replaced by notes."""
-    keep = ["t", "uav", "x", "z", "e_x", "e_z", "b_x", "b_z", "c", "l", "l_bound",
-            "thrust_cmd_n", "elevator_cmd_rad"]
+    keep = ["t", "uav", "x", "z", "e_x", "e_z", "b_x", "b_z", "c", "l", "l_bound", "thrust_cmd_n", "elevator_cmd_rad"]
     log = _full_log()
     log = log.loc[log.uav == 3, keep]
     _check_pngs(make_plots(log, tmp_path), tmp_path)

@@ -42,8 +42,10 @@ TABLE1_SLOTS = [(2.5, -5.0), (2.5, 5.0), (-2.5, 0.0), (-2.5, 10.0)]
 
 def minimal() -> dict:
     """The smallest valid scenario: Table 1, everything else at its default."""
-    return {"name": "t", "followers": [{"position_m": list(p), "slot_m": list(d)}
-                                       for p, d in zip(TABLE1_STARTS, TABLE1_SLOTS)]}
+    return {
+        "name": "t",
+        "followers": [{"position_m": list(p), "slot_m": list(d)} for p, d in zip(TABLE1_STARTS, TABLE1_SLOTS)],
+    }
 
 
 def load_from_file(tmp_path: Path, data: dict, name: str = "case.yaml") -> Scenario:
@@ -60,8 +62,9 @@ def load_from_file(tmp_path: Path, data: dict, name: str = "case.yaml") -> Scena
 def test_paper_diamond_is_table_1_with_the_papers_leader():
     s = load_scenario(PAPER)
     assert s.n == 4 and s.name == "paper_diamond"
-    assert s.leader == LeaderSpec(initial_position_m=(10.0, 0.0), velocity_mps=(30.0, 0.0),
-                                  sine_amplitude_mps=(0.0, 0.1), sine_omega_rad_s=0.2)
+    assert s.leader == LeaderSpec(
+        initial_position_m=(10.0, 0.0), velocity_mps=(30.0, 0.0), sine_amplitude_mps=(0.0, 0.1), sine_omega_rad_s=0.2
+    )
     assert s.leader == LeaderSpec()  # the paper's leader is the default
     assert [f.position_m for f in s.followers] == TABLE1_STARTS
     assert [f.slot_m for f in s.followers] == TABLE1_SLOTS
@@ -101,16 +104,23 @@ def test_shipped_files_cover_the_asked_shapes():
 # ----------------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("leader", [LeaderSpec(),
-                                    LeaderSpec((3.0, -2.0), (25.0, 1.5), (0.4, -0.3), 1.3),
-                                    LeaderSpec((0.0, 0.0), (30.0, 0.0), (0.0, 0.5), 0.0)])
+@pytest.mark.parametrize(
+    "leader",
+    [
+        LeaderSpec(),
+        LeaderSpec((3.0, -2.0), (25.0, 1.5), (0.4, -0.3), 1.3),
+        LeaderSpec((0.0, 0.0), (30.0, 0.0), (0.0, 0.5), 0.0),
+    ],
+)
 def test_leader_position_is_the_integral_of_its_velocity(leader):
     """p_l(t) - p_l(0) against scipy.integrate.quad of p_l_dot, within 1e-9 m (quad's error ~1e-13 m here)."""
     for t in (0.0, 0.7, 5.0, 31.4, 60.0):
-        integral = [quad(lambda s, k=k: leader.velocity(s)[k], 0.0, t, epsabs=1e-12, epsrel=1e-12, limit=200)[0]
-                    for k in (0, 1)]
-        np.testing.assert_allclose(leader.position(t) - np.asarray(leader.initial_position_m), integral,
-                                   rtol=0.0, atol=1e-9)
+        integral = [
+            quad(lambda s, k=k: leader.velocity(s)[k], 0.0, t, epsabs=1e-12, epsrel=1e-12, limit=200)[0] for k in (0, 1)
+        ]
+        np.testing.assert_allclose(
+            leader.position(t) - np.asarray(leader.initial_position_m), integral, rtol=0.0, atol=1e-9
+        )
     assert leader.position(1.0).shape == (2,) and leader.velocity(1.0).shape == (2,)
     assert leader.position(np.zeros(5)).shape == (5, 2)
     np.testing.assert_allclose(leader.position(np.array([2.0, 3.0]))[1], leader.position(3.0), rtol=0, atol=0)
@@ -146,8 +156,13 @@ def test_graph_spec_edges_are_sender_receiver():
 
 
 def test_rates_and_limits_reach_the_plant_and_the_controller():
-    s = load_scenario({**minimal(), "rates": {"control_hz": 50, "fdm_hz": 500},
-                       "limits": {"thrust_min_n": 5.0, "thrust_max_n": 100.0, "elevator_max_rad": 0.5}})
+    s = load_scenario(
+        {
+            **minimal(),
+            "rates": {"control_hz": 50, "fdm_hz": 500},
+            "limits": {"thrust_min_n": 5.0, "thrust_max_n": 100.0, "elevator_max_rad": 0.5},
+        }
+    )
     assert s.rates.to_plant_rates() == PlantRates(50.0, 500.0) and s.plant_rates().substeps == 10
     c = s.effective_controller()
     assert (c.velocity.thrust.t_min, c.velocity.thrust.t_max, c.flight_path.elevator.delta_max) == (5.0, 100.0, 0.5)
@@ -173,8 +188,12 @@ def test_specs_coerce_sequences_to_float_tuples():
 
 def test_dump_load_round_trip_with_every_default_written(tmp_path):
     data = minimal()
-    data.update(realism={"servo": False, "stall_rate": 40.0}, controller={"position": {"k11": 0.4}},
-                limits={"thrust_max_n": 100.0}, description="round trip")
+    data.update(
+        realism={"servo": False, "stall_rate": 40.0},
+        controller={"position": {"k11": 0.4}},
+        limits={"thrust_max_n": 100.0},
+        description="round trip",
+    )
     s = load_from_file(tmp_path, data)
     text = dump_scenario(s, tmp_path / "resolved.yaml")
     again = load_scenario(tmp_path / "resolved.yaml")
@@ -184,13 +203,21 @@ def test_dump_load_round_trip_with_every_default_written(tmp_path):
     assert list(plain) == list(Scenario.__dataclass_fields__)  # every field, in declaration order
     assert plain["graph"] == {"pinned": [1], "edges": [[1, 2], [2, 3], [3, 4]]}
     assert plain["controller"]["velocity"]["thrust"]["t_max"] == 100.0
-    assert plain["envelope"] == {"airspeed_min_mps": 15.0, "airspeed_max_mps": 50.0, "alpha_max_rad": 0.4,
-                                 "gamma_max_rad": 0.8, "altitude_min_m": 5.0}
+    assert plain["envelope"] == {
+        "airspeed_min_mps": 15.0,
+        "airspeed_max_mps": 50.0,
+        "alpha_max_rad": 0.4,
+        "gamma_max_rad": 0.8,
+        "altitude_min_m": 5.0,
+    }
 
 
 def test_dump_of_an_unresolved_scenario_loads_to_its_resolved_form(tmp_path):
-    s = Scenario(name="prog", followers=tuple(FollowerSpec(p, d) for p, d in zip(TABLE1_STARTS, TABLE1_SLOTS)),
-                 limits=LimitsSpec(thrust_max_n=90.0))
+    s = Scenario(
+        name="prog",
+        followers=tuple(FollowerSpec(p, d) for p, d in zip(TABLE1_STARTS, TABLE1_SLOTS)),
+        limits=LimitsSpec(thrust_max_n=90.0),
+    )
     dump_scenario(s, tmp_path / "r.yaml")
     loaded = load_scenario(tmp_path / "r.yaml")
     assert loaded == s.resolved() and loaded.resolved() == loaded
@@ -205,6 +232,7 @@ def test_dump_of_an_unresolved_scenario_loads_to_its_resolved_form(tmp_path):
 
 def _set(path: str, value):
     """A modifier of the minimal scenario: set the dotted path (list items as [i]) to value."""
+
     def modify(d: dict) -> None:
         keys = re.findall(r"[^.\[\]]+|\[\d+\]", path)
         node = d
@@ -215,6 +243,7 @@ def _set(path: str, value):
             node[int(last[1:-1])] = value
         else:
             node[last] = value
+
     return modify
 
 
@@ -224,6 +253,7 @@ def _delete(path: str, key: str):
         for k in re.findall(r"[^.\[\]]+|\[\d+\]", path):
             node = node[int(k[1:-1])] if k.startswith("[") else node[k]
         del node[key]
+
     return modify
 
 
@@ -233,10 +263,20 @@ CASES = [
     (_set("colour", "red"), ConfigError, "colour", "'red'", "unknown field of Scenario"),
     (_set("leader.speed", 30), ConfigError, "leader.speed", "30", "unknown field of LeaderSpec"),
     (_set("followers[1].altitude", 3), ConfigError, "followers[1].altitude", "3", "unknown field of FollowerSpec"),
-    (_set("controller.position.k99", 1.0), ConfigError, "controller.position.k99", "1.0",
-     "unknown field of PositionLawParams"),
-    (_set("controller.velocity.thrust.tmax", 1.0), ConfigError, "controller.velocity.thrust.tmax", "1.0",
-     "unknown field"),
+    (
+        _set("controller.position.k99", 1.0),
+        ConfigError,
+        "controller.position.k99",
+        "1.0",
+        "unknown field of PositionLawParams",
+    ),
+    (
+        _set("controller.velocity.thrust.tmax", 1.0),
+        ConfigError,
+        "controller.velocity.thrust.tmax",
+        "1.0",
+        "unknown field",
+    ),
     (_set("realism.servo_lag", 1.0), ConfigError, "realism.servo_lag", "1.0", "unknown field of RealismOptions"),
     # types
     (_set("duration_s", True), ConfigError, "duration_s", "True", "not a boolean"),
@@ -270,55 +310,114 @@ CASES = [
     # followers
     (_set("followers", []), ConfigError, "followers", "[]", "at least one follower"),
     (_set("followers[1].name", "uav1"), ConfigError, "followers[1].name", "'uav1'", "must be unique"),
-    (_set("followers[3].airspeed_mps", 60), ConfigError, "followers[3].airspeed_mps", "60.0",
-     "inside the envelope (15, 50) m/s"),
+    (
+        _set("followers[3].airspeed_mps", 60),
+        ConfigError,
+        "followers[3].airspeed_mps",
+        "60.0",
+        "inside the envelope (15, 50) m/s",
+    ),
     (_set("followers[3].airspeed_mps", 15), ConfigError, "followers[3].airspeed_mps", "15.0", "inside the envelope"),
     (_set("followers[0].gamma_rad", 0.9), ConfigError, "followers[0].gamma_rad", "0.9", "envelope.gamma_max_rad"),
-    (_set("origin_altitude_m", 10), ConfigError, "followers[0].position_m", "[-8.0, -8.0]",
-     "above envelope.altitude_min_m = 5 m"),
+    (
+        _set("origin_altitude_m", 10),
+        ConfigError,
+        "followers[0].position_m",
+        "[-8.0, -8.0]",
+        "above envelope.altitude_min_m = 5 m",
+    ),
     # graph
-    (_set("graph", {"pinned": [2], "edges": [[1, 2], [1, 3], [3, 4]]}), ConfigError, "graph",
-     "{'pinned': [2], 'edges': [[1, 2], [1, 3], [3, 4]]}", "followers [1, 3, 4] cannot"),
+    (
+        _set("graph", {"pinned": [2], "edges": [[1, 2], [1, 3], [3, 4]]}),
+        ConfigError,
+        "graph",
+        "{'pinned': [2], 'edges': [[1, 2], [1, 3], [3, 4]]}",
+        "followers [1, 3, 4] cannot",
+    ),
     (_set("graph", {"pinned": [1], "edges": [[1, 2], [2, 3]]}), ConfigError, "graph", None, "followers [4] cannot"),
     (_set("graph", {"pinned": [5], "edges": []}), ConfigError, "graph.pinned[0]", "5", "follower number in 1..4"),
     (_set("graph", {"pinned": [0], "edges": []}), ConfigError, "graph.pinned[0]", "0", "follower number in 1..4"),
     (_set("graph", {"pinned": [1, 1], "edges": []}), ConfigError, "graph.pinned[1]", "1", "listed twice"),
-    (_set("graph", {"pinned": [1], "edges": [[1, 2], [2, 7]]}), ConfigError, "graph.edges[1]", "[2, 7]",
-     "follower numbers in 1..4"),
+    (
+        _set("graph", {"pinned": [1], "edges": [[1, 2], [2, 7]]}),
+        ConfigError,
+        "graph.edges[1]",
+        "[2, 7]",
+        "follower numbers in 1..4",
+    ),
     (_set("graph", {"pinned": [1], "edges": [[2, 2]]}), ConfigError, "graph.edges[0]", "[2, 2]", "cannot hear itself"),
-    (_set("graph", {"pinned": [1], "edges": [[1, 2], [1, 2]]}), ConfigError, "graph.edges[1]", "[1, 2]",
-     "listed twice"),
+    (
+        _set("graph", {"pinned": [1], "edges": [[1, 2], [1, 2]]}),
+        ConfigError,
+        "graph.edges[1]",
+        "[1, 2]",
+        "listed twice",
+    ),
     # limits
-    (_set("limits.thrust_min_n", 130), ConfigError, "limits.thrust_min_n", "130.0",
-     "must be < limits.thrust_max_n = 120.0 N"),
+    (
+        _set("limits.thrust_min_n", 130),
+        ConfigError,
+        "limits.thrust_min_n",
+        "130.0",
+        "must be < limits.thrust_max_n = 120.0 N",
+    ),
     (_set("limits.thrust_min_n", -1), ConfigError, "limits.thrust_min_n", "-1.0", "must be >= 0 N"),
     (_set("limits.elevator_max_rad", 0), ConfigError, "limits.elevator_max_rad", "0.0", "(0, pi/2)"),
-    (_set("controller.velocity.thrust.t_max", 90.0), ConfigError, "controller.velocity.thrust.t_max", "90.0",
-     "must equal limits.thrust_max_n = 120.0"),
-    (_set("controller.flight_path.elevator.delta_max", 0.5), ConfigError,
-     "controller.flight_path.elevator.delta_max", "0.5", "must equal limits.elevator_max_rad = 0.8"),
+    (
+        _set("controller.velocity.thrust.t_max", 90.0),
+        ConfigError,
+        "controller.velocity.thrust.t_max",
+        "90.0",
+        "must equal limits.thrust_max_n = 120.0",
+    ),
+    (
+        _set("controller.flight_path.elevator.delta_max", 0.5),
+        ConfigError,
+        "controller.flight_path.elevator.delta_max",
+        "0.5",
+        "must equal limits.elevator_max_rad = 0.8",
+    ),
     # rates
     (_set("rates.fdm_hz", 150), RateError, "rates.fdm_hz", "150.0", "integer multiple of rates.control_hz = 100.0"),
     (_set("rates.fdm_hz", 50), RateError, "rates.fdm_hz", "50.0", "integer multiple"),
     (_set("rates.control_hz", 0), RateError, "rates.control_hz", "0.0", "must be > 0 Hz"),
     # envelope
-    (_set("envelope.airspeed_max_mps", 10), ConfigError, "envelope.airspeed_max_mps", "10.0",
-     "must be > envelope.airspeed_min_mps = 15.0"),
+    (
+        _set("envelope.airspeed_max_mps", 10),
+        ConfigError,
+        "envelope.airspeed_max_mps",
+        "10.0",
+        "must be > envelope.airspeed_min_mps = 15.0",
+    ),
     (_set("envelope.alpha_max_rad", 2.0), ConfigError, "envelope.alpha_max_rad", "2.0", "(0, pi/2)"),
     (_set("envelope.altitude_min_m", -1), ConfigError, "envelope.altitude_min_m", "-1.0", ">= 0 m"),
     # leader
     (_set("leader.sine_omega_rad_s", -0.2), ConfigError, "leader.sine_omega_rad_s", "-0.2", "must be >= 0"),
-    (_set("leader.velocity_mps", [45.0, 0.0]), ConfigError, "leader.velocity_mps", "[45.0, 0.0]",
-     "controller.speed_command_limits"),
-    (_set("leader.velocity_mps", [30.0, 12.0]), ConfigError, "leader.velocity_mps", "[30.0, 12.0]",
-     "flight-path angle"),
-    (_set("leader.velocity_mps", [30.0, -6.0]), ConfigError, "followers[0].slot_m", "[2.5, -5.0]",
-     "above envelope.altitude_min_m"),
+    (
+        _set("leader.velocity_mps", [45.0, 0.0]),
+        ConfigError,
+        "leader.velocity_mps",
+        "[45.0, 0.0]",
+        "controller.speed_command_limits",
+    ),
+    (
+        _set("leader.velocity_mps", [30.0, 12.0]),
+        ConfigError,
+        "leader.velocity_mps",
+        "[30.0, 12.0]",
+        "flight-path angle",
+    ),
+    (
+        _set("leader.velocity_mps", [30.0, -6.0]),
+        ConfigError,
+        "followers[0].slot_m",
+        "[2.5, -5.0]",
+        "above envelope.altitude_min_m",
+    ),
 ]
 
 
-@pytest.mark.parametrize("modify, kind, path, value, allowed", CASES,
-                         ids=[f"{i}-{c[2]}" for i, c in enumerate(CASES)])
+@pytest.mark.parametrize("modify, kind, path, value, allowed", CASES, ids=[f"{i}-{c[2]}" for i, c in enumerate(CASES)])
 def test_refusal_is_one_line_naming_file_field_value_and_rule(tmp_path, modify, kind, path, value, allowed):
     data = minimal()
     modify(data)
@@ -335,12 +434,16 @@ def test_refusal_is_one_line_naming_file_field_value_and_rule(tmp_path, modify, 
     assert isinstance(exc_info.value, ConfigError)
 
 
-@pytest.mark.parametrize("starts, slots, rule", [
-    (TABLE1_STARTS[:3] + [(15.0, 12.0)], TABLE1_SLOTS, "Assumption 2 fails"),  # a start ahead of a slot
-    # slot 4 moved onto the line through the LFRF starts of UAV 1 (-18, -8) and UAV 2 (-20, 4): x = -18 - t*2, z = -8 + 12 t
-    (TABLE1_STARTS, TABLE1_SLOTS[:3] + [(-18.0 + 2.0 * 1.5, -8.0 - 12.0 * 1.5)], "Assumption 3 fails"),
-    (TABLE1_STARTS[:3] + [TABLE1_STARTS[0]], TABLE1_SLOTS, "coincide"),
-])
+@pytest.mark.parametrize(
+    "starts, slots, rule",
+    [
+        ([*TABLE1_STARTS[:3], (15.0, 12.0)], TABLE1_SLOTS, "Assumption 2 fails"),  # a start ahead of a slot
+        # slot 4 moved onto the line through the LFRF starts of UAV 1 (-18, -8) and UAV 2 (-20, 4):
+        # x = -18 - t*2, z = -8 + 12 t
+        (TABLE1_STARTS, [*TABLE1_SLOTS[:3], (-18.0 + 2.0 * 1.5, -8.0 - 12.0 * 1.5)], "Assumption 3 fails"),
+        ([*TABLE1_STARTS[:3], TABLE1_STARTS[0]], TABLE1_SLOTS, "coincide"),
+    ],
+)
 def test_assumption_failures_are_prefixed_and_both_kinds(tmp_path, starts, slots, rule):
     data = {"name": "t", "followers": [{"position_m": list(p), "slot_m": list(d)} for p, d in zip(starts, slots)]}
     with pytest.raises(ScenarioAssumptionError) as exc_info:
@@ -370,11 +473,14 @@ def test_mapping_source_is_named():
         load_scenario(data, source="mine")
 
 
-@pytest.mark.parametrize("text, line, what", [
-    ("name: t\nfollowers: [\n  {position_m: [1, 2]\n", 4, "not valid YAML"),
-    ("name: t\n  bad indent: 1\n", 2, "not valid YAML"),
-    ("name: t\nseed: 1\nseed: 2\n", 3, "duplicate key 'seed' (first given on line 2)"),
-])
+@pytest.mark.parametrize(
+    "text, line, what",
+    [
+        ("name: t\nfollowers: [\n  {position_m: [1, 2]\n", 4, "not valid YAML"),
+        ("name: t\n  bad indent: 1\n", 2, "not valid YAML"),
+        ("name: t\nseed: 1\nseed: 2\n", 3, "duplicate key 'seed' (first given on line 2)"),
+    ],
+)
 def test_invalid_yaml_names_file_and_line(tmp_path, text, line, what):
     path = tmp_path / "broken.yaml"
     path.write_text(text)
@@ -388,9 +494,12 @@ def test_invalid_yaml_names_file_and_line(tmp_path, text, line, what):
 def test_yaml_merge_keys_may_be_overridden(tmp_path):
     """A repeated key is refused, but overriding a merged anchor (<<: *d) is not a repeat."""
     path = tmp_path / "merge.yaml"
-    path.write_text(yaml.safe_dump(minimal()) + "controller:\n  differentiators:\n"
-                    "    alpha: &lin {kind: linear, bandwidth: 12.0, derivative_limit: 1.0}\n"
-                    "    pitch_rate: {<<: *lin, bandwidth: 9.0}\n", encoding="utf-8")
+    path.write_text(
+        yaml.safe_dump(minimal()) + "controller:\n  differentiators:\n"
+        "    alpha: &lin {kind: linear, bandwidth: 12.0, derivative_limit: 1.0}\n"
+        "    pitch_rate: {<<: *lin, bandwidth: 9.0}\n",
+        encoding="utf-8",
+    )
     d = load_scenario(path).controller.differentiators
     assert (d.alpha.bandwidth, d.pitch_rate.bandwidth, d.pitch_rate.kind) == (12.0, 9.0, "linear")
 
@@ -399,8 +508,11 @@ def test_yaml_merge_keys_may_be_overridden(tmp_path):
 def test_a_file_that_is_not_a_mapping_is_refused(tmp_path, text):
     path = tmp_path / "list.yaml"
     path.write_text(text)
-    with pytest.raises(ConfigError, match=rf"^{re.escape(str(path))}: <root> = .*: a scenario file must hold one "
-                                          "YAML mapping"):
+    with pytest.raises(
+        ConfigError,
+        match=rf"^{re.escape(str(path))}: <root> = .*: a scenario file must hold one "
+        "YAML mapping",
+    ):
         load_scenario(path)
 
 
@@ -438,8 +550,16 @@ def test_docs_name_every_scenario_field():
         if head in ("controller", "realism"):
             continue
         assert f"`{path}`" in text, path
-    for block in ("position", "performance", "velocity", "flight_path", "observer", "differentiators", "rbf",
-                  "butterworth"):
+    for block in (
+        "position",
+        "performance",
+        "velocity",
+        "flight_path",
+        "observer",
+        "differentiators",
+        "rbf",
+        "butterworth",
+    ):
         assert f"`controller.{block}`" in text, block
     for name in RealismOptions.__dataclass_fields__:
         assert f"`realism.{name}`" in text, name
