@@ -79,6 +79,8 @@ class BenchPlan:
     assignment_repetitions: int = 5
     memory_n: int = 256
     memory_s: float = 60.0
+    variants_s: float = 20.0
+    variants_repetitions: int = 5
 
 
 QUICK = BenchPlan(
@@ -87,6 +89,8 @@ QUICK = BenchPlan(
     scaling=((4, 1.0, 3), (16, 1.0, 3), (64, 0.5, 3), (256, 0.5, 1)),
     assignment_repetitions=3,
     memory_s=1.0,
+    variants_s=2.0,
+    variants_repetitions=3,
 )
 """``--quick``: about 30 s on the 2-core machine before the loop was optimised (n = 256: one repetition,
 since building and trimming 256 JSBSim instances alone takes about 2 s)."""
@@ -100,15 +104,28 @@ FULL = BenchPlan(
 )
 """The full bench: about 10 minutes on the 2-core machine before the loop was optimised."""
 
+VARIANTS = (
+    # (label, the scenario's controller fields): each comparison variant of docs/controller.md
+    ("position_law backstepping", {"position_law": "backstepping"}),
+    ("position_law apf", {"position_law": "apf"}),
+    ("thrust_saturation asbc", {"thrust_saturation": "asbc"}),
+    ("thrust_saturation none", {"thrust_saturation": "none"}),
+    ("elevator_saturation dsbc", {"elevator_saturation": "dsbc"}),
+    ("elevator_saturation asbc", {"elevator_saturation": "asbc"}),
+    ("elevator_saturation none", {"elevator_saturation": "none"}),
+)
+"""Flown on the paper scenario, simplified plant (its compiled loop shows the controller's cost best)."""
+
 GOALS = (
-    # (key, what, comparison, threshold): the "done when" of the performance issue
-    ("paper_jsbsim_rtf", "paper scenario on JSBSim: rtf", ">=", 50.0),
+    # (key, what, comparison, threshold): the "done when" of the performance issues (6, then 10)
+    ("paper_jsbsim_rtf", "paper scenario on JSBSim: rtf", ">=", 60.0),
     ("overhead_n4", "overhead, n = 4 on JSBSim (paper and generated; the largest)", "<=", 3.0),
-    ("overhead_n64_up", "overhead, n >= 64 on JSBSim (the largest)", "<=", 1.0),
+    ("overhead_n64_up", "overhead, n >= 64 on JSBSim (the largest)", "<=", 0.5),
     ("n256_jsbsim_rtf", "n = 256 on JSBSim: rtf (the smallest, memory run included)", ">=", 1.0),
     ("memory_mib", "n = 256 on JSBSim: peak memory [MiB]", "<", 2048.0),
     ("simplified_speedup", "paper scenario: simplified loop faster than JSBSim by", ">=", 5.0),
     ("ray_scan_1000_s", "ray-scan assignment, n = 1000 [s]", "<", 1.0),
+    ("variants_ratio", "comparison variants: loop / the paper law's loop (the largest)", "<=", 1.5),
 )
 
 
@@ -196,7 +213,7 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
 
     loops, totals, ok, ticks, messages = [], [], True, 0, set()
     phases: dict[str, list[float]] = {p: [] for p in (*PHASES, "other")}
-    fused = False  # plant and controller in one compiled call (testbed.fast_loop): plant reads 0
+    fused = False  # plant and controller in one compiled call (testbed.closed_loop): plant reads 0
     workers = 1  # processes stepping JSBSim (fdm_bridge.jsbsim_workers)
     n = scenario.n
     for _ in range(repetitions):
@@ -268,6 +285,32 @@ def measure_full_and_floor(
         row.update(floor_s=None, floor_reps_s=None, us_per_fdm_step=None, overhead=None)
     row["peak_mib"] = None
     return row
+
+
+def measure_variants(
+    scenario, duration_s: float, repetitions: int, progress: Callable[[str], None] | None = None
+) -> list[dict]:
+    """The paper law and each of :data:`VARIANTS` on ``scenario``'s simplified plant: loop medians and
+    the ratio to the paper law's loop (the same plant, ticks and log: the difference is the law)."""
+    import dataclasses
+
+    rows = []
+    base = None
+    for label, fields in (("paper (23), idsbc", {}), *VARIANTS):
+        variant = dataclasses.replace(scenario, controller=dataclasses.replace(scenario.controller, **fields))
+        _say(progress, f"bench: variant {label}, simplified, {duration_s:g} s x {repetitions}")
+        row = measure_run(variant, "simplified", duration_s, repetitions)
+        base = base or row["wall_s"]
+        rows.append(
+            {
+                "variant": label,
+                "wall_s": row["wall_s"],
+                "ratio": row["wall_s"] / base,
+                "flew": row["flew"],
+                "ticks": row["ticks"],
+            }
+        )
+    return rows
 
 
 def measure_assignment(sizes=(100, 1000), repetitions: int = 5, seed: int = 0) -> dict:
@@ -446,6 +489,8 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
                 measure_full_and_floor(scenario, plant, duration, reps, progress, label=f"generated n = {n}")
             )
 
+    results["variants"] = measure_variants(paper, plan.variants_s, plan.variants_repetitions, progress)
+
     _say(progress, f"bench: assignment, n = {', '.join(map(str, plan.assignment_n))}")
     results["assignment"] = measure_assignment(plan.assignment_n, plan.assignment_repetitions)
 
@@ -485,6 +530,7 @@ def evaluate_goals(results: dict) -> dict:
         "memory_mib": results["memory"]["peak_mib"],
         "simplified_speedup": paper["simplified"]["speedup_vs_jsbsim"],
         "ray_scan_1000_s": results["assignment"]["ray_scan"].get("1000"),
+        "variants_ratio": max((v["ratio"] for v in results.get("variants", [])), default=None),
     }
     ops = {">=": lambda a, b: a >= b, "<=": lambda a, b: a <= b, "<": lambda a, b: a < b}
     return {
@@ -559,6 +605,13 @@ def format_table(results: dict) -> str:
     lines.append(_row("paper_diamond", paper["simplified"]))
     for r in results["scaling"]:
         lines.append(_row("generated" + (" (memory run)" if r.get("memory_run") else ""), r))
+    variants = results.get("variants") or []
+    if variants:
+        lines += ["", "| variant (paper scenario, simplified) | loop [s] | / paper law | flew |", "|---|---|---|---|"]
+        lines += [
+            f"| {v['variant']} | {_num(v['wall_s'])} | {_num(v['ratio'], '.2f')} | {'yes' if v['flew'] else 'no'} |"
+            for v in variants
+        ]
     a = results["assignment"]
     mem = results["memory"]
     sizes = sorted(a["ray_scan"], key=int)
@@ -586,7 +639,7 @@ def format_table(results: dict) -> str:
     if goals:
         lines += [
             "",
-            "goals (issue 6"
+            "goals (issues 6 and 10"
             + (", judged on the full bench; these are --quick's short flights" if results["quick"] else "")
             + "):",
         ]
