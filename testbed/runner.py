@@ -27,6 +27,8 @@ from testbed.logs import CsvLogWriter, read_csv_log
 from testbed.nominal import nominal_airframe
 
 PLANTS = ("jsbsim", "simplified")
+LOG_BLOCK_ROWS = 2048
+"""The fewest log rows the runner hands to the CSV writer at a time (but the last block)."""
 
 
 @dataclass
@@ -206,7 +208,9 @@ def _fly(
         log_every = int(round(rates.control_rate_hz / scenario.log_rate_hz))
         clock = time.perf_counter
         timing = {"controller_s": 0.0, "logging_s": 0.0, "ticks": 0}
-        flush_every = max(1, int(scenario.log_rate_hz))  # logged ticks per write: one second of flight
+        # Logged ticks per write: one second of flight, and at least LOG_BLOCK_ROWS rows (the CSV
+        # writer's cost per row falls threefold from 200-row to 2000-row blocks; docs/log-format.md).
+        flush_every = max(1, int(scenario.log_rate_hz), -(-LOG_BLOCK_ROWS // n))
         loop0 = clock()
         with CsvLogWriter(out / "log.csv", flush_every=flush_every) as writer:
             outcome = run_closed_loop(
