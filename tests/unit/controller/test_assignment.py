@@ -272,6 +272,7 @@ def _valid(starts, slots) -> bool:
     return True
 
 
+@pytest.mark.slow  # a few hundred hypothesis examples, ~4 s
 @PROPERTY_SETTINGS
 @given(configurations())
 def test_ray_scan_ends_is_a_permutation_without_crossings(config):
@@ -291,6 +292,7 @@ def test_ray_scan_ends_is_a_permutation_without_crossings(config):
         assert np.all((c > 0) & (c < eps_bar / 2))
 
 
+@pytest.mark.slow  # a few hundred hypothesis examples, ~4 s
 @PROPERTY_SETTINGS
 @given(configurations())
 def test_hungarian_is_a_permutation_without_crossings(config):

@@ -233,7 +233,8 @@ def test_derivative_limit_and_validation() -> None:
 
 @pytest.mark.skipif(not JIT_ENABLED, reason="compares the compiled code with its Python source")
 def test_compiled_equals_python_source() -> None:
-    # Same operations, IEEE arithmetic (no fastmath), libm sqrt/pow on both sides: identical bits.
+    # The same source; pow may come from another library compiled than in Python, so the two agree
+    # to rounding: 1e-12 relative (a Newton solve and an Euler step per sample, 300 samples).
     rng = np.random.default_rng(3)
     for params in (DifferentiatorParams(), DifferentiatorParams(kind="linear", derivative_limit=0.3)):
         rec = params.record(DT)
@@ -241,5 +242,5 @@ def test_compiled_equals_python_source() -> None:
         for f in 5.0 + np.cumsum(rng.normal(size=300)) * 0.05:
             fast = differentiator_step(fast, float(f), rec)
             slow = differentiator_step.py_func(slow, float(f), rec)
-            assert fast == slow
-            assert differentiator_output(fast, rec) == differentiator_output.py_func(slow, rec)
+            np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-300)
+            assert differentiator_output(fast, rec) == pytest.approx(differentiator_output.py_func(slow, rec), rel=1e-12)

@@ -249,7 +249,8 @@ def test_level_gains_validation() -> None:
 
 @pytest.mark.skipif(not JIT_ENABLED, reason="compares the compiled code with its Python source")
 def test_compiled_equals_python_source() -> None:
-    # Same operations in the same order, IEEE arithmetic, libm sqrt/pow on both sides: identical bits.
+    # The same source; pow may come from another library compiled than in Python, so the two agree
+    # to rounding: 1e-12 relative.
     graph, rec = CHAIN.record(), ObserverParams().record()
     rng = np.random.default_rng(6)
     estimate = rng.normal(size=(N_LEVELS, N_AXES, CHAIN.n)) * 10.0
@@ -258,4 +259,4 @@ def test_compiled_equals_python_source() -> None:
     for i in range(CHAIN.n):
         observer_follower_step(i, estimate, leader, DT, graph, rec, fast)
         observer_follower_step.py_func(i, estimate, leader, DT, graph, rec, slow)
-    np.testing.assert_array_equal(fast, slow)
+    np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=0.0)

@@ -99,9 +99,10 @@ def test_shape_and_parameter_errors() -> None:
 
 @pytest.mark.skipif(not JIT_ENABLED, reason="compares the compiled code with its Python source")
 def test_compiled_equals_python_source() -> None:
-    # Same operations in the same order, IEEE arithmetic, libm exp on both sides: identical bits.
+    # The same source; exp may come from another library compiled than in Python, so the two agree
+    # to rounding: 1e-13 relative (ten exponentials summed).
     rng = np.random.default_rng(4)
     lo, hi = np.array(PAPER_BASIS.lower), np.array(PAPER_BASIS.upper)
     for row in lo + rng.uniform(-0.2, 1.2, size=(200, 6)) * (hi - lo):
         args = tuple(float(z) for z in row)
-        assert phi_norm_sq(*args, PAPER_RECORD) == phi_norm_sq.py_func(*args, PAPER_RECORD)
+        assert phi_norm_sq(*args, PAPER_RECORD) == pytest.approx(phi_norm_sq.py_func(*args, PAPER_RECORD), rel=1e-13)
