@@ -243,4 +243,5 @@ def test_compiled_equals_python_source() -> None:
             fast = differentiator_step(fast, float(f), rec)
             slow = differentiator_step.py_func(slow, float(f), rec)
             np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=1e-300)
-            assert differentiator_output(fast, rec) == pytest.approx(differentiator_output.py_func(slow, rec), rel=1e-12)
+            expected = differentiator_output.py_func(slow, rec)
+            assert differentiator_output(fast, rec) == pytest.approx(expected, rel=1e-12)
