@@ -371,27 +371,30 @@ def run_closed_loop(
 
     try:
         next_report = 0
+        thrust_cmd, elevator_cmd = diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"]
+        capacity = block.shape[0] - n  # a block with more rows than this cannot take another tick
+        k = 0
         while True:
-            k0 = int(F.progress[0])
+            k0 = k
             c0 = clock()
             try:
                 ticks(F, K, B, plant_step)
             finally:
                 timing["controller_s"] += clock() - c0
-                advanced = int(F.progress[0]) - k0
+                k, rows, status = F.progress.tolist()
+                advanced = k - k0
                 if plant_step is not None and advanced:
-                    plant.advanced_externally(advanced, diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"])
-            status, k = int(F.progress[2]), int(F.progress[0])
+                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd)
             timing["ticks"] += advanced + (status == DONE)
             if status == OUTSIDE:
                 divergence = {"time_s": k * dt, "reason": envelope_breach(state, envelope)}
                 break
             if status == DONE:
                 break
-            if status == BLOCK_FULL or F.progress[1] + n > block.shape[0]:
+            if status == BLOCK_FULL or rows > capacity:
                 flush()
             if status == HOLD:
-                plant.advance(diagnostics["thrust_cmd_n"].copy(), diagnostics["elevator_cmd_rad"].copy())
+                plant.advance(thrust_cmd.copy(), elevator_cmd.copy())
                 plant.read_state(rows_view)
             if progress is not None and k >= next_report:
                 progress(k / max(n_ticks, 1), k * dt)
