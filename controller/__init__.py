@@ -1,5 +1,6 @@
 """Pure numeric core of the paper's distributed formation controller.
 
-Arrays and dataclasses in, commands out.  Nothing here imports ``jsbsim`` or
-``fdm_bridge`` (a test enforces it).
+Arrays, parameter records and structured state in, commands out: every equation is one
+per-follower function compiled by numba (:mod:`controller.jit`).  Nothing here imports
+``jsbsim``, ``fdm_bridge`` or ``testbed`` (an import-linter contract and a test enforce it).
 """

@@ -50,10 +50,10 @@ from controller.position_law import (
     PositionCommand,
     check_law_options,
     command_from_relative_velocity,
-    section_terms,
     speed_bound,
+    terms_at,
 )
-from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
+from controller.prescribed_performance import PerformanceBoundRecord
 
 __all__ = [
     "ApfParams",
@@ -159,9 +159,7 @@ def apf_position_command(
 ) -> PositionCommand:
     """The APF law for follower i, sensing the positions x, z (n,) [m] of all UAVs (the Section 3.1
     terms for the log only)."""
-    varpi = performance_bound(t, performance)
-    varpi_dot = performance_bound_rate(t, performance)
-    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    terms, varpi, varpi_dot = terms_at(i, kin, t, geometry, performance, p.envelope_ratio_limit)
     u_raw_x, u_raw_z = apf_relative_velocity(i, x, z, kin.e_x, kin.e_z, p)
     return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)
 

@@ -36,11 +36,11 @@ from controller.position_law import (
     SigMode,
     check_law_options,
     command_from_relative_velocity,
-    section_terms,
     sig_vector,
     speed_bound,
+    terms_at,
 )
-from controller.prescribed_performance import PerformanceBoundRecord, performance_bound, performance_bound_rate
+from controller.prescribed_performance import PerformanceBoundRecord
 
 __all__ = [
     "BacksteppingParams",
@@ -113,8 +113,6 @@ def backstepping_position_command(
     p: BacksteppingRecord,
 ) -> PositionCommand:
     """The plain backstepping law for follower i (the Section 3.1 terms for the log only)."""
-    varpi = performance_bound(t, performance)
-    varpi_dot = performance_bound_rate(t, performance)
-    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    terms, varpi, varpi_dot = terms_at(i, kin, t, geometry, performance, p.envelope_ratio_limit)
     u_raw_x, u_raw_z = backstepping_relative_velocity(kin.e_x, kin.e_z, p)
     return command_from_relative_velocity(terms, u_raw_x, u_raw_z, p.max_relative_speed, kin, varpi, varpi_dot)

@@ -67,6 +67,7 @@ __all__ = [
     "FollowerKinematics",
     "PositionCommand",
     "paper_position_command",
+    "terms_at",
     "command_from_relative_velocity",
     "check_law_options",
     "sig_vector",
@@ -349,6 +350,22 @@ def command_from_relative_velocity(
 
 
 @jit
+def terms_at(
+    i: int,
+    kin: FollowerKinematics,
+    t: float,
+    geometry: GeometryRecord,
+    performance: PerformanceBoundRecord,
+    envelope_ratio_limit: float,
+) -> tuple[PositionTerms, float, float]:
+    """(the Section 3.1 terms, varpi_i(t), its rate) of follower i at time t [s]: what every
+    position law computes first (the baselines for the log only)."""
+    varpi = performance_bound(t, performance)
+    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, envelope_ratio_limit)
+    return terms, varpi, performance_bound_rate(t, performance)
+
+
+@jit
 def paper_position_command(
     i: int,
     kin: FollowerKinematics,
@@ -358,9 +375,7 @@ def paper_position_command(
     p: PositionLawRecord,
 ) -> PositionCommand:
     """The position virtual control (23) for follower i at time t [s] since the manoeuvre began."""
-    varpi = performance_bound(t, performance)
-    varpi_dot = performance_bound_rate(t, performance)
-    terms = section_terms(kin.e_x, kin.e_z, i, geometry, varpi, p.envelope_ratio_limit)
+    terms, varpi, varpi_dot = terms_at(i, kin, t, geometry, performance, p.envelope_ratio_limit)
     u_raw_x, u_raw_z = paper_relative_velocity(
         terms, geometry.b_lateral[i, 0], geometry.b_lateral[i, 1], varpi, varpi_dot, p
     )

@@ -1,4 +1,4 @@
-"""The run log: column order (docs/log-format.md), row assembly, and an incremental CSV writer.
+"""The run log: column order (docs/log-format.md), an incremental CSV writer and the reader.
 
 Rows are buffered and appended to ``log.csv`` every ``flush_every`` logged ticks and when the
 writer closes (also on an exception or Ctrl-C), so an interrupted run leaves a readable file.
