@@ -51,6 +51,17 @@ The paper claims that the segments ``p̄_i(0) -> p̄_id`` never cross under Assu
 on random configurations rather than trusting it.  ``method="hungarian"`` (minimum total Euclidean length, scipy's
 ``linear_sum_assignment``) is offered as an alternative; a minimum-length assignment in the plane never has two
 properly crossing segments (swapping the targets of a crossing pair would shorten it, by the triangle inequality).
+
+``method="capt"`` minimises the sum of *squared* path lengths (Turpin, Michael and Kumar, "CAPT: Concurrent
+assignment and planning of trajectories for multiple robots", IJRR 33(1), 2014).  Its optimality against swapping
+the targets of any pair i, j reads ``(p_i - p_j) . (g_i - g_j) >= 0``: no pair reverses its order along the line
+between them, which in a lane (starts and slots nearly on one line, where every assignment has the same total
+Euclidean length and ``hungarian`` is a tie) keeps the front start on the front slot.  What it guarantees: if the
+followers moved synchronised along their straight paths, x_i(t) = (1 - s) p_i + s g_i with one s(t) for all, then
+|x_i - x_j|^2 = (1 - s)^2 |dp|^2 + s^2 |dg|^2 + 2 s (1 - s) dp . dg >= ((1 - s)^2 + s^2) min(|dp|, |dg|)^2, so every
+pair stays at least min(start separation, slot separation) / sqrt(2) apart (a test samples it).  The followers of
+this testbed are not synchronised (each closes on its slot under its own law), so that bound is the geometry's
+promise, not the flight's; it needs no Assumption 2 or 3.
 """
 
 from __future__ import annotations
@@ -78,7 +89,7 @@ __all__ = [
     "segments_cross",
 ]
 
-ASSIGNMENT_METHODS: Final[tuple[str, ...]] = ("ray_scan", "hungarian", "index")
+ASSIGNMENT_METHODS: Final[tuple[str, ...]] = ("ray_scan", "hungarian", "capt", "index")
 
 DEFAULT_COLLINEAR_TOL: Final[float] = 1e-12
 """Default relative tolerance of :func:`check_assumptions` (dimensionless).
@@ -330,6 +341,8 @@ def assign(
         Assumptions 2 and 3 first with :func:`check_assumptions`.
         ``"hungarian"``: minimum total Euclidean length ``sum_i |p̄_i(0) - d_slot[i]|``
         (``scipy.optimize.linear_sum_assignment``); no assumption is required.
+        ``"capt"``: minimum total *squared* length (module docstring: no pair swaps its order; under
+        synchronised motion every pair keeps min(start, slot separation) / sqrt(2)); no assumption is required.
         ``"index"``: follower i takes slot i (the paper's "without Algorithm 1" case).
     tol:
         Passed to :func:`check_assumptions` (``ray_scan`` only).
@@ -352,8 +365,10 @@ def assign(
     n = starts.shape[0]
     if method == "index":
         return np.arange(n, dtype=np.intp)
-    if method == "hungarian":
-        rows, cols = linear_sum_assignment(cdist(starts, slots))
+    if method in ("hungarian", "capt"):
+        rows, cols = linear_sum_assignment(
+            cdist(starts, slots, "euclidean" if method == "hungarian" else "sqeuclidean")
+        )
         out = np.empty(n, dtype=np.intp)
         out[rows] = cols
         return out

@@ -52,8 +52,8 @@ __all__ = [
     "validate",
 ]
 
-AssignmentMethod = Literal["ray_scan", "hungarian", "index"]
-ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "hungarian", "index")
+AssignmentMethod = Literal["ray_scan", "hungarian", "capt", "index"]
+ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "hungarian", "capt", "index")
 MAX_DURATION_S = 3600.0
 """Longest flight a scenario may ask for [s] (one hour: a guard against a unit slip, e.g. ms)."""
 MAX_ORIGIN_ALTITUDE_M = 10000.0

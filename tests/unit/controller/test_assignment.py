@@ -310,6 +310,45 @@ def test_hungarian_is_a_permutation_without_crossings(config):
     assert total <= sum(math.dist(starts[i], slots[best[i]]) for i in range(n)) + 1e-9
 
 
+@PROPERTY_SETTINGS
+@given(configurations())
+def test_capt_keeps_every_pair_in_order_and_apart_under_synchronised_motion(config):
+    # Truths: brute-force minimum total squared length for n <= 6; the pairwise optimality condition
+    # (p_i - p_j) . (g_i - g_j) >= 0 (an exact identity of the swap, checked to 1e-9 m^2 of rounding on
+    # products of 1e2-m numbers); and, sampled along synchronised straight-line motion at 201 values of s,
+    # the separation >= min(start separation, slot separation) / sqrt(2) (module docstring), to 1e-9 m.
+    starts, slots = config
+    assume(_valid(starts, slots))
+    slot = assign(starts, slots, method="capt")
+    n = len(starts)
+    assert sorted(slot.tolist()) == list(range(n))
+    goals = slots[slot]
+    dp = starts[:, None, :] - starts[None, :, :]
+    dg = goals[:, None, :] - goals[None, :, :]
+    assert np.all(np.einsum("ijk,ijk->ij", dp, dg) >= -1e-9)
+    if n > 1:
+        off = ~np.eye(n, dtype=bool)
+        bound = min(np.linalg.norm(dp, axis=2)[off].min(), np.linalg.norm(dg, axis=2)[off].min()) / math.sqrt(2.0)
+        for s_ in np.linspace(0.0, 1.0, 201):
+            x = (1.0 - s_) * starts + s_ * goals
+            d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)[off]
+            assert d.min() >= bound - 1e-9
+    if n <= 6:
+        total = sum(math.dist(starts[i], goals[i]) ** 2 for i in range(n))
+        best = min(
+            sum(math.dist(starts[i], slots[p[i]]) ** 2 for i in range(n)) for p in itertools.permutations(range(n))
+        )
+        assert total <= best + 1e-9
+
+
+def test_capt_keeps_a_lane_in_order_where_hungarian_ties():
+    # Three starts in one row behind each other and three slots in a row ahead of them (a lane): every
+    # assignment has the same total length, but only the order-keeping one has the least squared length.
+    starts = np.array([[-30.0, 0.0], [-25.0, 0.0], [-20.0, 0.0]])
+    slots = np.array([[-10.0, 0.0], [-5.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(assign(starts, slots, method="capt"), [0, 1, 2])
+
+
 _SEG_COORD = st.floats(min_value=-10.0, max_value=10.0, allow_nan=False, allow_subnormal=False)
 _POINT = st.tuples(_SEG_COORD, _SEG_COORD)
 
