@@ -116,6 +116,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_check(args: argparse.Namespace) -> int:
+    from testbed.preflight import check_scenario, is_feasible, verdict
+
+    findings = check_scenario(args.scenario)
+    for finding in findings:
+        print(finding.line())
+    print(verdict(findings))
+    return EXIT_OK if is_feasible(findings) else EXIT_FAILED
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from testbed.compare import compare_scenario
 
@@ -213,6 +223,12 @@ def build_parser() -> argparse.ArgumentParser:
         "usable CPU); the log does not depend on it",
     )
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser(
+        "check", help="pre-flight feasibility check, nothing flown (exit 0 feasible, 1 risky, 2 invalid scenario)"
+    )
+    p.add_argument("scenario", help="scenario YAML file")
+    p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("compare", help="fly a scenario on both plants and compare them")
     p.add_argument("scenario", help="scenario YAML file")

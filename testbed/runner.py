@@ -25,6 +25,7 @@ from fdm_bridge import InitialConditions, environment_at, load_airframe, make_pl
 from testbed.closed_loop import EnvelopeRecord, run_closed_loop, static_records
 from testbed.logs import CsvLogWriter, read_csv_log
 from testbed.nominal import nominal_airframe
+from testbed.preflight import check_scenario
 
 PLANTS = ("jsbsim", "simplified")
 LOG_BLOCK_ROWS = 2048
@@ -169,6 +170,11 @@ def _fly(
     wall0 = time.perf_counter()
     n = scenario.n
     formation = plan_formation(scenario)
+    nominal = nominal_airframe(load_airframe(), environment_at(scenario.origin_altitude_m))
+    preflight = check_scenario(scenario, nominal)  # testbed/preflight.py: findings, nothing flown
+    for finding in preflight:
+        if finding.level == "risky":
+            print(f"formation preflight: {finding.line()}", file=sys.stderr)
     rates = scenario.rates.to_plant_rates()
     dt = rates.control_dt_s
     params = scenario.effective_controller()
@@ -194,7 +200,6 @@ def _fly(
                 gamma=np.array([f.gamma_rad for f in followers]),
             )
         )
-        nominal = nominal_airframe(load_airframe(), environment_at(scenario.origin_altitude_m))
         geometry = SlotGeometry(b=formation.b, c=formation.c)
         controller = FormationController(
             params, nominal, geometry, formation.slot_offsets, communication_graph(scenario), dt
@@ -251,7 +256,8 @@ def _fly(
     summary = {"scenario": scenario.name, "seed": scenario.seed, **summary}
     if interrupted:
         summary["interrupted"] = True
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    preflight_dicts = [f.as_dict() for f in preflight]  # in summary.json, not in the log's summary (analyze)
+    (out / "summary.json").write_text(json.dumps({**summary, "preflight": preflight_dicts}, indent=2) + "\n")
     if plots and len(log):
         from testbed.plots import make_plots
 
@@ -276,6 +282,7 @@ def _fly(
         "slot_numbers": formation.slot_numbers.tolist(),
         "c": formation.c.tolist(),
         "eps_bar": formation.eps_bar.tolist(),
+        "preflight": preflight_dicts,
     }
     return RunResult(
         log=log,

@@ -285,7 +285,7 @@ CASES = [
     (_set("seed", 1.5), ConfigError, "seed", "1.5", "must be an integer"),
     (_set("followers[0].slot_m", [1.0]), ConfigError, "followers[0].slot_m", "[1.0]", "list of 2 finite numbers"),
     (_delete("followers[2]", "slot_m"), ConfigError, "followers[2].slot_m", None, "is missing: required"),
-    (_set("assignment", "greedy"), ConfigError, "assignment", "'greedy'", "'ray_scan', 'hungarian', 'index'"),
+    (_set("assignment", "greedy"), ConfigError, "assignment", "'greedy'", "'ray_scan', 'hungarian', 'capt', 'index'"),
     (_set("name", 7), ConfigError, "name", "7", "must be a string"),
     (_set("graph", [1, 2]), ConfigError, "graph", "[1, 2]", "mapping of GraphSpec fields"),
     # the controller's and the plant options' own checks, located

@@ -1,0 +1,415 @@
+"""Pre-flight feasibility check of a scenario: what can be said before the flight (issue 11).
+
+Everything here is computed from the scenario, the assignment (:func:`testbed.runner.plan_formation`)
+and the nominal airframe; nothing is flown.  Each check returns :class:`Finding` lines, ``"risky"`` or an
+informational ``"ok"``, each with its numbers and, when risky, a remedy.  The checks (``docs/scenarios.md``,
+"Pre-flight check"):
+
+1. ``clearance``: two straight paths p_i(0) -> p_id (leader-fixed frame) pass closer than the collision
+   radius.
+2. ``collinear``: two paths nearly on one line (directions within 5 deg, lateral offset below the
+   collision radius): a lane, where one follower flies through another's path or slot.
+3. ``braking`` / ``acceleration``: the along-track acceleration the position law asks for, about
+   k11 times the relative speed (capped by ``max_relative_speed``), against zero thrust (D/m + g sin gamma)
+   and full thrust ((T_max - D)/m - g sin gamma) at the follower's airspeed and the leader's flight-path
+   angle.
+4. ``envelope``: the PPC envelope c_i varpi(t) at its floor (t > 3 / kappa) before the follower's
+   expected transit time ||b_i|| / (relative speed).
+5. ``start``: every start at least the collision radius from every other follower's path and slot.
+
+Used by ``formation check SCENARIO`` and, once before every flight, by :func:`testbed.runner.run_scenario`
+(findings in ``summary.json`` under ``"preflight"``, the risky ones on stderr).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from controller.assignment import assign, segment_distances
+from controller.errors import AssumptionError
+from controller.nominal_model import NominalAirframe
+
+__all__ = ["Finding", "check_scenario", "is_feasible", "verdict", "COLLINEAR_ANGLE_DEG", "ENVELOPE_E_FOLDINGS"]
+
+Level = Literal["ok", "risky"]
+
+COLLINEAR_ANGLE_DEG = 5.0
+"""Two paths whose directions differ by less than this [deg] count as parallel (check 2)."""
+ENVELOPE_E_FOLDINGS = 3.0
+"""varpi(t) counts as at its floor after this many e-folding times 1 / kappa (check 4)."""
+LEADER_SAMPLES = 1001
+"""Samples of the leader's path over the flight for its flight-path angle extremes."""
+MAX_PAIR_LINES = 10
+"""At most this many risky pair lines per check; the rest are counted in one more line."""
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One line of the pre-flight check.
+
+    Attributes:
+        level: ``"risky"`` (the flight may break a guarantee) or ``"ok"`` (informational).
+        code: which check: ``clearance``, ``collinear``, ``braking``, ``acceleration``, ``envelope``, ``start``.
+        message: one line with the numbers (SI units named) and, when risky, a remedy.
+    """
+
+    level: Level
+    code: str
+    message: str
+
+    def as_dict(self) -> dict[str, str]:
+        """``{"level", "code", "message"}``, as in ``summary.json``."""
+        return {"level": self.level, "code": self.code, "message": self.message}
+
+    def line(self) -> str:
+        """``<level> <code>: <message>``, one terminal line."""
+        return f"{self.level:5s} {self.code}: {self.message}"
+
+
+def is_feasible(findings: list[Finding]) -> bool:
+    """True when no finding is risky."""
+    return not any(f.level == "risky" for f in findings)
+
+
+def verdict(findings: list[Finding]) -> str:
+    """The closing line of ``formation check``."""
+    risky = sum(f.level == "risky" for f in findings)
+    if risky == 0:
+        return "verdict: feasible (no risky finding)"
+    return f"verdict: risky ({risky} risky finding{'s' if risky > 1 else ''})"
+
+
+# ----------------------------------------------------------------------------------------------------------
+# set-up
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Paths:
+    starts: np.ndarray  #: p_bar_i(0), (n, 2) [m], LFRF
+    targets: np.ndarray  #: p_bar_id, (n, 2) [m], LFRF
+    slot_numbers: np.ndarray  #: 1-based slot of each follower, (n,)
+    c: np.ndarray | None  #: c_i [m], None when no positive radius exists (touching paths)
+
+
+def _paths(scenario) -> _Paths:
+    from testbed.runner import plan_formation
+
+    try:
+        f = plan_formation(scenario)
+        return _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c)
+    except AssumptionError:  # touching paths: no c_i > 0; the clearance check names them
+        starts = scenario.initial_positions_lfrf()
+        slots = scenario.slot_offsets()
+        slot = assign(starts, slots, method=scenario.assignment)
+        return _Paths(starts, slots[slot], slot + 1, None)
+
+
+def _law_gain_and_cap(params) -> tuple[str, float, float]:
+    """(name of the linear gain, its value [1/s], relative-speed cap [m/s], inf = unbounded) of the active law."""
+    if params.position_law == "backstepping":
+        p, name, gain = params.backstepping, "backstepping.k1", params.backstepping.k1
+    elif params.position_law == "apf":
+        p, name, gain = params.apf, "apf.k_att", params.apf.k_att
+    else:
+        p, name, gain = params.position, "position.k11", params.position.k11
+    cap = math.inf if p.max_relative_speed is None else float(p.max_relative_speed)
+    return name, float(gain), cap
+
+
+def _floor2(x: float) -> float:
+    """``x`` rounded down to 2 decimals (a remedy that satisfies the bound)."""
+    return math.floor(100.0 * x) / 100.0
+
+
+def _pairs_text(pairs: list[str]) -> str:
+    return ", ".join(pairs)
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance [m] from point p to the segment a -> b."""
+    ab = b - a
+    denom = float(ab @ ab)
+    s = 0.0 if denom == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / denom))
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def _point_line(p: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:
+    """Distance [m] from point p to the line through a with unit direction u."""
+    d = p - a
+    return abs(float(d[0] * u[1] - d[1] * u[0]))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# the checks
+# ----------------------------------------------------------------------------------------------------------
+
+
+def _check_clearance(paths: _Paths, radius: float) -> list[Finding]:
+    n = len(paths.starts)
+    if n < 2:
+        return [Finding("ok", "clearance", "one follower: no other path")]
+    eps = segment_distances(paths.starts, paths.targets)
+    out: list[Finding] = []
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if eps[i, j] < radius]
+    pairs.sort(key=lambda ij: eps[ij])
+    for i, j in pairs[:MAX_PAIR_LINES]:
+        out.append(
+            Finding(
+                "risky",
+                "clearance",
+                f"followers {i + 1} and {j + 1}: paths (to slots {paths.slot_numbers[i]} and "
+                f"{paths.slot_numbers[j]}) pass {eps[i, j]:.3g} m apart, below the collision radius {radius:g} m "
+                f"(c = {0.0 if paths.c is None else min(paths.c[i], paths.c[j]):.3g} m); remedy: move their starts "
+                f"or slots apart (>= {radius:g} m between the paths) or try assignment: capt",
+            )
+        )
+    if len(pairs) > MAX_PAIR_LINES:
+        out.append(Finding("risky", "clearance", f"and {len(pairs) - MAX_PAIR_LINES} more pairs below {radius:g} m"))
+    if not pairs:
+        a, b = (int(k) for k in np.unravel_index(int(np.argmin(eps)), eps.shape))
+        c_text = "" if paths.c is None else f"; c_i = {paths.c.min():.3g} .. {paths.c.max():.3g} m"
+        out.append(
+            Finding(
+                "ok",
+                "clearance",
+                f"closest paths: followers {min(a, b) + 1} and {max(a, b) + 1}, {eps[a, b]:.3g} m apart "
+                f">= collision radius {radius:g} m{c_text}",
+            )
+        )
+    return out
+
+
+def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
+    n = len(paths.starts)
+    if n < 2:
+        return []
+    d = paths.targets - paths.starts
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    cos_limit = math.cos(math.radians(COLLINEAR_ANGLE_DEG))
+    hits: list[tuple[float, int, int, float, float]] = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            cos = float(u[i] @ u[j])
+            if cos < cos_limit:
+                continue
+            p, q, a, b = paths.starts[i], paths.targets[i], paths.starts[j], paths.targets[j]
+            offset = max(
+                _point_line(a, p, u[i]), _point_line(b, p, u[i]), _point_line(p, a, u[j]), _point_line(q, a, u[j])
+            )
+            if offset >= radius:
+                continue
+            # overlap of path j's projection on path i's line with path i itself [m]
+            s = sorted((float((a - p) @ u[i]), float((b - p) @ u[i])))
+            overlap = min(s[1], float(length[i])) - max(s[0], 0.0)
+            angle = math.degrees(math.acos(min(1.0, cos)))
+            hits.append((offset, i, j, angle, overlap))
+    hits.sort()
+    out = [
+        Finding(
+            "risky",
+            "collinear",
+            f"followers {i + 1} and {j + 1}: paths nearly on one line (directions {angle:.2g} deg apart, lateral "
+            f"offset {offset:.3g} m < collision radius {radius:g} m, overlapping over {max(overlap, 0.0):.3g} m): "
+            f"one flies through the other's path; remedy: offset the lanes by >= {radius:g} m or try assignment: capt",
+        )
+        for offset, i, j, angle, overlap in hits[:MAX_PAIR_LINES]
+    ]
+    if len(hits) > MAX_PAIR_LINES:
+        out.append(Finding("risky", "collinear", f"and {len(hits) - MAX_PAIR_LINES} more nearly collinear pairs"))
+    if not hits:
+        out.append(
+            Finding(
+                "ok",
+                "collinear",
+                f"no two paths within {COLLINEAR_ANGLE_DEG:g} deg and {radius:g} m of one line",
+            )
+        )
+    return out
+
+
+def _drag_per_mass(nominal: NominalAirframe, airspeed: float, gamma: float) -> float:
+    """D/m [m/s^2] at trim: D = 0.5 rho V^2 S (CD_p + k CL^2), CL = m g cos(gamma) / (0.5 rho V^2 S)."""
+    qs = 0.5 * nominal.density_kg_m3 * airspeed**2 * nominal.wing_area_m2
+    cl = nominal.mass_kg * nominal.gravity_mps2 * math.cos(gamma) / qs
+    return qs * (nominal.CD_p + nominal.k_induced * cl**2) / nominal.mass_kg
+
+
+def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_max: float) -> list[Finding]:
+    params = scenario.effective_controller()
+    gain_name, k, cap = _law_gain_and_cap(params)
+    t = np.linspace(0.0, scenario.duration_s, LEADER_SAMPLES)
+    v = scenario.leader.velocity(t)
+    gamma = np.arctan2(v[:, 1], v[:, 0])
+    g_down, g_up = float(gamma.min()), float(gamma.max())  # worst for braking, worst for acceleration
+    v0 = np.asarray(scenario.leader.velocity_mps, dtype=float)
+    along = v0 / np.linalg.norm(v0)
+    b = paths.starts - paths.targets
+    length = np.linalg.norm(b, axis=1)
+    v_rel = np.minimum(cap, k * length)  # relative speed the law reaches on the path [m/s]
+    cos_along = np.abs(b @ along) / np.where(length > 0.0, length, 1.0)
+    demand = k * v_rel * cos_along  # along-track acceleration / deceleration asked [m/s^2]
+    g = nominal.gravity_mps2
+    airspeeds = np.array([f.airspeed_mps for f in scenario.followers], dtype=float)
+    a_brake = np.array([_drag_per_mass(nominal, V, g_down) + g * math.sin(g_down) for V in airspeeds])
+    a_acc = np.array(
+        [
+            (thrust_max - _drag_per_mass(nominal, V, g_up) * nominal.mass_kg) / nominal.mass_kg - g * math.sin(g_up)
+            for V in airspeeds
+        ]
+    )
+    cap_text = "unbounded" if math.isinf(cap) else f"{cap:g} m/s"
+    out: list[Finding] = []
+    for code, avail, gam, what in (
+        ("braking", a_brake, g_down, "zero thrust gives D/m + g sin(gamma)"),
+        ("acceleration", a_acc, g_up, f"full thrust ({thrust_max:g} N) gives (T_max - D)/m - g sin(gamma)"),
+    ):
+        bad = np.flatnonzero(demand > avail)
+        w = int(np.argmax(demand - avail))
+        if bad.size == 0:
+            out.append(
+                Finding(
+                    "ok",
+                    code,
+                    f"asked up to {demand.max():.3g} m/s^2 along track ({gain_name} = {k:g} 1/s, relative speed "
+                    f"{cap_text}); {what} = {avail.min():.3g} m/s^2 at V = {airspeeds[int(np.argmin(avail))]:g} m/s, "
+                    f"gamma = {gam:.3g} rad",
+                )
+            )
+            continue
+        # the largest cap (gain) that keeps every follower's demand within its authority
+        ratio = float(np.min(avail / np.where(cos_along > 0.0, cos_along, 1.0)))
+        cap_ok = ratio / k if k > 0.0 else math.inf
+        gain_ok = ratio / float(np.max(v_rel))
+        who = ", ".join(str(i + 1) for i in bad)
+        if avail.min() <= 0.0:
+            remedy = f"no gain helps: the airframe has no {code} authority on this path (change the leader's path)"
+        else:
+            remedy = (
+                f"controller.{gain_name.split('.')[0]}.max_relative_speed <= {_floor2(cap_ok):g} m/s or "
+                f"controller.{gain_name} <= {_floor2(gain_ok):g} 1/s"
+            )
+        out.append(
+            Finding(
+                "risky",
+                code,
+                f"followers {who}: the position law asks up to {demand[w]:.3g} m/s^2 along track ({gain_name} = "
+                f"{k:g} 1/s x relative speed {v_rel[w]:.3g} m/s), {what} = {avail[w]:.3g} m/s^2 only (follower "
+                f"{w + 1}, V = {airspeeds[w]:g} m/s, gamma = {gam:.3g} rad); remedy: {remedy}",
+            )
+        )
+    return out
+
+
+def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
+    params = scenario.effective_controller()
+    perf = params.performance
+    _, k, cap = _law_gain_and_cap(params)
+    length = np.linalg.norm(paths.starts - paths.targets, axis=1)
+    speed = np.minimum(cap, k * length)
+    transit = np.where(speed > 0.0, length / np.where(speed > 0.0, speed, 1.0), math.inf)  # [s]
+    horizon = ENVELOPE_E_FOLDINGS / perf.kappa
+    w = int(np.argmax(transit))
+    tw = float(transit[w])
+    varpi = perf.varpi_inf + (perf.varpi_0 - perf.varpi_inf) * math.exp(-perf.kappa * tw)
+    above = varpi / perf.varpi_inf - 1.0
+    c_text = (
+        ""
+        if paths.c is None
+        else f", c varpi = {paths.c[w] * varpi:.3g} m against its floor " + (f"{paths.c[w] * perf.varpi_inf:.3g} m")
+    )
+    bad = np.flatnonzero(transit > horizon)
+    if bad.size == 0:
+        return [
+            Finding(
+                "ok",
+                "envelope",
+                f"longest transit ~{tw:.3g} s (follower {w + 1}, {length[w]:.3g} m at {speed[w]:.3g} m/s) within "
+                f"{ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s (kappa = {perf.kappa:g} 1/s); there varpi is "
+                f"{100 * above:.0f} % above its floor{c_text}",
+            )
+        ]
+    who = ", ".join(str(i + 1) for i in bad)
+    return [
+        Finding(
+            "risky",
+            "envelope",
+            f"followers {who}: transit ~{tw:.3g} s (follower {w + 1}, {length[w]:.3g} m at {speed[w]:.3g} m/s) "
+            f"outlasts {ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s: the PPC envelope is {100 * above:.0f} % "
+            f"above its floor while the follower is still on its way{c_text}; remedy: "
+            f"controller.performance.kappa <= {_floor2(ENVELOPE_E_FOLDINGS / tw):g} 1/s",
+        )
+    ]
+
+
+def _check_starts(paths: _Paths, radius: float) -> list[Finding]:
+    n = len(paths.starts)
+    hits: list[tuple[float, int, int, str]] = []
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            p = paths.starts[i]
+            d_slot = float(np.linalg.norm(p - paths.targets[j]))
+            d_path = _point_segment(p, paths.starts[j], paths.targets[j])
+            if d_slot < radius:
+                hits.append((d_slot, i, j, "slot"))
+            elif d_path < radius:
+                hits.append((d_path, i, j, "path"))
+    hits.sort()
+    out = [
+        Finding(
+            "risky",
+            "start",
+            f"follower {i + 1} starts {d:.3g} m from follower {j + 1}'s {what}, inside the collision radius "
+            f"{radius:g} m; remedy: move the start >= {radius:g} m away",
+        )
+        for d, i, j, what in hits[:MAX_PAIR_LINES]
+    ]
+    if len(hits) > MAX_PAIR_LINES:
+        out.append(Finding("risky", "start", f"and {len(hits) - MAX_PAIR_LINES} more starts too close"))
+    if not hits:
+        out.append(
+            Finding(
+                "ok",
+                "start",
+                f"every start on its own path (l_i(0) = 0) and >= {radius:g} m from every other path and slot",
+            )
+        )
+    return out
+
+
+def check_scenario(scenario, nominal: NominalAirframe | None = None) -> list[Finding]:
+    """Every pre-flight finding of ``scenario`` (a YAML path or a loaded :class:`~testbed.scenario.Scenario`).
+
+    ``nominal``: the airframe's nominal model at ``origin_altitude_m`` (default: read from the aircraft
+    through :func:`fdm_bridge.load_airframe`, no flight).
+
+    Raises:
+        ConfigError: the scenario does not load (as ``formation run``).
+    """
+    from testbed.scenario import Scenario, load_scenario
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    from fdm_bridge import environment_at, load_airframe
+    from testbed.nominal import nominal_airframe
+
+    airframe = load_airframe()
+    if nominal is None:
+        nominal = nominal_airframe(airframe, environment_at(scenario.origin_altitude_m))
+    thrust_max = min(scenario.limits.thrust_max_n, airframe.thrust_max_n)
+    radius = scenario.collision_radius_m
+    paths = _paths(scenario)
+    return [
+        *_check_clearance(paths, radius),
+        *_check_collinear(paths, radius),
+        *_check_authority(scenario, paths, nominal, thrust_max),
+        *_check_envelope(scenario, paths),
+        *_check_starts(paths, radius),
+    ]

@@ -1,0 +1,114 @@
+"""The pre-flight check (`testbed.preflight`, `formation check`): nothing is flown."""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from testbed.generate import generate_formation
+from testbed.preflight import Finding, check_scenario, is_feasible, verdict
+from testbed.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[3]
+FORMATION = ROOT / ".venv" / "bin" / "formation"
+
+# Three followers in one row behind each other, slots in a row ahead (offset by a few dm so that
+# Assumption 3 holds): Algorithm 1 sends the front start to the rear slot, the paths overlap.
+LANE = """
+name: lane
+assignment: ray_scan
+followers:
+  - {position_m: [-10.0, 0.0], slot_m: [-4.0, 0.2]}
+  - {position_m: [-14.0, 0.3], slot_m: [-8.0, -0.2]}
+  - {position_m: [-18.0, -0.3], slot_m: [-12.0, 0.0]}
+"""
+
+# A leader descending at 2 m/s (gamma = -0.067 rad): gravity cancels most of the drag.
+DESCENDING = """
+name: descending
+leader: {velocity_mps: [30.0, -2.0], sine_amplitude_mps: [0.0, 0.0], sine_omega_rad_s: 0.0}
+followers:
+  - {position_m: [-10.0, -6.0], slot_m: [0.0, -3.0], gamma_rad: -0.0666, airspeed_mps: 30.0666}
+  - {position_m: [-12.0, 5.0], slot_m: [0.0, 3.0], gamma_rad: -0.0666, airspeed_mps: 30.0666}
+"""
+
+
+def scenario(tmp_path, text, name="s.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return load_scenario(p)
+
+
+def risky(findings: list[Finding], code: str) -> list[Finding]:
+    return [f for f in findings if f.level == "risky" and f.code == code]
+
+
+@pytest.mark.parametrize("name", ["paper_diamond", "v_six", "climbing_line"])
+def test_shipped_scenarios_are_feasible(name):
+    findings = check_scenario(ROOT / "scenarios" / f"{name}.yaml")
+    assert is_feasible(findings), [f.line() for f in findings if f.level == "risky"]
+    assert {f.code for f in findings} == {"clearance", "collinear", "braking", "acceleration", "envelope", "start"}
+    assert verdict(findings).startswith("verdict: feasible")
+
+
+def test_paper_clearance_is_reported_with_its_numbers():
+    (f,) = [f for f in check_scenario(ROOT / "scenarios" / "paper_diamond.yaml") if f.code == "clearance"]
+    assert f.level == "ok" and "followers 2 and 3" in f.message and "1.29 m" in f.message
+
+
+def test_lane_formation_names_the_overlapping_pairs(tmp_path):
+    findings = check_scenario(scenario(tmp_path, LANE))
+    collinear = risky(findings, "collinear")
+    assert {tuple(int(w) for w in f.message.split(":")[0].split() if w.isdigit()) for f in collinear} == {
+        (1, 2),
+        (1, 3),
+        (2, 3),
+    }
+    assert risky(findings, "clearance") and not is_feasible(findings)
+    assert all("remedy" in f.message for f in collinear)
+    assert verdict(findings).startswith("verdict: risky")
+
+
+def test_descending_leader_is_risky_for_braking(tmp_path):
+    findings = check_scenario(scenario(tmp_path, DESCENDING))
+    (braking,) = risky(findings, "braking")
+    assert "followers 1, 2" in braking.message and "max_relative_speed <=" in braking.message
+    # the remedy it computes is itself feasible
+    cap = float(braking.message.split("max_relative_speed <= ")[1].split()[0])
+    fixed = DESCENDING + f"controller: {{position: {{max_relative_speed: {cap}}}}}\n"
+    assert not risky(check_scenario(scenario(tmp_path, fixed, "fixed.yaml")), "braking")
+    assert not risky(findings, "acceleration") and not risky(findings, "clearance")
+
+
+def test_slow_envelope_against_long_transit_is_risky(tmp_path):
+    text = DESCENDING.replace("velocity_mps: [30.0, -2.0]", "velocity_mps: [30.0, 0.0]")
+    text += "controller: {performance: {kappa: 0.5}}\n"  # 3 / kappa = 6 s < transit ~7.4 s
+    (f,) = risky(check_scenario(scenario(tmp_path, text)), "envelope")
+    assert "kappa <= 0.4" in f.message
+
+
+def test_generated_formation_is_feasible_and_findings_are_one_line():
+    findings = check_scenario(generate_formation(8, seed=0))
+    assert is_feasible(findings)
+    assert all("\n" not in f.line() and f.as_dict()["level"] in ("ok", "risky") for f in findings)
+
+
+def test_cli_check_exit_codes(tmp_path):
+    def check(path):
+        return subprocess.run(
+            [str(FORMATION), "check", str(path)], capture_output=True, text=True, timeout=120, cwd=ROOT
+        )
+
+    lane = tmp_path / "lane.yaml"
+    lane.write_text(LANE)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(LANE + "colour: red\n")
+    r = check(ROOT / "scenarios" / "paper_diamond.yaml")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.strip().splitlines()[-1].startswith("verdict: feasible")
+    r = check(lane)
+    assert r.returncode == 1 and "risky collinear: followers 1 and 2" in r.stdout
+    r = check(bad)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "colour" in lines[0] and "bad.yaml" in lines[0], lines
