@@ -26,7 +26,7 @@ from typing import TypeVar
 import numba
 import numpy as np
 
-__all__ = ["jit", "JIT_ENABLED", "compiled_entry", "record_array"]
+__all__ = ["jit", "jit_uncached", "JIT_ENABLED", "compiled_entry", "record_array"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -34,6 +34,15 @@ JIT_ENABLED: bool = not numba.config.DISABLE_JIT  # type: ignore[attr-defined]  
 """False when ``NUMBA_DISABLE_JIT=1``: every kernel is then plain Python."""
 
 _njit = numba.njit(cache=True, error_model="numpy")
+
+
+def jit_uncached(function: F) -> F:
+    """:func:`jit` without the on-disk cache, for a kernel that takes other kernels as arguments.
+
+    numba cannot reload such a kernel from its cache in a later process ("underlying object has
+    vanished"): the dispatchers it was typed on are other objects there.  The project's kernels
+    call each other directly and are cached; only tests pass kernels around."""
+    return numba.njit(error_model="numpy")(function)  # type: ignore[return-value]  # a Dispatcher calls like the function
 
 
 def jit(function: F) -> F:

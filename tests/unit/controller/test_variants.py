@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from controller.errors import ConfigError
-from controller.jit import jit
+from controller.jit import jit_uncached
 from controller.position_apf import (
     ApfParams,
     apf_position_command,
@@ -533,7 +533,7 @@ def test_variant_asbc_parameter_checks() -> None:
 # -- the channels inside a compiled kernel ----------------------------------------------------------
 
 
-@jit
+@jit_uncached  # it takes the channel's kernels as arguments: not cacheable
 def _fly_channel(
     start, step, output, compensation, u0, desired, desired_rate, error, input_gain, dt, rec, applied, compensated
 ):
