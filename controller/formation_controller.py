@@ -83,6 +83,7 @@ from controller.prescribed_performance import PerformanceBoundParams, Performanc
 from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
 from controller.saturation_asbc import AsbcParams
 from controller.saturation_dsbc import DsbcParams
+from controller.saturation_none import clip_to_interval
 from controller.velocity_loop import (
     VelocityAdaptation,
     VelocityLoopParams,
@@ -385,11 +386,6 @@ def _new_buffers(n: int) -> ControllerBuffers:
 
 
 @jit
-def _clip(x: float, lo: float, hi: float) -> float:
-    return min(max(x, lo), hi)
-
-
-@jit
 def _differentiate(primed: bool, signal: float, state, rec: DifferentiatorRecord) -> float:
     """One differentiator sample: the derivative estimate; ``state`` (a DIFFERENTIATOR_DTYPE record) advances."""
     if primed:
@@ -451,8 +447,8 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     d["varpi"] = c.varpi
     limit = P.flight_path_command_limit
     return (
-        _clip(c.speed_command, P.speed_command_min, P.speed_command_max),
-        _clip(c.flight_path_command, -limit, limit),
+        clip_to_interval(c.speed_command, P.speed_command_min, P.speed_command_max),
+        clip_to_interval(c.flight_path_command, -limit, limit),
     )
 
 
@@ -505,7 +501,7 @@ def inner_loops(
     )
     thrust_target = thrust_desired
     if P.thrust_channel.holds_feasible:
-        thrust_target = _clip(thrust_desired, P.thrust_feasible_min, P.thrust_feasible_max)
+        thrust_target = clip_to_interval(thrust_desired, P.thrust_feasible_min, P.thrust_feasible_max)
     # Differentiate the unsaturated part nu / g_V only (docs/controller.md, "Derivative of the
     # input commands"): T_bar also holds -zeta_1, whose rate depends on T_bar_f itself.
     thrust_target_rate = _differentiate(primed, thrust_target, diff[THRUST], D.thrust)
@@ -529,7 +525,7 @@ def inner_loops(
     )
     elevator_target = elevator_desired
     if P.elevator_channel.holds_feasible:
-        elevator_target = _clip(elevator_desired, P.elevator_feasible_min, P.elevator_feasible_max)
+        elevator_target = clip_to_interval(elevator_desired, P.elevator_feasible_min, P.elevator_feasible_max)
     elevator_target_rate = _differentiate(primed, elevator_target, diff[ELEVATOR], D.elevator)
     e_delta = elevator - elevator_target
 

@@ -59,6 +59,7 @@ from controller.prescribed_performance import (
     transformation_gain,
     transformed_error,
 )
+from controller.saturation_none import clip_to_interval
 
 __all__ = [
     "PositionLawParams",
@@ -243,7 +244,7 @@ def section_terms(
     bound = envelope(geometry.c[i], varpi)
     limit = envelope_ratio_limit * bound
     inside = abs(l) < limit
-    l_used = min(max(l, -limit), limit)
+    l_used = clip_to_interval(l, -limit, limit)
     eps = transformed_error(l_used, bound)
     rho = transformation_gain(l_used, bound)
     l1 = along_track_error(e_x, e_z, ba_x, ba_z)

@@ -391,7 +391,7 @@ def run_closed_loop(
                 break
             if status == DONE:
                 break
-            if status == BLOCK_FULL or rows > capacity:
+            if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
                 flush()
             if status == HOLD:
                 plant.advance(thrust_cmd.copy(), elevator_cmd.copy())

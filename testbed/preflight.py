@@ -96,11 +96,11 @@ class _Paths:
     c: np.ndarray | None  #: c_i [m], None when no positive radius exists (touching paths)
 
 
-def _paths(scenario) -> _Paths:
+def _paths(scenario, formation=None) -> _Paths:
     from testbed.runner import plan_formation
 
     try:
-        f = plan_formation(scenario)
+        f = plan_formation(scenario) if formation is None else formation
         return _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c)
     except AssumptionError:  # touching paths: no c_i > 0; the clearance check names them
         starts = scenario.initial_positions_lfrf()
@@ -384,11 +384,12 @@ def _check_starts(paths: _Paths, radius: float) -> list[Finding]:
     return out
 
 
-def check_scenario(scenario, nominal: NominalAirframe | None = None) -> list[Finding]:
+def check_scenario(scenario, nominal: NominalAirframe | None = None, formation=None) -> list[Finding]:
     """Every pre-flight finding of ``scenario`` (a YAML path or a loaded :class:`~testbed.scenario.Scenario`).
 
     ``nominal``: the airframe's nominal model at ``origin_altitude_m`` (default: read from the aircraft
-    through :func:`fdm_bridge.load_airframe`, no flight).
+    through :func:`fdm_bridge.load_airframe`, no flight).  ``formation``: the scenario's
+    :class:`~testbed.runner.Formation` if the caller planned it already (default: planned here).
 
     Raises:
         ConfigError: the scenario does not load (as ``formation run``).
@@ -405,7 +406,7 @@ def check_scenario(scenario, nominal: NominalAirframe | None = None) -> list[Fin
         nominal = nominal_airframe(airframe, environment_at(scenario.origin_altitude_m))
     thrust_max = min(scenario.limits.thrust_max_n, airframe.thrust_max_n)
     radius = scenario.collision_radius_m
-    paths = _paths(scenario)
+    paths = _paths(scenario, formation)
     return [
         *_check_clearance(paths, radius),
         *_check_collinear(paths, radius),

@@ -171,7 +171,7 @@ def _fly(
     n = scenario.n
     formation = plan_formation(scenario)
     nominal = nominal_airframe(load_airframe(), environment_at(scenario.origin_altitude_m))
-    preflight = check_scenario(scenario, nominal)  # testbed/preflight.py: findings, nothing flown
+    preflight = check_scenario(scenario, nominal, formation)  # testbed/preflight.py: findings, nothing flown
     for finding in preflight:
         if finding.level == "risky":
             print(f"formation preflight: {finding.line()}", file=sys.stderr)

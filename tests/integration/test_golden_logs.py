@@ -9,7 +9,8 @@ Tolerance: every column within 1e-9 of its own largest magnitude in the golden l
 number, measured (``formation run`` flights, the same machine):
 
 * rounding: moving one start coordinate by one ulp changes the logs by at most 4.7e-13
-  (simplified, 10 s) and 6.7e-13 (JSBSim, 5 s) of a column's range.  That is how far the closed
+  (simplified, 10 s; :func:`test_a_one_ulp_change_stays_far_inside_the_tolerance`) and 6.7e-13
+  (JSBSim, 5 s, measured the same way) of a column's range.  That is how far the closed
   loop amplifies last-bit differences, such as another libm's exp or tanh would make; the bound
   leaves a factor of 1500 for them.  (The JIT-disabled source writes the same bytes as the
   compiled one here.)
@@ -74,3 +75,17 @@ def test_a_gain_change_of_one_part_per_million_fails():
     golden = pd.read_csv(GOLDEN / "paper_diamond_simplified_10s.csv.gz")
     worst, _ = worst_difference(fly("simplified", 10.0, changed), golden)
     assert worst > 100 * TOLERANCE
+
+
+def test_a_one_ulp_change_stays_far_inside_the_tolerance():
+    # The other side of the bound: a last-bit change (what another libm would make) stays at least
+    # 100 times inside it (measured 4.7e-13 of a column's range, module docstring).
+    scenario = load_scenario(SCENARIO)
+    f0 = scenario.followers[0]
+    x0 = float(np.nextafter(f0.position_m[0], 0.0))
+    moved = dataclasses.replace(
+        scenario, followers=(dataclasses.replace(f0, position_m=(x0, f0.position_m[1])), *scenario.followers[1:])
+    )
+    golden = pd.read_csv(GOLDEN / "paper_diamond_simplified_10s.csv.gz")
+    worst, _ = worst_difference(fly("simplified", 10.0, moved), golden)
+    assert 0.0 < worst < TOLERANCE / 100
