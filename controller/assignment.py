@@ -89,7 +89,8 @@ __all__ = [
     "segments_cross",
 ]
 
-ASSIGNMENT_METHODS: Final[tuple[str, ...]] = ("ray_scan", "hungarian", "capt", "index")
+ASSIGNMENT_METHODS: Final[tuple[str, ...]] = ("ray_scan", "ray_scan_published", "hungarian", "capt", "index")
+
 
 DEFAULT_COLLINEAR_TOL: Final[float] = 1e-12
 """Default relative tolerance of :func:`check_assumptions` (dimensionless).
@@ -327,6 +328,7 @@ def assign(
     method: str = "ray_scan",
     *,
     tol: float = DEFAULT_COLLINEAR_TOL,
+    lane_width: float = 0.0,
 ) -> NDArray[np.intp]:
     """Assign one formation slot to each follower.
 
@@ -337,15 +339,22 @@ def assign(
     slot_offsets:
         ``d_jl``, shape (n, 2), LFRF, m.
     method:
-        ``"ray_scan"``: the paper's Algorithm 1 (rotating-ray reading, see the module docstring); checks
-        Assumptions 2 and 3 first with :func:`check_assumptions`.
+        ``"ray_scan"``: the paper's Algorithm 1 (rotating-ray reading, see the module docstring) with its ties
+        made safe: where Assumptions 2 or 3 fail (collinear or interleaved points, where the scan is undefined),
+        and where the scan's paths pass closer than ``lane_width`` (nearly collinear points: a lane, in which
+        the scan sends a row's front start to its rear slot), the ties are broken by the squared-length order
+        of ``"capt"``, which keeps every pair's order.  Elsewhere the result is the scan's.
+        ``"ray_scan_published"``: Algorithm 1 as published: checks Assumptions 2 and 3 first with
+        :func:`check_assumptions` and refuses when they fail.
         ``"hungarian"``: minimum total Euclidean length ``sum_i |p̄_i(0) - d_slot[i]|``
         (``scipy.optimize.linear_sum_assignment``); no assumption is required.
         ``"capt"``: minimum total *squared* length (module docstring: no pair swaps its order; under
         synchronised motion every pair keeps min(start, slot separation) / sqrt(2)); no assumption is required.
         ``"index"``: follower i takes slot i (the paper's "without Algorithm 1" case).
     tol:
-        Passed to :func:`check_assumptions` (``ray_scan`` only).
+        Passed to :func:`check_assumptions` (``ray_scan`` and ``ray_scan_published``).
+    lane_width:
+        ``ray_scan``: paths closer than this (m) make a lane (the runner passes the collision radius); 0 = no check.
 
     Returns
     -------
@@ -357,7 +366,8 @@ def assign(
     ConfigError
         Unknown ``method``, bad shapes or non-finite values.
     AssumptionError
-        ``ray_scan`` only: Assumption 2 or 3 fails, or the scan would not end (a repeated state).
+        ``ray_scan_published``: Assumption 2 or 3 fails, or the scan would not end (a repeated state);
+        ``ray_scan``: two starts or two slots coincide, or the scan would not end.
     """
     if not isinstance(method, str) or method not in ASSIGNMENT_METHODS:
         raise ConfigError(f"unknown assignment method {method!r}; allowed: {', '.join(ASSIGNMENT_METHODS)}")
@@ -366,14 +376,29 @@ def assign(
     if method == "index":
         return np.arange(n, dtype=np.intp)
     if method in ("hungarian", "capt"):
-        rows, cols = linear_sum_assignment(
-            cdist(starts, slots, "euclidean" if method == "hungarian" else "sqeuclidean")
-        )
-        out = np.empty(n, dtype=np.intp)
-        out[rows] = cols
-        return out
-    check_assumptions(starts, slots, tol=tol)
-    return _ray_scan(starts, slots)
+        return _linear_sum(starts, slots, "euclidean" if method == "hungarian" else "sqeuclidean")
+    if method == "ray_scan_published":
+        check_assumptions(starts, slots, tol=tol)
+        return _ray_scan(starts, slots)
+    scale = float(np.max(np.ptp(np.vstack([starts, slots]), axis=0)))
+    _check_distinct(starts, lambda i: _uav(i, starts), tol * scale)
+    _check_distinct(slots, lambda j: _slot(j, slots), tol * scale)
+    try:
+        check_assumptions(starts, slots, tol=tol)
+    except AssumptionError:  # the scan's ties are undefined: broken by the squared-length order (capt)
+        return _linear_sum(starts, slots, "sqeuclidean")
+    slot = _ray_scan(starts, slots)
+    if lane_width > 0.0 and n > 1 and float(min_segment_distance(starts, slots[slot]).min()) < lane_width:
+        return _linear_sum(starts, slots, "sqeuclidean")  # the scan built a lane: its near-tie broken as above
+    return slot
+
+
+def _linear_sum(starts: NDArray[np.float64], slots: NDArray[np.float64], metric: str) -> NDArray[np.intp]:
+    """The assignment minimising the sum of ``metric`` distances (scipy's ``linear_sum_assignment``)."""
+    rows, cols = linear_sum_assignment(cdist(starts, slots, metric))
+    out = np.empty(starts.shape[0], dtype=np.intp)
+    out[rows] = cols
+    return out
 
 
 def _pseudo_angle(dx: NDArray[np.float64], dz: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -75,6 +75,7 @@ from controller.nominal_model import (
     thrust_gain,
 )
 from controller.observer import CommunicationGraph, GraphRecord, ObserverParams, ObserverRecord, observer_follower_step
+from controller.path_timing import PathTimingParams, PathTimingRecord, progress
 from controller.position_apf import ApfParams, ApfRecord, apf_position_command
 from controller.position_backstepping import BacksteppingParams, BacksteppingRecord, backstepping_position_command
 from controller.position_error import GeometryRecord, SlotGeometry
@@ -160,6 +161,12 @@ class ControllerParams:
         )
     )
     performance: PerformanceBoundParams = field(default_factory=lambda: PerformanceBoundParams(kappa=0.2))
+    path_timing: PathTimingParams = field(default_factory=PathTimingParams)
+    """Free (the paper) or synchronised progress along the paths (controller/path_timing.py)."""
+    derived_bounds: bool = True
+    """Bound max_relative_speed, performance.kappa and performance.varpi_inf by what the airframe and the
+    formation allow, when the scenario is resolved (docs/controller.md, "Defaults derived from the airframe and
+    the formation"); false uses the numbers as given."""
     velocity: VelocityLoopParams = field(default_factory=VelocityLoopParams)
     flight_path: FlightPathLoopParams = field(default_factory=FlightPathLoopParams)
     observer: ObserverParams = field(default_factory=ObserverParams)
@@ -224,6 +231,7 @@ class ControllerParams:
             backstepping=self.backstepping.record(),
             apf=self.apf.record(),
             performance=self.performance.record(),
+            path_timing=self.path_timing.record(),
             speed_command_min=float(self.speed_command_limits[0]),
             speed_command_max=float(self.speed_command_limits[1]),
             flight_path_command_limit=float(self.flight_path_command_limit),
@@ -251,6 +259,7 @@ class ControllerRecord(NamedTuple):
     backstepping: BacksteppingRecord
     apf: ApfRecord
     performance: PerformanceBoundRecord
+    path_timing: PathTimingRecord
     speed_command_min: float
     speed_command_max: float
     flight_path_command_limit: float
@@ -312,6 +321,7 @@ DIAGNOSTIC_FIELDS: tuple[tuple[str, str], ...] = (
     ("leader_vz_est", "... of the leader's z velocity [m/s]"),
     ("x_des", "p_id, x: the slot from the follower's leader estimate [m]"),
     ("z_des", "p_id, z [m]"),
+    ("sync_progress", "s(t), the common progress of synchronised timing (NaN when the followers fly free) [-]"),
     ("p_dot_des_x", "desired inertial velocity p_dot_id + u_i, x [m/s]"),
     ("p_dot_des_z", "..., z [m/s]"),
     ("u_x", "relative-velocity command u_i after the bound, x [m/s]"),
@@ -414,9 +424,19 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s]."""
     P = K.params[0]
     m = meas[i]
+    # synchronised timing: the target is the point of the path at the common progress s (path_timing.py)
+    s, s_dot = progress(t_rel, P.path_timing)
+    b_x = -K.geometry.b_along[i, 0] * K.geometry.b_norm[i]
+    b_z = -K.geometry.b_along[i, 1] * K.geometry.b_norm[i]
     kin = FollowerKinematics(
-        m["x"] - d["x_des"], m["z"] - d["z_des"], d["leader_vx_est"], d["leader_vz_est"], m["V"], m["gamma"]
+        m["x"] - d["x_des"] - (1.0 - s) * b_x,
+        m["z"] - d["z_des"] - (1.0 - s) * b_z,
+        d["leader_vx_est"] - s_dot * b_x,
+        d["leader_vz_est"] - s_dot * b_z,
+        m["V"],
+        m["gamma"],
     )
+    d["sync_progress"] = s if P.path_timing.synchronised else math.nan
     if P.position_law == PAPER:
         c = paper_position_command(i, kin, t_rel, K.geometry, P.performance, P.position)
     elif P.position_law == BACKSTEPPING:

@@ -69,6 +69,7 @@ class GeometryRecord(NamedTuple):
 
     b_lateral: np.ndarray  #: b'_i (n, 2), eq. (17)
     b_along: np.ndarray  #: b1'_i = -b_i / ||b_i|| (n, 2), eq. (21)
+    b_norm: np.ndarray  #: ||b_i|| (n,) [m]
     c: np.ndarray  #: c_i (n,) [m]
     tau: np.ndarray  #: tau_i (n,), eq. (20)
     m_l: np.ndarray  #: m_li (n,), eq. (20)
@@ -180,6 +181,7 @@ class SlotGeometry:
         return GeometryRecord(
             b_lateral=np.ascontiguousarray(self.b_lateral),
             b_along=np.ascontiguousarray(self.b_along),
+            b_norm=np.ascontiguousarray(self.b_norm),
             c=np.ascontiguousarray(self.c),
             tau=np.ascontiguousarray(self.tau),
             m_l=np.ascontiguousarray(self.m_l),

@@ -16,4 +16,5 @@ followers:
   - {name: UAV1, position_m: [-15.0, -30.0], slot_m: [2.5, -5.0]}
 controller:
   position: {max_relative_speed: 8.0}
+  derived_bounds: false   # the claim needs the large command that the braking-derived cap would prevent
   elevator_saturation: idsbc

@@ -126,6 +126,28 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK if is_feasible(findings) else EXIT_FAILED
 
 
+def _cmd_suite(args: argparse.Namespace) -> int:
+    from testbed.suite import export_formations, run_suite, suite_table
+
+    if args.export:
+        for path in export_formations(Path(args.export)):
+            print(f"wrote {path}")
+        return EXIT_OK
+    plants = ("simplified", "jsbsim") if args.plant == "both" else (args.plant,)
+    rows = run_suite(plants, workers=args.workers)
+    table = suite_table(rows)
+    print(table, end="")
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        text = out.read_text() if out.is_file() else ""
+        marker = "<!-- suite table -->"
+        head = text.split(marker)[0] if marker in text else "# Formations beyond Table 1\n\n"
+        out.write_text(head + marker + "\n" + table)
+        print(f"wrote {out}")
+    return EXIT_OK if all(r["verdict"] == "kept" for r in rows) else EXIT_FAILED
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from testbed.compare import compare_scenario
 
@@ -229,6 +251,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scenario", help="scenario YAML file")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("suite", help="fly the formation set (testbed/formations.py) and tabulate its promises")
+    p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
+    p.add_argument("--workers", type=int, default=2, help="processes flying the formations (default 2)")
+    p.add_argument("--out", help="markdown file whose table (after '<!-- suite table -->') is replaced")
+    p.add_argument("--export", metavar="DIR", help="write every formation as a scenario file into DIR instead")
+    p.set_defaults(func=_cmd_suite)
 
     p = sub.add_parser("compare", help="fly a scenario on both plants and compare them")
     p.add_argument("scenario", help="scenario YAML file")

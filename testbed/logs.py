@@ -63,6 +63,7 @@ COLUMNS = (
     "b_x",
     "b_z",
     "c",
+    "sync_progress",
     "V_cmd",
     "gamma_cmd",
     "alpha_cmd",

@@ -100,8 +100,12 @@ _BLOCK_ELEMENTS = 2_000_000
 # --------------------------------------------------------------------------------------------
 
 
-def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any) -> np.ndarray:
+def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any, sync_progress: Any = np.nan) -> np.ndarray:
     """Euclidean distance [m] from a position to its closed collision-avoidance region Omega_ib.
+
+    Where ``sync_progress`` s is finite (synchronised timing, :mod:`controller.path_timing`) the region is
+    the disc of radius c about the target r_i = p_id + (1 - s) b, and the excess ``max(|e - (1 - s) b| - c, 0)``;
+    where it is NaN (free timing, the default argument) it is the paper's Omega_ib below.
 
     Args:
         e_x, e_z: e = p_i - p_id, the position relative to the slot [m] (LFRF and inertial axes
@@ -161,6 +165,11 @@ def region_excess(e_x: Any, e_z: Any, b_x: Any, b_z: Any, c: Any) -> np.ndarray:
         wide = np.minimum(to_front, to_back)
 
         out = np.where(c < B, narrow, wide)
+    sync = np.broadcast_to(np.asarray(sync_progress, dtype=float), out.shape)
+    if np.any(np.isfinite(sync)):
+        behind = 1.0 - sync
+        disc = np.maximum(np.hypot(e_x - behind * b_x, e_z - behind * b_z) - c, 0.0)
+        out = np.where(np.isfinite(sync), disc, out)
     bad = ~(B > 0.0) | ~(c > 0.0) | ~np.isfinite(B) | ~np.isfinite(c)
     out = np.where(bad, np.nan, out)
     return out
@@ -493,7 +502,8 @@ def summarize(
         margin = 1.0 - lat / bound
     ppc_violation = bool(np.any(lat > bound))
 
-    excess = region_excess(log["e_x"], log["e_z"], log["b_x"], log["b_z"], log["c"])
+    sync = log["sync_progress"] if "sync_progress" in log.columns else np.nan
+    excess = region_excess(log["e_x"], log["e_z"], log["b_x"], log["b_z"], log["c"], sync)
     excess_max = _nan_reduce(np.max, excess)
 
     slots: list[int | None] = [None] * n

@@ -41,8 +41,6 @@ COLLINEAR_ANGLE_DEG = 5.0
 """Two paths whose directions differ by less than this [deg] count as parallel (check 2)."""
 ENVELOPE_E_FOLDINGS = 3.0
 """varpi(t) counts as at its floor after this many e-folding times 1 / kappa (check 4)."""
-LEADER_SAMPLES = 1001
-"""Samples of the leader's path over the flight for its flight-path angle extremes."""
 MAX_PAIR_LINES = 10
 """At most this many risky pair lines per check; the rest are counted in one more line."""
 
@@ -94,6 +92,8 @@ class _Paths:
     targets: np.ndarray  #: p_bar_id, (n, 2) [m], LFRF
     slot_numbers: np.ndarray  #: 1-based slot of each follower, (n,)
     c: np.ndarray | None  #: c_i [m], None when no positive radius exists (touching paths)
+    synchronised: bool = False  #: flown on the common clock of controller/path_timing.py
+    sync_clearance: np.ndarray | None = None  #: each target's clearance under synchronised timing (n,) [m]
 
 
 def _paths(scenario, formation=None) -> _Paths:
@@ -101,7 +101,7 @@ def _paths(scenario, formation=None) -> _Paths:
 
     try:
         f = plan_formation(scenario) if formation is None else formation
-        return _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c)
+        return _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c, f.synchronised, f.sync_clearance)
     except AssumptionError:  # touching paths: no c_i > 0; the clearance check names them
         starts = scenario.initial_positions_lfrf()
         slots = scenario.slot_offsets()
@@ -158,14 +158,20 @@ def _check_clearance(paths: _Paths, radius: float) -> list[Finding]:
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if eps[i, j] < radius]
     pairs.sort(key=lambda ij: eps[ij])
     for i, j in pairs[:MAX_PAIR_LINES]:
+        text = (
+            f"followers {i + 1} and {j + 1}: paths (to slots {paths.slot_numbers[i]} and "
+            f"{paths.slot_numbers[j]}) pass {eps[i, j]:.3g} m apart, below the collision radius {radius:g} m"
+        )
+        if paths.synchronised:
+            out.append(Finding("ok", "clearance", text + _synchronised_text(paths, i, j)))
+            continue
         out.append(
             Finding(
                 "risky",
                 "clearance",
-                f"followers {i + 1} and {j + 1}: paths (to slots {paths.slot_numbers[i]} and "
-                f"{paths.slot_numbers[j]}) pass {eps[i, j]:.3g} m apart, below the collision radius {radius:g} m "
-                f"(c = {0.0 if paths.c is None else min(paths.c[i], paths.c[j]):.3g} m); remedy: move their starts "
-                f"or slots apart (>= {radius:g} m between the paths) or try assignment: capt",
+                text + f" (c = {0.0 if paths.c is None else min(paths.c[i], paths.c[j]):.3g} m); remedy: move their "
+                f"starts or slots apart (>= {radius:g} m between the paths) or fly them synchronised "
+                "(controller.path_timing.mode: synchronised)",
             )
         )
     if len(pairs) > MAX_PAIR_LINES:
@@ -182,6 +188,73 @@ def _check_clearance(paths: _Paths, radius: float) -> list[Finding]:
             )
         )
     return out
+
+
+def _synchronised_text(paths: _Paths, i: int, j: int) -> str:
+    assert paths.sync_clearance is not None
+    return (
+        f"; flown synchronised (controller/path_timing.py): their targets keep >= "
+        f"{min(paths.sync_clearance[i], paths.sync_clearance[j]):.3g} m"
+    )
+
+
+def _check_timing(paths: _Paths, radius: float) -> list[Finding]:
+    if not paths.synchronised or paths.sync_clearance is None or len(paths.starts) < 2:
+        return []
+    k = int(np.argmin(paths.sync_clearance))
+    worst = float(paths.sync_clearance[k])
+    if worst >= radius:
+        return [
+            Finding(
+                "ok",
+                "timing",
+                f"synchronised: the closest targets (follower {k + 1}) keep {worst:.3g} m"
+                f" >= collision radius {radius:g} m",
+            )
+        ]
+    return [
+        Finding(
+            "risky",
+            "timing",
+            f"synchronised: follower {k + 1}'s target passes {worst:.3g} m from another's, below the collision radius "
+            f"{radius:g} m; remedy: space the starts or the slots further apart (>= {radius * math.sqrt(2.0):.3g} m "
+            "keeps every pair of ray_scan or capt targets >= the radius)",
+        )
+    ]
+
+
+def _check_start_drift(scenario, paths: _Paths) -> list[Finding]:
+    """Velocity across the path at t = 0 against the PPC envelope c_i varpi_0."""
+    if paths.c is None:
+        return []
+    params = scenario.effective_controller()
+    v_l = np.asarray(scenario.leader.velocity(0.0), dtype=float)
+    v = np.array(
+        [[f.airspeed_mps * math.cos(f.gamma_rad), f.airspeed_mps * math.sin(f.gamma_rad)] for f in scenario.followers]
+    )
+    d = paths.targets - paths.starts
+    length = np.linalg.norm(d, axis=1)
+    normal = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0.0, length, 1.0)[:, None]
+    across = np.abs(np.einsum("ij,ij->i", normal, v - v_l))
+    rate = min(params.velocity.k21, params.flight_path.k31)
+    drift = across / rate  # first-order response of the inner loops [m]
+    room = paths.c * params.performance.varpi_0
+    bad = np.flatnonzero(drift > room)
+    if bad.size == 0:
+        return []
+    w = int(bad[np.argmax(drift[bad] / room[bad])])
+    who = ", ".join(str(i + 1) for i in bad)
+    return [
+        Finding(
+            "risky",
+            "start",
+            f"followers {who}: velocity across the path at t = 0 up to {across[w]:.3g} m/s (follower {w + 1}) drifts "
+            f"~{drift[w]:.3g} m before the inner loops (rate {rate:g} 1/s) arrest it, beyond the PPC envelope "
+            f"c varpi_0 = {room[w]:.3g} m; remedy: start them at the leader's velocity "
+            f"(airspeed {float(np.hypot(*v_l)):.4g} m/s, gamma {math.atan2(v_l[1], v_l[0]):.4g} rad) or give the paths "
+            "more clearance",
+        )
+    ]
 
 
 def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
@@ -210,16 +283,23 @@ def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
             angle = math.degrees(math.acos(min(1.0, cos)))
             hits.append((offset, i, j, angle, overlap))
     hits.sort()
-    out = [
-        Finding(
-            "risky",
-            "collinear",
+    out = []
+    for offset, i, j, angle, overlap in hits[:MAX_PAIR_LINES]:
+        text = (
             f"followers {i + 1} and {j + 1}: paths nearly on one line (directions {angle:.2g} deg apart, lateral "
-            f"offset {offset:.3g} m < collision radius {radius:g} m, overlapping over {max(overlap, 0.0):.3g} m): "
-            f"one flies through the other's path; remedy: offset the lanes by >= {radius:g} m or try assignment: capt",
+            f"offset {offset:.3g} m < collision radius {radius:g} m, overlapping over {max(overlap, 0.0):.3g} m)"
         )
-        for offset, i, j, angle, overlap in hits[:MAX_PAIR_LINES]
-    ]
+        if paths.synchronised:
+            out.append(Finding("ok", "collinear", text + _synchronised_text(paths, i, j)))
+        else:
+            out.append(
+                Finding(
+                    "risky",
+                    "collinear",
+                    text + f": one flies through the other's path; remedy: offset the lanes by >= {radius:g} m or fly "
+                    "them synchronised (controller.path_timing.mode: synchronised, assignment: ray_scan or capt)",
+                )
+            )
     if len(hits) > MAX_PAIR_LINES:
         out.append(Finding("risky", "collinear", f"and {len(hits) - MAX_PAIR_LINES} more nearly collinear pairs"))
     if not hits:
@@ -233,20 +313,13 @@ def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
     return out
 
 
-def _drag_per_mass(nominal: NominalAirframe, airspeed: float, gamma: float) -> float:
-    """D/m [m/s^2] at trim: D = 0.5 rho V^2 S (CD_p + k CL^2), CL = m g cos(gamma) / (0.5 rho V^2 S)."""
-    qs = 0.5 * nominal.density_kg_m3 * airspeed**2 * nominal.wing_area_m2
-    cl = nominal.mass_kg * nominal.gravity_mps2 * math.cos(gamma) / qs
-    return qs * (nominal.CD_p + nominal.k_induced * cl**2) / nominal.mass_kg
-
-
 def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_max: float) -> list[Finding]:
     params = scenario.effective_controller()
     gain_name, k, cap = _law_gain_and_cap(params)
-    t = np.linspace(0.0, scenario.duration_s, LEADER_SAMPLES)
-    v = scenario.leader.velocity(t)
-    gamma = np.arctan2(v[:, 1], v[:, 0])
-    g_down, g_up = float(gamma.min()), float(gamma.max())  # worst for braking, worst for acceleration
+    from testbed.defaults import authority
+
+    auth = authority(scenario, nominal, thrust_max)
+    g_down, g_up = auth.brake_at[1], auth.accel_at[1]  # worst for braking, worst for acceleration
     v0 = np.asarray(scenario.leader.velocity_mps, dtype=float)
     along = v0 / np.linalg.norm(v0)
     b = paths.starts - paths.targets
@@ -254,15 +327,10 @@ def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_m
     v_rel = np.minimum(cap, k * length)  # relative speed the law reaches on the path [m/s]
     cos_along = np.abs(b @ along) / np.where(length > 0.0, length, 1.0)
     demand = k * v_rel * cos_along  # along-track acceleration / deceleration asked [m/s^2]
-    g = nominal.gravity_mps2
-    airspeeds = np.array([f.airspeed_mps for f in scenario.followers], dtype=float)
-    a_brake = np.array([_drag_per_mass(nominal, V, g_down) + g * math.sin(g_down) for V in airspeeds])
-    a_acc = np.array(
-        [
-            (thrust_max - _drag_per_mass(nominal, V, g_up) * nominal.mass_kg) / nominal.mass_kg - g * math.sin(g_up)
-            for V in airspeeds
-        ]
-    )
+    n = len(length)
+    a_brake = np.full(n, auth.brake_mps2)
+    a_acc = np.full(n, auth.accel_mps2)
+    airspeeds = np.array([auth.brake_at[0]] * n)
     cap_text = "unbounded" if math.isinf(cap) else f"{cap:g} m/s"
     out: list[Finding] = []
     for code, avail, gam, what in (
@@ -348,6 +416,8 @@ def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
 
 
 def _check_starts(paths: _Paths, radius: float) -> list[Finding]:
+    if paths.synchronised:  # a start on another's path is what synchronised timing is for: see "timing"
+        return [Finding("ok", "start", "synchronised: the targets start at the followers (clearance: timing)")]
     n = len(paths.starts)
     hits: list[tuple[float, int, int, str]] = []
     for i in range(n):
@@ -410,7 +480,9 @@ def check_scenario(scenario, nominal: NominalAirframe | None = None, formation=N
     return [
         *_check_clearance(paths, radius),
         *_check_collinear(paths, radius),
+        *_check_timing(paths, radius),
         *_check_authority(scenario, paths, nominal, thrust_max),
         *_check_envelope(scenario, paths),
         *_check_starts(paths, radius),
+        *_check_start_drift(scenario, paths),
     ]

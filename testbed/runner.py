@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from controller.assignment import assign, avoidance_radius, min_segment_distance
 from controller.errors import ConfigError
 from controller.formation_controller import FormationController, LeaderBroadcast
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 from fdm_bridge import InitialConditions, environment_at, load_airframe, make_plant
 from testbed.closed_loop import EnvelopeRecord, run_closed_loop, static_records
+from testbed.defaults import plan_formation
 from testbed.logs import CsvLogWriter, read_csv_log
 from testbed.nominal import nominal_airframe
 from testbed.preflight import check_scenario
@@ -46,37 +46,6 @@ class RunResult:
     timing: dict = field(default_factory=dict)
     """Wall time [s] by phase: plant_s, bridge_s, controller_s, logging_s, loop_s (the whole
     loop), and the number of control ticks."""
-
-
-@dataclass(frozen=True)
-class Formation:
-    """What Algorithm 1 and Section 2.3 fix at t = 0, in the leader-fixed frame."""
-
-    starts: np.ndarray  #: p_bar_i(0), (n, 2) [m]
-    slot_numbers: np.ndarray  #: 1-based slot of each follower, (n,)
-    slot_offsets: np.ndarray  #: p_bar_id, (n, 2) [m]
-    eps_bar: np.ndarray  #: smallest distance from segment i to any other, (n,) [m]
-    c: np.ndarray  #: collision-avoidance radius c_i, (n,) [m]
-
-    @property
-    def b(self) -> np.ndarray:
-        return self.starts - self.slot_offsets
-
-
-def plan_formation(scenario) -> Formation:
-    """Algorithm 1 (or the scenario's other method) and the radii c_i."""
-    leader0 = scenario.leader.position(0.0)
-    starts = np.array([f.position_m for f in scenario.followers], dtype=float) - leader0
-    slots = np.array([f.slot_m for f in scenario.followers], dtype=float)
-    slot = assign(starts, slots, method=scenario.assignment)
-    offsets = slots[slot]
-    eps_bar = min_segment_distance(starts, offsets)
-    if scenario.controller.position_law != "paper" and np.any(eps_bar <= 0.0):
-        # A baseline law flown on crossing segments (e.g. the APF's bad allocation): no region of
-        # the paper exists; c_i only sizes the logged envelope and region (half the collision radius).
-        eps_bar = np.where(eps_bar > 0.0, eps_bar, scenario.collision_radius_m)
-    c = avoidance_radius(eps_bar, scenario.avoidance_fraction, c_max=None if np.all(np.isfinite(eps_bar)) else 1.0)
-    return Formation(starts=starts, slot_numbers=slot + 1, slot_offsets=offsets, eps_bar=eps_bar, c=c)
 
 
 def communication_graph(scenario) -> CommunicationGraph:
@@ -128,8 +97,7 @@ def run_scenario(
     from testbed.metrics import summarize
     from testbed.scenario import Scenario, dump_scenario, load_scenario
 
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
+    scenario = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario.resolved()
     if plant not in PLANTS:
         raise ConfigError(f"plant = {plant!r}: must be one of {', '.join(PLANTS)}")
     duration = scenario.duration_s if duration_s is None else float(duration_s)

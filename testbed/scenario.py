@@ -52,8 +52,8 @@ __all__ = [
     "validate",
 ]
 
-AssignmentMethod = Literal["ray_scan", "hungarian", "capt", "index"]
-ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "hungarian", "capt", "index")
+AssignmentMethod = Literal["ray_scan", "ray_scan_published", "hungarian", "capt", "index"]
+ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "ray_scan_published", "hungarian", "capt", "index")
 MAX_DURATION_S = 3600.0
 """Longest flight a scenario may ask for [s] (one hour: a guard against a unit slip, e.g. ms)."""
 MAX_ORIGIN_ALTITUDE_M = 10000.0
@@ -318,11 +318,16 @@ class Scenario:
         )
 
     def resolved(self) -> Scenario:
-        """This scenario with the graph written out and the limits pushed into the controller.
+        """This scenario with the graph written out, the limits pushed into the controller, the path timing
+        decided and the bounds derived from the airframe and the formation (:mod:`testbed.defaults`).
 
         ``realism`` stays as it is (None depends on the plant chosen at run time).  Idempotent.
         """
-        return dataclasses.replace(self, graph=self.effective_graph(), controller=self.effective_controller())
+        from testbed.defaults import resolve_derived
+
+        return resolve_derived(
+            dataclasses.replace(self, graph=self.effective_graph(), controller=self.effective_controller())
+        )
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -554,7 +559,8 @@ def validate(scenario: Scenario, source: str = "") -> None:
                 f"must be above envelope.altitude_min_m = {_fmt(env.altitude_min_m)} m",
             )
     try:
-        check_assumptions(s.initial_positions_lfrf(), s.slot_offsets())
+        if s.assignment == "ray_scan_published":
+            check_assumptions(s.initial_positions_lfrf(), s.slot_offsets())
     except AssumptionError as exc:
         prefix = f"{source}: " if source else ""
         raise ScenarioAssumptionError(

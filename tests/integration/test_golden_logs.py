@@ -2,8 +2,9 @@
 
 ``data/golden/paper_diamond_simplified_10s.csv.gz`` and ``paper_diamond_jsbsim_5s.csv.gz`` are the
 ``log.csv`` of ``formation run scenarios/paper_diamond.yaml --plant P --duration D --no-plots``,
-gzipped (``gzip -9 -n``), written when the law became one source (issue 10); regenerate them the
-same way, and only for a change meant to alter the flight.
+gzipped (``gzip -9 -n``), written when the law became one source (issue 10) and again when the log
+gained its ``sync_progress`` column (issue 11; every other column bit for bit the same); regenerate them
+the same way, and only for a change meant to alter the flight or the log's columns.
 
 Tolerance: every column within 1e-9 of its own largest magnitude in the golden log.  Why that
 number, measured (``formation run`` flights, the same machine):

@@ -225,7 +225,9 @@ def test_loop_guard_raises_instead_of_looping():
     with pytest.raises(_ScanLoopsError):
         _reference_scan(uavs.tolist(), slots.tolist())
     with pytest.raises(AssumptionError, match="Assumption 2"):
-        assign(uavs, slots)
+        assign(uavs, slots, method="ray_scan_published")
+    # ray_scan breaks the undefined scan's ties by the squared-length order instead
+    np.testing.assert_array_equal(assign(uavs, slots), assign(uavs, slots, method="capt"))
     for method in ("hungarian", "index"):  # these need no assumption
         assert sorted(assign(uavs, slots, method=method).tolist()) == [0, 1, 2]
 
@@ -458,7 +460,10 @@ def test_segment_distances_single_follower_and_radius_cap():
     ],
 )
 def test_violations_name_the_points(starts, slots, expected):
-    for call in (lambda: check_assumptions(starts, slots), lambda: assign(starts, slots)):
+    for call in (
+        lambda: check_assumptions(starts, slots),
+        lambda: assign(starts, slots, method="ray_scan_published"),
+    ):
         with pytest.raises(AssumptionError) as info:
             call()
         for text in expected:

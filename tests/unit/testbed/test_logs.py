@@ -274,12 +274,13 @@ def test_a_log_of_the_old_format_reads_as_its_text():
     """Logs written before the library writer ("%.12g", 12 significant digits) load as before, value by value."""
     with FIXTURE.open(newline="") as f:
         text = list(csv.reader(f))
-    assert text[0] == list(logs.COLUMNS) and len(text) == 9
+    old_columns = [c for c in logs.COLUMNS if c != "sync_progress"]  # the column came with issue 11
+    assert text[0] == old_columns and len(text) == 9
     assert any("e-" in cell for row in text[1:] for cell in row)  # exponent notation in there
     log = logs.read_csv_log(FIXTURE)
-    assert list(log.columns) == list(logs.COLUMNS) and len(log) == 8
+    assert list(log.columns) == old_columns and len(log) == 8
     assert log["uav"].dtype == np.int64 and log["uav"].tolist() == [1, 2, 3, 4] * 2
-    for j, name in enumerate(logs.COLUMNS):
+    for j, name in enumerate(old_columns):
         expected = np.array([float(row[j]) for row in text[1:]])
         np.testing.assert_array_equal(log[name].to_numpy(dtype=float), expected, err_msg=name)
     pd.testing.assert_frame_equal(log, pd.read_csv(FIXTURE), check_exact=True)

@@ -14,9 +14,11 @@ FORMATION = ROOT / ".venv" / "bin" / "formation"
 
 # Three followers in one row behind each other, slots in a row ahead (offset by a few dm so that
 # Assumption 3 holds): Algorithm 1 sends the front start to the rear slot, the paths overlap.
+# A nearly collinear lane under the paper's Algorithm 1 as published and free timing.
 LANE = """
 name: lane
-assignment: ray_scan
+assignment: ray_scan_published
+controller: {path_timing: {mode: free}}
 followers:
   - {position_m: [-10.0, 0.0], slot_m: [-4.0, 0.2]}
   - {position_m: [-14.0, 0.3], slot_m: [-8.0, -0.2]}
@@ -69,20 +71,29 @@ def test_lane_formation_names_the_overlapping_pairs(tmp_path):
     assert verdict(findings).startswith("verdict: risky")
 
 
+def test_the_same_lane_with_the_defaults_flies_synchronised(tmp_path):
+    text = LANE.replace("assignment: ray_scan_published\ncontroller: {path_timing: {mode: free}}\n", "")
+    findings = check_scenario(scenario(tmp_path, text))
+    assert is_feasible(findings), [f.line() for f in findings if f.level == "risky"]
+    assert any(f.code == "collinear" and "flown synchronised" in f.message for f in findings)
+    assert any(f.code == "timing" for f in findings)
+
+
 def test_descending_leader_is_risky_for_braking(tmp_path):
-    findings = check_scenario(scenario(tmp_path, DESCENDING))
+    # derived_bounds: false keeps the fixed 3 m/s cap, which the check must flag (with the default the cap is derived)
+    findings = check_scenario(scenario(tmp_path, DESCENDING + "controller: {derived_bounds: false}\n"))
     (braking,) = risky(findings, "braking")
     assert "followers 1, 2" in braking.message and "max_relative_speed <=" in braking.message
     # the remedy it computes is itself feasible
     cap = float(braking.message.split("max_relative_speed <= ")[1].split()[0])
-    fixed = DESCENDING + f"controller: {{position: {{max_relative_speed: {cap}}}}}\n"
+    fixed = DESCENDING + f"controller: {{derived_bounds: false, position: {{max_relative_speed: {cap}}}}}\n"
     assert not risky(check_scenario(scenario(tmp_path, fixed, "fixed.yaml")), "braking")
     assert not risky(findings, "acceleration") and not risky(findings, "clearance")
 
 
 def test_slow_envelope_against_long_transit_is_risky(tmp_path):
     text = DESCENDING.replace("velocity_mps: [30.0, -2.0]", "velocity_mps: [30.0, 0.0]")
-    text += "controller: {performance: {kappa: 0.5}}\n"  # 3 / kappa = 6 s < transit ~7.4 s
+    text += "controller: {derived_bounds: false, performance: {kappa: 0.5}}\n"  # 3 / kappa = 6 s < transit ~7.4 s
     (f,) = risky(check_scenario(scenario(tmp_path, text)), "envelope")
     assert "kappa <= 0.4" in f.message
 

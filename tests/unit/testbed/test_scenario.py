@@ -96,7 +96,8 @@ def test_shipped_files_cover_the_asked_shapes():
     assert c.n == 4 and c.leader.velocity_mps == (30.0, 1.5) and c.leader.sine_amplitude_mps != (0.0, 0.0)
     assert c.graph == GraphSpec.chain(4)  # omitted in the file: the default chain, written out
     for s in (v, c):
-        assert s.controller == Scenario(name="x", followers=s.followers).effective_controller()  # no tuning
+        # no tuning: the defaults, resolved for this formation (testbed/defaults.py)
+        assert s.controller == Scenario(name="x", followers=s.followers, leader=s.leader).resolved().controller
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -285,7 +286,13 @@ CASES = [
     (_set("seed", 1.5), ConfigError, "seed", "1.5", "must be an integer"),
     (_set("followers[0].slot_m", [1.0]), ConfigError, "followers[0].slot_m", "[1.0]", "list of 2 finite numbers"),
     (_delete("followers[2]", "slot_m"), ConfigError, "followers[2].slot_m", None, "is missing: required"),
-    (_set("assignment", "greedy"), ConfigError, "assignment", "'greedy'", "'ray_scan', 'hungarian', 'capt', 'index'"),
+    (
+        _set("assignment", "greedy"),
+        ConfigError,
+        "assignment",
+        "'greedy'",
+        "'ray_scan', 'ray_scan_published', 'hungarian', 'capt', 'index'",
+    ),
     (_set("name", 7), ConfigError, "name", "7", "must be a string"),
     (_set("graph", [1, 2]), ConfigError, "graph", "[1, 2]", "mapping of GraphSpec fields"),
     # the controller's and the plant options' own checks, located
@@ -445,7 +452,11 @@ def test_refusal_is_one_line_naming_file_field_value_and_rule(tmp_path, modify, 
     ],
 )
 def test_assumption_failures_are_prefixed_and_both_kinds(tmp_path, starts, slots, rule):
-    data = {"name": "t", "followers": [{"position_m": list(p), "slot_m": list(d)} for p, d in zip(starts, slots)]}
+    data = {
+        "name": "t",
+        "assignment": "ray_scan_published",
+        "followers": [{"position_m": list(p), "slot_m": list(d)} for p, d in zip(starts, slots)],
+    }
     with pytest.raises(ScenarioAssumptionError) as exc_info:
         load_from_file(tmp_path, data, "bad.yaml")
     text = str(exc_info.value)
@@ -460,6 +471,7 @@ def test_assumptions_use_the_leader_fixed_frame():
     at x = -2.5: refused."""
     data = minimal()
     data["leader"] = {"initial_position_m": [-10.0, 0.0]}
+    data["assignment"] = "ray_scan_published"
     with pytest.raises(ScenarioAssumptionError, match="Assumption 2 fails"):
         load_scenario(data)
 

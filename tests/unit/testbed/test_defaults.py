@@ -1,0 +1,97 @@
+"""The defaults derived from the airframe and the formation (testbed/defaults.py), against their formulas."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from controller.assignment import assign
+from fdm_bridge import environment_at, load_airframe
+from testbed.defaults import AUTHORITY_MARGIN, authority, plan_formation, start_margin
+from testbed.formations import formation_set
+from testbed.metrics import region_excess
+from testbed.nominal import nominal_airframe
+from testbed.scenario import LeaderSpec, load_scenario
+
+PAPER = "scenarios/paper_diamond.yaml"
+
+
+def _drag_per_mass(nom, V, gamma):
+    # D/m = 0.5 rho V^2 S (CD_p + k CL^2) / m with CL from lift = weight cos(gamma), written out independently
+    q = 0.5 * nom.density_kg_m3 * V * V
+    cl = nom.mass_kg * nom.gravity_mps2 * math.cos(gamma) / (q * nom.wing_area_m2)
+    return q * nom.wing_area_m2 * (nom.CD_p + nom.k_induced * cl * cl) / nom.mass_kg
+
+
+def test_the_paper_scenario_keeps_its_defaults():
+    sc = load_scenario(PAPER)
+    assert sc.controller.position.max_relative_speed == 3.0
+    assert sc.controller.performance == dataclasses.replace(sc.controller.performance, kappa=0.2, varpi_inf=0.05)
+    assert sc.controller.path_timing.mode == "free"
+    assert np.all(start_margin(sc, plan_formation(sc).starts, plan_formation(sc).slot_offsets) == 0.0)
+    assert sc.resolved() == sc  # idempotent
+
+
+def test_descent_lowers_the_cap_to_the_braking_authority():
+    sc = {s.name: s for s in formation_set()}["descending"].resolved()
+    nom = nominal_airframe(load_airframe(), environment_at(sc.origin_altitude_m))
+    # worst point: the descent plus the paper's 0.1 sin(0.2 t) at its lowest, -2.1 m/s; the 1001 samples over
+    # 60 s find that minimum within (0.2 * 0.03)^2 / 2 = 2e-5 of 0.1 m/s, far inside rel = 1e-4 on the braking
+    gamma = math.atan2(-2.1, 30.0)
+    brake = _drag_per_mass(nom, math.hypot(30.0, 2.1), gamma) + nom.gravity_mps2 * math.sin(gamma)
+    auth = authority(sc, nom, 120.0)
+    assert auth.brake_mps2 == pytest.approx(brake, rel=1e-4)
+    assert sc.controller.position.max_relative_speed == pytest.approx(AUTHORITY_MARGIN * auth.brake_mps2 / 0.3)
+    assert sc.controller.position.max_relative_speed < 1.3  # against 3 m/s level
+
+
+def test_a_slower_start_moves_its_path_start_back_by_the_speed_loop_drift():
+    sc = load_scenario(PAPER)
+    slow = dataclasses.replace(sc.followers[0], airspeed_mps=28.0)
+    sc2 = dataclasses.replace(sc, followers=(slow, *sc.followers[1:]))
+    f = plan_formation(sc)
+    margin = start_margin(sc2, f.starts, f.slot_offsets)
+    u = (f.slot_offsets[0] - f.starts[0]) / np.linalg.norm(f.slot_offsets[0] - f.starts[0])
+    expected = max(0.0, -float(u @ np.array([-2.0, 0.0]))) / sc.controller.velocity.k21
+    assert margin[0] == pytest.approx(expected, rel=1e-12)
+    assert np.all(margin[1:] == 0.0)
+
+
+def test_lanes_fly_synchronised_with_capt_order():
+    sc = {s.name: s for s in formation_set()}["column_six"].resolved()
+    f = plan_formation(sc)
+    assert f.synchronised and sc.controller.path_timing.mode == "synchronised"
+    starts = np.array([fl.position_m for fl in sc.followers]) - np.asarray(sc.leader.initial_position_m)
+    slots = np.array([fl.slot_m for fl in sc.followers])
+    np.testing.assert_array_equal(f.slot_numbers - 1, assign(starts, slots, method="capt"))
+    # the column keeps its order: the front start takes the front slot
+    assert f.slot_offsets[np.argmax(f.starts[:, 0]), 0] == slots[:, 0].max()
+    T = sc.controller.path_timing.duration_s
+    b_max = float(np.linalg.norm(f.b, axis=1).max())
+    assert math.pi * b_max / (2 * T) <= sc.controller.position.max_relative_speed * (1 + 1e-12)
+    np.testing.assert_allclose(f.c, sc.avoidance_fraction * f.sync_clearance)
+
+
+def test_baselines_never_fly_synchronised():
+    sc = {s.name: s for s in formation_set()}["column_six"]
+    sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, position_law="backstepping"))
+    assert plan_formation(sc).synchronised is False
+
+
+def test_synchronised_region_is_the_disc_about_the_target():
+    # target = slot + (1 - s) b; c = 0.5; a point 0.3 m beside the half-way target is inside, 0.8 m is 0.3 outside
+    b = (-10.0, 0.0)
+    for offset, expected in ((0.3, 0.0), (0.8, 0.3)):
+        e = (-5.0, offset)
+        got = region_excess(e[0], e[1], b[0], b[1], 0.5, 0.5)
+        assert float(got) == pytest.approx(expected, abs=1e-12)
+    # NaN progress: the paper's region (the same point 0.8 m beside the path is 0.3 m outside its strip too,
+    # and at 5 m along the path the half-way point 0 m beside it is inside)
+    assert float(region_excess(-5.0, 0.0, b[0], b[1], 0.5, np.nan)) == 0.0
+
+
+def test_a_manoeuvring_leader_raises_the_envelope_floor():
+    sc = {s.name: s for s in formation_set()}["manoeuvre"].resolved()
+    a_bar = LeaderSpec(sine_amplitude_mps=(0.0, 1.0), sine_omega_rad_s=0.5).acceleration_bound_mps2
+    assert sc.controller.performance.varpi_inf == pytest.approx(min(0.4, 0.4 * a_bar / plan_formation(sc).c.min()))
