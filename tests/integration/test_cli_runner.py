@@ -31,7 +31,7 @@ BAD = {
     "wrong type": (BASE.replace("duration_s: 2.0", "duration_s: long"), "duration_s"),
     "out of range": (BASE.replace("duration_s: 2.0", "duration_s: -1.0"), "duration_s"),
     "rates": (BASE + "rates: {control_hz: 100.0, fdm_hz: 250.0}\n", "fdm_hz"),
-    "assumption 2": (BASE.replace("[2.5, 5.0]", "[-25.0, 5.0]"), "Assumption 2"),
+    "assumption 2": (BASE.replace("[2.5, 5.0]", "[-25.0, 5.0]") + "assignment: ray_scan_published\n", "Assumption 2"),
     "graph": (BASE + "graph: {pinned: [1], edges: []}\n", "graph"),
     "nested unknown": (BASE + "controller: {position: {k99: 1.0}}\n", "k99"),
 }
