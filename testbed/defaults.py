@@ -44,6 +44,7 @@ __all__ = [
     "Formation",
     "plan_formation",
     "start_margin",
+    "initial_relative_velocity",
     "Authority",
     "authority",
     "derive_controller",
@@ -125,6 +126,14 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.where(norm > 0.0, norm, 1.0)
 
 
+def initial_relative_velocity(scenario) -> np.ndarray:
+    """p_dot_i(0) - p_dot_l(0), (n, 2) [m/s]: each start velocity V (cos gamma, sin gamma) less the leader's."""
+    v_l = np.asarray(scenario.leader.velocity(0.0), dtype=float)
+    gamma = np.array([f.gamma_rad for f in scenario.followers], dtype=float)
+    speed = np.array([f.airspeed_mps for f in scenario.followers], dtype=float)
+    return np.column_stack([speed * np.cos(gamma), speed * np.sin(gamma)]) - v_l
+
+
 def start_margin(scenario, starts: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """How far [m] each follower drifts back along its path before its speed loop arrests it, (n,).
 
@@ -135,12 +144,8 @@ def start_margin(scenario, starts: np.ndarray, targets: np.ndarray) -> np.ndarra
     moved back by that much, on the same line, so the region holds the drift; it is 0 for a follower that
     starts at the leader's velocity (Table 1).  Free timing only: synchronised targets are discs.
     """
-    v_l = np.asarray(scenario.leader.velocity(0.0), dtype=float)
-    v = np.array(
-        [[f.airspeed_mps * math.cos(f.gamma_rad), f.airspeed_mps * math.sin(f.gamma_rad)] for f in scenario.followers]
-    )
     u = _unit(targets - starts)
-    backward = np.maximum(0.0, -np.einsum("ij,ij->i", u, v - v_l))
+    backward = np.maximum(0.0, -np.einsum("ij,ij->i", u, initial_relative_velocity(scenario)))
     return backward / scenario.controller.velocity.k21
 
 

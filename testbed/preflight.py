@@ -32,6 +32,7 @@ import numpy as np
 from controller.assignment import assign, segment_distances
 from controller.errors import AssumptionError
 from controller.nominal_model import NominalAirframe
+from testbed.defaults import ENVELOPE_E_FOLDINGS, initial_relative_velocity  # E: varpi(t) at its floor after E / kappa
 
 __all__ = ["Finding", "check_scenario", "is_feasible", "verdict", "COLLINEAR_ANGLE_DEG", "ENVELOPE_E_FOLDINGS"]
 
@@ -39,8 +40,6 @@ Level = Literal["ok", "risky"]
 
 COLLINEAR_ANGLE_DEG = 5.0
 """Two paths whose directions differ by less than this [deg] count as parallel (check 2)."""
-ENVELOPE_E_FOLDINGS = 3.0
-"""varpi(t) counts as at its floor after this many e-folding times 1 / kappa (check 4)."""
 MAX_PAIR_LINES = 10
 """At most this many risky pair lines per check; the rest are counted in one more line."""
 
@@ -229,13 +228,10 @@ def _check_start_drift(scenario, paths: _Paths) -> list[Finding]:
         return []
     params = scenario.effective_controller()
     v_l = np.asarray(scenario.leader.velocity(0.0), dtype=float)
-    v = np.array(
-        [[f.airspeed_mps * math.cos(f.gamma_rad), f.airspeed_mps * math.sin(f.gamma_rad)] for f in scenario.followers]
-    )
     d = paths.targets - paths.starts
     length = np.linalg.norm(d, axis=1)
     normal = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0.0, length, 1.0)[:, None]
-    across = np.abs(np.einsum("ij,ij->i", normal, v - v_l))
+    across = np.abs(np.einsum("ij,ij->i", normal, initial_relative_velocity(scenario)))
     rate = min(params.velocity.k21, params.flight_path.k31)
     drift = across / rate  # first-order response of the inner loops [m]
     room = paths.c * params.performance.varpi_0
