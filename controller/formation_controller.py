@@ -306,7 +306,7 @@ class ControllerConstants(NamedTuple):
     slot_offsets: np.ndarray  #: p_bar_id (n, 2) [m], LFRF
     external_links: bool
     """False: perfect links, :func:`controller_tick` fills ``ControllerBuffers.heard*`` itself from this tick's
-    broadcasts; True: a link model fills them before each tick (testbed/links.py)."""
+    broadcasts; True: a link model fills them before each tick (testbed/conditions/links.py)."""
 
 
 # ------------------------------------------------------------------------------------------------
@@ -724,7 +724,7 @@ class FormationController:
         dt: control period [s].
         external_links: False (default): perfect links, every tick hears this tick's broadcasts;
             True: the caller fills ``buffers.heard``, ``.heard_sent``, ``.heard_leader`` and
-            ``.heard_leader_sent`` before every :meth:`update` (a link model, testbed/links.py).
+            ``.heard_leader_sent`` before every :meth:`update` (a link model, testbed/conditions/links.py).
 
     :meth:`update` returns the diagnostics as the controller's own (n,) structured array
     (:data:`DIAGNOSTICS_DTYPE`), overwritten by the next tick: copy what you keep.

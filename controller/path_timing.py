@@ -83,7 +83,8 @@ class PathTimingParams:
             raise ConfigError(f"duration_s = {self.duration_s!r}: must be null or a finite number > 0 s")
 
     def record(self) -> PathTimingRecord:
-        """``auto`` or an unset duration must be resolved first (``testbed.defaults``); both fly free here."""
+        """``auto`` or an unset duration must be resolved first (``testbed.plan.derived_defaults``); both fly free
+        here."""
         if self.mode == "synchronised" and self.duration_s is not None:
             return PathTimingRecord(True, float(self.duration_s))
         return PathTimingRecord(False, 1.0)

@@ -40,7 +40,7 @@ next period's W unless the caller writes another.
 
 Everything here is ``@jit`` (:func:`controller.jit.jit`; ``NUMBA_DISABLE_JIT=1`` runs the same
 source as Python): :class:`fdm_bridge.simplified.SimplifiedPlant` advances and reads its state
-through these functions, and the compiled closed loop (:mod:`testbed.closed_loop`) calls
+through these functions, and the compiled closed loop (:mod:`testbed.flight.closed_loop`) calls
 :func:`advance_period` on the plant's :class:`SimplifiedStep`, so both fly the same code.
 
 State layout: ``y`` (8, n), one column per follower, rows in

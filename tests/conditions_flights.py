@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from testbed.runner import RunResult, run_scenario
+from testbed.flight.result import FlightResult as RunResult
+from testbed.flight.run import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_diamond.yaml"

@@ -13,8 +13,9 @@ import pytest
 import yaml
 
 from controller.assignment import assign, min_segment_distance
-from testbed.generate import formation_points, generate_formation, lattice_shape
-from testbed.scenario import load_scenario, scenario_to_yaml, validate
+from testbed.scenario.loading import load_scenario, scenario_to_yaml
+from testbed.scenario.validation import validate
+from testbed.studies.formation_generator import formation_points, generate_formation, lattice_shape
 
 PHASES = ("plant", "bridge", "controller", "logging")
 
@@ -50,7 +51,7 @@ def _check_run(r, plant, where):
 def test_bench_quick_produces_its_figures(tmp_path):
     out = tmp_path / "bench.json"
     proc = subprocess.run(
-        [sys.executable, "-m", "testbed.cli", "bench", "--quick", "--json", str(out)],
+        [sys.executable, "-m", "testbed.cli.main", "bench", "--quick", "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=600,
@@ -141,7 +142,7 @@ def test_generated_formation_is_seeded_and_round_trips():
 
 @pytest.mark.slow
 def test_bench_animate_counts_the_frames_in_its_files():
-    from testbed.bench import format_animation, machine_info, measure_animation
+    from testbed.studies.bench import format_animation, machine_info, measure_animation
 
     # 4 s at 10x, 25 fps: frames at 0, 0.4, ..., 4 s; no timing is asserted, only that there are figures
     a = measure_animation(duration_s=4.0, speed=10.0, repetitions=1)

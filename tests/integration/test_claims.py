@@ -5,9 +5,9 @@ import dataclasses
 
 import pytest
 
-from testbed import run_scenario
-from testbed.report import closest_approach, deadlock_interval
-from testbed.scenario import load_scenario
+from testbed.flight.run import run_scenario
+from testbed.scenario.loading import load_scenario
+from testbed.studies.paper_report import closest_approach, deadlock_interval
 
 
 def scenario(name, duration=None, **controller):

@@ -10,7 +10,7 @@ import pytest
 
 def formation(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+        [sys.executable, "-m", "testbed.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=300
     )
 
 

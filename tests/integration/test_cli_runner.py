@@ -8,7 +8,7 @@ import pytest
 
 def formation(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "testbed.cli", *args], capture_output=True, text=True, timeout=600, cwd=cwd
+        [sys.executable, "-m", "testbed.cli.main", *args], capture_output=True, text=True, timeout=600, cwd=cwd
     )
 
 

@@ -10,7 +10,7 @@ within 0.5 m of its slot from t = 20 s on, and final_position_error_m <= 0.2 m.
 import numpy as np
 import pytest
 
-from testbed import run_scenario
+from testbed.flight.run import run_scenario
 
 SCENARIOS = ["paper_diamond", "v_six", "climbing_line"]
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from fdm_bridge import load_airframe
-from testbed.conditions import build_conditions
-from testbed.scenario import load_scenario
+from testbed.conditions.flight_conditions import build_conditions
+from testbed.scenario.loading import load_scenario
 from tests.conditions_flights import DT, TURBULENT, assert_the_seed_rule, fly_to_the_end, follower, scenario_file
 
 STEADY_AND_GUST = """
@@ -31,7 +31,7 @@ def fly(scenario, plant: str, **kwargs):
 
 
 def gust_closed_form(t: np.ndarray) -> np.ndarray:
-    """(len(t), 2) the wind of STEADY_AND_GUST, written out from the 1-cos formula (not testbed.wind)."""
+    """(len(t), 2) the wind of STEADY_AND_GUST, written out from the 1-cos formula (not testbed.conditions.wind)."""
     s = np.zeros_like(t)
     rise, hold, fall = (t >= 1.0) & (t < 2.0), (t >= 2.0) & (t < 3.0), (t >= 3.0) & (t < 4.0)
     s[rise] = 0.5 * (1.0 - np.cos(math.pi * (t[rise] - 1.0)))

@@ -1,12 +1,13 @@
 """Formations beyond Table 1 fly and keep the paper's promises (issue 11; the whole set: `formation suite`).
 
-Two flights of `testbed/formations.py`, each against the promises `testbed.suite.keeps_promises` checks (no
+Two flights of `testbed/studies/formation_set.py`, each against the promises `testbed.studies.suite.keeps_promises`
+checks (no
 collision, PPC and region held, converged to 0.5 m, final error <= 0.2 m, inputs inside their limits):
 
 * a lane formation (a 3 x 4 grid from the same grid 25 m back), which only synchronised timing flies:
   with free timing the paths overlap and the paper's regions do not exist;
 * the leader at 38 m/s on JSBSim, which the pitch loop flies only with the elevator system's bandwidth
-  raised at speed (rule 7 of `testbed/defaults.py`): with k38 = 20 it stalled at 2.0 s.
+  raised at speed (rule 7 of `testbed/plan/derived_defaults.py`): with k38 = 20 it stalled at 2.0 s.
 """
 
 from __future__ import annotations
@@ -15,13 +16,14 @@ import dataclasses
 
 import pytest
 
-from testbed.formations import formation_set
-from testbed.runner import run_scenario
-from testbed.suite import keeps_promises
+from testbed.flight.run import run_scenario
+from testbed.plan.flight_plan import plan_flight
+from testbed.studies.formation_set import formation_set
+from testbed.studies.suite import keeps_promises
 
 
 def _formation(name: str):
-    return {s.name: s for s in formation_set()}[name].resolved()
+    return plan_flight({s.name: s for s in formation_set()}[name]).scenario
 
 
 def _broken(scenario, plant: str) -> list[str]:

@@ -31,8 +31,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from testbed.runner import run_scenario
-from testbed.scenario import load_scenario
+from testbed.flight.run import run_scenario
+from testbed.scenario.loading import load_scenario
 
 GOLDEN = Path(__file__).parent / "data" / "golden"
 SCENARIO = Path(__file__).parents[2] / "scenarios" / "paper_diamond.yaml"

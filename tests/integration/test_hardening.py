@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from testbed import logs
+from testbed.files import log_csv as logs
 
 ROOT = Path(__file__).resolve().parents[2]
 FORMATION = Path(sys.executable).parent / "formation"

@@ -4,7 +4,7 @@ their limits.  Settling: into +-5 % of the step for good."""
 
 import pytest
 
-from testbed.step_response import inner_loop_step
+from testbed.studies.inner_loop_step import inner_loop_step
 
 CASES = [(3.0, 0.0), (-3.0, 0.0), (0.0, 0.1), (0.0, -0.1)]
 

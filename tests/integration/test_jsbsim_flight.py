@@ -7,7 +7,7 @@ from fdm_bridge import InitialConditions, PlantRates, RealismOptions, make_plant
 from fdm_bridge import properties as P
 from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN
 from fdm_bridge.jsbsim_plant import JSBSimPlant
-from testbed.response import ResponseSpec, compare_plants, fly_response
+from testbed.studies.plant_response import ResponseSpec, compare_plants, fly_response
 
 RATES = PlantRates(100.0, 200.0)
 

@@ -10,7 +10,7 @@ import pytest
 from fdm_bridge import InitialConditions, JSBSimPlant, PlantRates
 from fdm_bridge.errors import AircraftLoadError
 from fdm_bridge.jsbsim_workers import ParallelJSBSimPlant, _blocks, default_workers, usable_cpus
-from testbed.runner import run_scenario
+from testbed.flight.run import run_scenario
 
 N = 5
 INITIAL = InitialConditions(

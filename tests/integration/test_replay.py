@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from testbed.acmi import ACMI_FILE
-from testbed.animate import build_animation
-from testbed.cli import main
-from testbed.logs import read_csv_log
-from testbed.replay import replay_meta
-from testbed.runner import run_scenario
+from testbed.cli.main import main
+from testbed.files.log_csv import read_csv_log
+from testbed.flight.run import run_scenario
+from testbed.replay.acmi import ACMI_FILE
+from testbed.replay.animation import build_animation
+from testbed.replay.meta import replay_meta
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenarios" / "paper_diamond.yaml"

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from testbed.report import closest_approach, deadlock_interval, run_report
+from testbed.studies.paper_report import closest_approach, deadlock_interval, run_report
 
 
 def _log(t, positions, errors=None):

@@ -7,9 +7,10 @@ import sys
 import pandas as pd
 import pytest
 
-from testbed import logs, run_scenario
-from testbed.analyze import analyze_log
-from testbed.compare import compare_scenario
+from testbed.analysis.analyze_log import analyze_log
+from testbed.files import log_csv as logs
+from testbed.flight.run import run_scenario
+from testbed.studies.compare_plants import compare_scenario
 
 SHORT = 4.0  # seconds: enough for the formation to be under way, cheap enough to fly several times
 
@@ -52,7 +53,7 @@ def test_an_interrupted_run_leaves_a_readable_log(tmp_path):
         [
             sys.executable,
             "-m",
-            "testbed.cli",
+            "testbed.cli.main",
             "run",
             "scenarios/paper_diamond.yaml",
             "--plant",
@@ -88,7 +89,7 @@ def test_divergence_stops_cleanly_and_keeps_the_log(tmp_path):
     accelerating towards their slots (they reach 33 m/s)."""
     import dataclasses
 
-    from testbed.scenario import load_scenario
+    from testbed.scenario.loading import load_scenario
 
     sc = load_scenario("scenarios/paper_diamond.yaml")
     sc = dataclasses.replace(sc, envelope=dataclasses.replace(sc.envelope, airspeed_max_mps=31.0))
@@ -101,7 +102,7 @@ def test_divergence_stops_cleanly_and_keeps_the_log(tmp_path):
 
 
 def test_the_chunked_log_reader_gives_pandas_frame(tmp_path, monkeypatch):
-    """testbed.logs.read_csv_log (chunks joined) is pd.read_csv's frame exactly: values, dtypes, index."""
+    """testbed.files.log_csv.read_csv_log (chunks joined) is pd.read_csv's frame exactly: values, dtypes, index."""
     run_scenario("scenarios/paper_diamond.yaml", plant="simplified", duration_s=1.0, out_dir=tmp_path)
     monkeypatch.setattr(logs, "READ_CHUNK_ROWS", 37)  # 204 rows: six chunks, the last one short
     whole = pd.read_csv(tmp_path / "log.csv")
@@ -116,9 +117,9 @@ def test_a_full_disk_gives_back_the_room_of_the_summary(tmp_path, monkeypatch):
     log's error (exit 3 on the command line)."""
     import errno
 
-    from testbed import logs as logs_module
-    from testbed import runner as runner_module
-    from testbed.outputs import OutputError
+    from testbed.files import log_csv as logs_module
+    from testbed.files.writing import OutputError
+    from testbed.flight import run as runner_module
 
     real_write_all = logs_module.CsvLogWriter._write_all
     disk_size = 150_000  # the log's file may grow to this; a truncation gives the space back, as on a disk
@@ -157,13 +158,13 @@ def test_a_full_disk_gives_back_the_room_of_the_summary(tmp_path, monkeypatch):
 def test_plots_that_cannot_be_written_keep_the_log_and_the_summary(tmp_path, monkeypatch):
     import errno
 
-    import testbed.plots
-    from testbed.outputs import OutputError
+    import testbed.analysis.plots
+    from testbed.files.writing import OutputError
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(testbed.plots, "make_plots", full)
+    monkeypatch.setattr(testbed.analysis.plots, "make_plots", full)
     out = tmp_path / "run"
     with pytest.raises(OutputError, match="cannot write the plots: No space left on device"):
         run_scenario("scenarios/paper_diamond.yaml", plant="simplified", duration_s=SHORT, out_dir=out, plots=True)

@@ -2,7 +2,7 @@
 ``formation run``, a worker killed mid-sweep, and an interrupted sweep resumed.
 
 The reference is the same runs flown one after the other in this process (no dask): every sweep's table must
-equal it in every column but :data:`testbed.campaign.VARYING_COLUMNS` (where and how fast each run went).
+equal it in every column but :data:`testbed.campaigns.dask_runs.VARYING_COLUMNS` (where and how fast each run went).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from pathlib import Path
 import polars as pl
 import pytest
 
-from testbed.campaign import VARYING_COLUMNS, SweepStore, fly_run, results_table, run_campaign
-from testbed.cli import main
-from testbed.sweep_spec import expand, load_sweep
+from testbed.campaigns.dask_runs import VARYING_COLUMNS, SweepStore, fly_run, results_table, run_campaign
+from testbed.campaigns.sweep_file import expand, load_sweep
+from testbed.cli.main import main
 
 pytestmark = pytest.mark.slow
 
@@ -118,7 +118,7 @@ def test_a_worker_killed_mid_sweep_loses_no_row(sweep_file, reference, tmp_path)
 
 def test_an_interrupted_sweep_resumes_to_the_same_table(sweep_file, reference, tmp_path):
     out = tmp_path / "interrupted"
-    command = [sys.executable, "-m", "testbed.cli", "sweep", str(sweep_file), "--out", str(out), "--workers", "1"]
+    command = [sys.executable, "-m", "testbed.cli.main", "sweep", str(sweep_file), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline and proc.poll() is None:

@@ -12,7 +12,7 @@ from controller.formation_controller import ControllerParams, FormationControlle
 from controller.nominal_model import NominalAirframe
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
-from testbed.links import LEADER, BernoulliLoss, GilbertElliottLoss, LinkModel, LinkParams, LinkSpec
+from testbed.conditions.links import LEADER, BernoulliLoss, GilbertElliottLoss, LinkModel, LinkParams, LinkSpec
 
 # Aerosonde numbers (Beard & McLain); any plausible airframe serves this structural test.
 NOMINAL = NominalAirframe(
@@ -51,7 +51,8 @@ def fly(disturb=None, ticks=200, links=None):
     """Run the controller on kinematic followers (each moves at 30 m/s level); return commands (ticks, 2, n).
 
     ``links``: None = perfect links (the controller hears the broadcasts itself); else the
-    :class:`testbed.links.LinkParams` of a link model that fills what each follower heard before each tick."""
+    :class:`testbed.conditions.links.LinkParams` of a link model that fills what each follower heard before each
+    tick."""
     ctl = FormationController(
         ControllerParams(),
         NOMINAL,

@@ -400,7 +400,7 @@ def test_heard_step_reads_only_its_in_edges_and_the_leader_if_pinned() -> None:
 
 def _delayed_run(delay: int, stamp_as_fresh: bool, ticks: int) -> tuple[np.ndarray, np.ndarray]:
     """CHAIN from zero estimates behind a constant-velocity leader (30, -2) m/s, every message ``delay`` ticks
-    late (a delay line written here, independent of testbed.links); ``stamp_as_fresh`` uses the stale values
+    late (a delay line written here, independent of testbed.conditions.links); ``stamp_as_fresh`` uses the stale values
     raw (sent = now).  Returns (the estimates after ``ticks`` steps (2, 2, n), the leader then (2, 2))."""
     rec, gains = CHAIN.record(), ObserverParams().record()
     v = np.array([30.0, -2.0])

@@ -1,0 +1,416 @@
+"""A flight's real conditions as the compiled loop reads them (issue 13): wind, sensors, links, actuator faults.
+
+:func:`build_conditions` turns a scenario's ``disturbances:`` block (:mod:`testbed.conditions.disturbances_block`)
+into a
+:class:`FlightConditions`, which owns the random streams and the arrays; its :class:`ConditionsParts` (one
+record per part, None when off) are what :func:`testbed.flight.closed_loop.fly_ticks` reads and writes every tick:
+
+1. :func:`wind_tick`, after the envelope check: the wind at each follower for the coming control period,
+   W_k and its rate W'_k (first-order hold).  W_k = the time-only wind (steady + gust) at t_k plus the
+   turbulence at the follower's air-mass position p - W_s t (the field moves with the steady wind W_s).  The
+   turbulence for t_k+1 is sampled once, at the position the follower will be at if it keeps its ground
+   velocity V (cos gamma, sin gamma) + W_k; it is W_k+1's turbulence, so the wind is continuous from period to
+   period, and W'_k = (W_k+1 - W_k) / dt.  For the time-only parts this is exact: both plants get the same
+   wind, whatever their followers do.
+2. :func:`testbed.conditions.sensors.measure`: what the controller reads (only when sensors are on).
+3. :func:`testbed.conditions.links.transmit` (:func:`links_tick`): what each follower heard of its neighbours' and the
+   leader's broadcasts (only when links are modelled; the controller is then built with external links).
+4. the controller's tick, then :func:`fault_tick`: the commands the plant gets (the controller's, changed by
+   the faults that have started).
+
+The random draws come in chunks: :func:`draws_ready` says whether tick k's are there, and the loop goes
+back to Python (:meth:`FlightConditions.refill`) before the tick when they are not.
+
+Off (a scenario without the block) nothing of this runs: the loop reads the truth and hands the controller's
+commands on, and the log has its usual columns.  On, the log gains :func:`extra_columns`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from controller.formation_controller import ControllerBuffers
+from controller.jit import jit
+from controller.observer import CommunicationGraph
+from fdm_bridge.plant import (
+    Q_GUST_ROW,
+    STATE_DTYPE,
+    WIND_FIELDS,
+    WX_RATE_ROW,
+    WX_ROW,
+    WZ_RATE_ROW,
+    WZ_ROW,
+)
+from testbed.conditions.disturbances_block import FAULT_KINDS, DisturbancesSpec
+from testbed.conditions.links import LINK_LOG_FIELDS, LinkModel, LinkRecord, LinkState, draws_cover, transmit
+from testbed.conditions.seeds import stream
+from testbed.conditions.sensors import CHANNELS, CHUNK_END, SensorBuffers, SensorModel, SensorRecord, measure
+from testbed.conditions.turbulence import (
+    FrozenTurbulence,
+    TurbulenceRecord,
+    covering_domain,
+    sample_pitch_gradient,
+    sample_turbulence,
+)
+from testbed.conditions.wind import wind_at
+
+__all__ = [
+    "WindRecord",
+    "SensorsRecord",
+    "LinksRecord",
+    "FaultsRecord",
+    "ConditionsParts",
+    "FlightConditions",
+    "build_conditions",
+    "extra_columns",
+    "wind_tick",
+    "fault_tick",
+    "sensors_tick",
+    "links_tick",
+    "draws_ready",
+    "WIND_COLUMNS",
+    "LINK_COLUMNS",
+    "MEASURED_COLUMNS",
+]
+
+WIND_COLUMNS = ("wind_x", "wind_z", "gust_pitch_rate")
+"""The wind acting at each follower at the tick [m/s] (inertial x, z), and the rotational gust's pitch rate q_g
+[rad/s] over the coming period (0 without turbulence; the simplified plant flies it, JSBSim cannot)."""
+MEASURED_COLUMNS = tuple(f"meas_{c}" for c in CHANNELS)
+"""What the controller measured at the tick (x, z [m], V [m/s], gamma, alpha [rad], q [rad/s])."""
+ELEVATOR_STUCK, ELEVATOR_FLOATING, THRUST_LOSS, THRUST_FAILURE, SERVO_RATE = range(len(FAULT_KINDS))
+LINK_COLUMNS = tuple(name for name, _ in LINK_LOG_FIELDS)
+"""What each follower heard at the tick (:data:`testbed.conditions.links.LINK_LOG_FIELDS`)."""
+SENSOR_CHUNK_TICKS = 1000
+LINK_CHUNK_TICKS = 1000
+
+
+class WindRecord(NamedTuple):
+    """The wind as the compiled loop reads and writes it (:func:`wind_tick`)."""
+
+    time_wind: np.ndarray  #: (n_ticks + 2, 2) steady + gust at every tick time [m/s]
+    steady_mps: np.ndarray  #: (2,) the steady wind, which carries the frozen turbulence [m/s]
+    turbulence_on: bool
+    turbulence: TurbulenceRecord  #: (a 2 x 2 zero grid when off)
+    turbulence_next: np.ndarray  #: (2, n) u, w for this tick (sampled the tick before) [m/s]
+    wind: np.ndarray  #: (5, n) this period's Wx, Wz [m/s], Wx', Wz' [m/s^2], q_g [rad/s]: the plant's wind input
+    extras: np.ndarray  #: (n, extra columns) the log's extra values of this tick
+    column: int  #: the first wind column in ``extras``
+
+
+class SensorsRecord(NamedTuple):
+    """The sensors as the compiled loop reads and writes them (:func:`sensors_tick`)."""
+
+    measured: np.ndarray  #: (n,) STATE_DTYPE: what the controller reads
+    measured_floats: np.ndarray  #: (n, 8) float view of ``measured``
+    draws: np.ndarray  #: (n, chunk, 6)
+    bias: np.ndarray  #: (n, 6)
+    record: SensorRecord
+    buffers: SensorBuffers
+    extras: np.ndarray
+    column: int  #: the first measured column in ``extras``
+
+
+class LinksRecord(NamedTuple):
+    """The links as the compiled loop reads and writes them (:func:`links_tick`)."""
+
+    record: LinkRecord
+    draws: np.ndarray  #: (chunk, channels, 2) uniforms
+    state: LinkState
+    extras: np.ndarray
+    column: int  #: the first link column in ``extras``
+
+
+class FaultsRecord(NamedTuple):
+    """The actuator faults as the compiled loop reads them (:func:`fault_tick`)."""
+
+    kind: np.ndarray  #: (m,) int64, an index of FAULT_KINDS
+    follower: np.ndarray  #: (m,) int64, 0-based
+    tick: np.ndarray  #: (m,) int64, the first tick it acts
+    value: np.ndarray  #: (m,) float64 (NaN: none, or a stuck elevator held where it was)
+    held: np.ndarray  #: (m,) float64: a stuck elevator's angle once it has started [rad]
+    commands: np.ndarray  #: (2, n) thrust [N], elevator [rad]: what the plant gets
+    last_elevator: np.ndarray  #: (n,) the elevator command the plant got the tick before [rad]
+
+
+class ConditionsParts(NamedTuple):
+    """The four parts, each None when off: the compiled loop is specialised on which are there, so a part that
+    is off costs nothing (numba prunes the code under ``if part is not None`` for a None argument)."""
+
+    wind: WindRecord | None
+    sensors: SensorsRecord | None
+    links: LinksRecord | None
+    faults: FaultsRecord | None
+
+
+def extra_columns(d: DisturbancesSpec) -> tuple[str, ...]:
+    """The log columns a flight under ``d`` adds after the usual ones (none when all is off)."""
+    cols: tuple[str, ...] = ()
+    if d.wind is not None:
+        cols += WIND_COLUMNS
+    if d.measured:
+        cols += MEASURED_COLUMNS
+    if d.links is not None:
+        cols += LINK_COLUMNS
+    return cols
+
+
+@jit
+def draws_ready(k: int, S: SensorsRecord | None, L: LinksRecord | None) -> bool:
+    """Tick k's random draws are there (else :meth:`FlightConditions.refill` first)."""
+    if S is not None:
+        if k >= S.buffers.clock[CHUNK_END]:
+            return False
+    if L is not None:
+        if not draws_cover(k, L.state, L.draws):
+            return False
+    return True
+
+
+@jit
+def links_tick(k: int, t_rel: float, leader: np.ndarray, B: ControllerBuffers, L: LinksRecord) -> None:
+    """What each follower heard at tick k (time ``t_rel`` on the controller's clock) into the controller's
+    buffers, and the log's link columns."""
+    transmit(k, t_rel, B.estimate, leader, L.record, L.draws, L.state, B.heard, B.heard_sent, B.heard_leader,
+             B.heard_leader_sent)  # fmt: skip
+    log = L.state.log
+    for i in range(log.shape[0]):
+        L.extras[i, L.column] = log[i]["link_delivered"]
+        L.extras[i, L.column + 1] = log[i]["link_waiting"]
+        L.extras[i, L.column + 2] = log[i]["link_age_max_s"]
+        L.extras[i, L.column + 3] = log[i]["link_leader_age_s"]
+
+
+@jit
+def wind_tick(k: int, dt: float, state: np.ndarray, W: WindRecord) -> None:
+    """The wind of the period from tick k on, into ``W.wind`` and the log's wind columns (module docstring)."""
+    n = state.shape[0]
+    t = k * dt
+    for i in range(n):
+        s = state[i]
+        if W.turbulence_on and k == 0:
+            u, w = sample_turbulence(W.turbulence, s["x"] - W.steady_mps[0] * t, s["z"] - W.steady_mps[1] * t)
+            W.turbulence_next[0, i] = u
+            W.turbulence_next[1, i] = w
+        wx = W.time_wind[k, 0] + W.turbulence_next[0, i]
+        wz = W.time_wind[k, 1] + W.turbulence_next[1, i]
+        rate_x = (W.time_wind[k + 1, 0] - W.time_wind[k, 0]) / dt
+        rate_z = (W.time_wind[k + 1, 1] - W.time_wind[k, 1]) / dt
+        q_gust = 0.0
+        if W.turbulence_on:
+            q_gust = sample_pitch_gradient(W.turbulence, s["x"] - W.steady_mps[0] * t, s["z"] - W.steady_mps[1] * t)
+            t1 = t + dt
+            x1 = s["x"] + (s["V"] * math.cos(s["gamma"]) + wx) * dt
+            z1 = s["z"] + (s["V"] * math.sin(s["gamma"]) + wz) * dt
+            u, w = sample_turbulence(W.turbulence, x1 - W.steady_mps[0] * t1, z1 - W.steady_mps[1] * t1)
+            rate_x += (u - W.turbulence_next[0, i]) / dt
+            rate_z += (w - W.turbulence_next[1, i]) / dt
+            W.turbulence_next[0, i] = u
+            W.turbulence_next[1, i] = w
+        W.wind[WX_ROW, i] = wx
+        W.wind[WZ_ROW, i] = wz
+        W.wind[WX_RATE_ROW, i] = rate_x
+        W.wind[WZ_RATE_ROW, i] = rate_z
+        W.wind[Q_GUST_ROW, i] = q_gust
+        W.extras[i, W.column] = wx
+        W.extras[i, W.column + 1] = wz
+        W.extras[i, W.column + 2] = q_gust
+
+
+@jit
+def sensors_tick(k: int, state_floats: np.ndarray, S: SensorsRecord) -> None:
+    """The measurements of tick k into ``S.measured`` (and the log); :func:`draws_ready` first."""
+    measure(k, state_floats, S.draws, S.bias, S.record, S.buffers, S.measured_floats)
+    for i in range(S.measured_floats.shape[0]):
+        for c in range(6):
+            S.extras[i, S.column + c] = S.measured_floats[i, c]
+
+
+@jit
+def fault_tick(k: int, dt: float, state: np.ndarray, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray,
+               X: FaultsRecord) -> None:  # fmt: skip
+    """The commands the plant gets at tick k into ``X.commands``: the controller's, with the started faults."""
+    for i in range(thrust_cmd.shape[0]):
+        X.commands[0, i] = thrust_cmd[i]
+        X.commands[1, i] = elevator_cmd[i]
+    for f in range(X.kind.shape[0]):
+        if k < X.tick[f]:
+            continue
+        i = X.follower[f]
+        kind = X.kind[f]
+        if kind == ELEVATOR_STUCK:
+            if k == X.tick[f]:
+                v = X.value[f]
+                X.held[f] = state[i]["elevator_rad"] if math.isnan(v) else v
+            X.commands[1, i] = X.held[f]
+        elif kind == ELEVATOR_FLOATING:
+            X.commands[1, i] = 0.0
+        elif kind == THRUST_LOSS:
+            X.commands[0, i] = thrust_cmd[i] * (1.0 - X.value[f])
+        elif kind == THRUST_FAILURE:
+            X.commands[0, i] = 0.0
+        else:  # SERVO_RATE: the command moves at most value * dt per tick, from the acting elevator at its start
+            base = state[i]["elevator_rad"] if k == X.tick[f] else X.last_elevator[i]
+            step = X.value[f] * dt
+            change = X.commands[1, i] - base
+            X.commands[1, i] = base + min(max(change, -step), step)
+    for i in range(thrust_cmd.shape[0]):
+        X.last_elevator[i] = X.commands[1, i]
+
+
+class FlightConditions:
+    """The conditions of one flight: its records (:class:`ConditionsParts`) and the random streams behind them.
+
+    Args:
+        d: the scenario's disturbances.
+        n: followers; n_ticks: the last tick; dt: control period [s].
+        seed: the scenario's seed (docs/disturbances.md: the seed rule).
+        graph: the communication graph (the links' channels).
+        altitude_m: the formation's height above ground (Dryden's intensities and scales depend on it).
+        x_range_m, z_range_m: where the followers fly, inertial, over the flight (the turbulence's domain).
+        span_m: the wingspan (the rotational gust's span filter) [m].
+    """
+
+    def __init__(self, d: DisturbancesSpec, n: int, n_ticks: int, dt: float, seed: int, graph: CommunicationGraph,
+                 altitude_m: float, x_range_m: tuple[float, float], z_range_m: tuple[float, float],
+                 span_m: float) -> None:  # fmt: skip
+        self.spec = d
+        self.n = n
+        self.columns = extra_columns(d)
+        times = np.arange(n_ticks + 2) * dt
+        wind = d.wind
+        steady = np.zeros(2) if wind is None else np.asarray(wind.steady_mps, dtype=float)
+        time_wind = wind_at(times, tuple(steady), wind.gust)[0] if wind is not None else np.zeros((0, 2))
+        self.turbulence: FrozenTurbulence | None = None
+        self.links: LinkModel | None
+        if wind is not None and wind.turbulence is not None:
+            params = wind.turbulence.parameters(altitude_m)
+            # the field's domain in the air mass: the followers' region moved back by the steady wind
+            span_t = n_ticks * dt
+            xs = (x_range_m[0] - max(0.0, steady[0]) * span_t, x_range_m[1] - min(0.0, steady[0]) * span_t)
+            zs = (z_range_m[0] - max(0.0, steady[1]) * span_t, z_range_m[1] - min(0.0, steady[1]) * span_t)
+            domain = covering_domain(xs, zs, max(params.L_u_m, params.L_w_m), wind.turbulence.spacing_m)
+            self.turbulence = FrozenTurbulence(params, stream(seed, "turbulence"), domain, span_m=span_m)
+        extras = np.zeros((n, max(1, len(self.columns))))
+        wind_record = None
+        if wind is not None:
+            turb_rec = (
+                self.turbulence.record
+                if self.turbulence is not None
+                else TurbulenceRecord(0.0, 0.0, 1.0, np.zeros((2, 2, 2)), np.zeros((2, 2)))
+            )
+            wind_record = WindRecord(
+                time_wind=np.ascontiguousarray(time_wind),
+                steady_mps=steady,
+                turbulence_on=self.turbulence is not None,
+                turbulence=turb_rec,
+                turbulence_next=np.zeros((2, n)),
+                wind=np.zeros((len(WIND_FIELDS), n)),
+                extras=extras,
+                column=self.columns.index(WIND_COLUMNS[0]),
+            )
+        params_s = d.sensor_params()
+        self.sensors = (
+            SensorModel(params_s, n, seed, SENSOR_CHUNK_TICKS, control_dt_s=dt) if params_s is not None else None
+        )
+        sensors_record = None
+        if self.sensors is not None:
+            measured = np.zeros(n, STATE_DTYPE)
+            sensors_record = SensorsRecord(
+                measured=measured,
+                measured_floats=measured.view(np.float64).reshape(n, -1),
+                draws=self.sensors.draws,
+                bias=self.sensors.bias,
+                record=self.sensors.record,
+                buffers=self.sensors.buffers,
+                extras=extras,
+                column=self.columns.index(MEASURED_COLUMNS[0]),
+            )
+        self.links = LinkModel(graph, d.links.params(), n, seed, dt, LINK_CHUNK_TICKS) if d.links is not None else None
+        links_record = None
+        if self.links is not None:
+            links_record = LinksRecord(
+                record=self.links.record,
+                draws=self.links.draws,
+                state=self.links.state,
+                extras=extras,
+                column=self.columns.index(LINK_COLUMNS[0]),
+            )
+        faults = d.faults
+        faults_record = None
+        if faults:
+            faults_record = FaultsRecord(
+                kind=np.array([FAULT_KINDS.index(f.kind) for f in faults], np.int64),
+                follower=np.array([f.follower - 1 for f in faults], np.int64),
+                tick=np.array([int(math.ceil(f.at_s / dt - 1e-9)) for f in faults], np.int64),
+                value=np.array([math.nan if f.value is None else f.value for f in faults], np.float64),
+                held=np.zeros(len(faults)),
+                commands=np.zeros((2, n)),
+                last_elevator=np.zeros(n),
+            )
+        self.extras = extras
+        self.parts = ConditionsParts(wind_record, sensors_record, links_record, faults_record)
+
+    def summary(self, plant_kind: str) -> dict:
+        """What the run's summary says of its conditions (besides
+        :func:`testbed.analysis.metrics.conditions_metrics`)."""
+        d = self.spec
+        parts = {
+            "wind": d.wind is not None,
+            "jsbsim_turbulence": d.jsbsim_turbulence is not None,
+            "sensors": d.measured,
+            "links": d.links is not None,
+            "faults": bool(d.faults),
+        }
+        out: dict = {"parts": [name for name, on in parts.items() if on]}
+        if d.jsbsim_turbulence is not None and plant_kind != "jsbsim":
+            out["note"] = "jsbsim_turbulence is JSBSim's own model: not flown on the simplified plant"
+        if self.links is not None:
+            out["packets"] = self.links.statistics()["total"]
+        if self.turbulence is not None:
+            p, dom = self.turbulence.parameters, self.turbulence.domain
+            out["turbulence"] = {
+                "sigma_u_mps": p.sigma_u_mps, "sigma_w_mps": p.sigma_w_mps, "L_u_m": p.L_u_m, "L_w_m": p.L_w_m,
+                "domain_m": list(dom.size_m), "spacing_m": dom.spacing_m,
+            }  # fmt: skip
+        return out
+
+    def refill(self, k: int) -> None:
+        """The next chunks of the random draws that do not cover tick k (the loop stopped for them)."""
+        if self.sensors is not None and k >= self.sensors.draws_until:
+            self.sensors.refill(k)
+        if self.links is not None and not draws_cover(k, self.links.state, self.links.draws):
+            self.links.refill(k)
+
+    def initial_wind(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(5, n) the wind at t = 0 at the starts (x, z) (n,): what the plant's start is trimmed in (rates and q_g
+        0)."""
+        w = np.zeros((len(WIND_FIELDS), self.n))
+        if self.spec.wind is None:
+            return w
+        assert self.parts.wind is not None
+        w[WX_ROW], w[WZ_ROW] = self.parts.wind.time_wind[0, 0], self.parts.wind.time_wind[0, 1]
+        if self.turbulence is not None:
+            u, wz = self.turbulence.velocity(x, z)
+            w[WX_ROW] += u
+            w[WZ_ROW] += wz
+        return w
+
+
+def build_conditions(scenario, n_ticks: int, dt: float, span_m: float) -> FlightConditions | None:
+    """The :class:`FlightConditions` of ``scenario`` (a resolved Scenario), None when its disturbances are off."""
+    d = scenario.disturbances
+    if not d.active:
+        return None
+    starts = scenario.initial_positions()
+    t = np.linspace(0.0, n_ticks * dt, 64)
+    path = scenario.leader.position(t)
+    slots = scenario.slot_offsets()
+    xs = np.concatenate([starts[:, 0], (path[:, None, 0] + slots[None, :, 0]).ravel()])
+    zs = np.concatenate([starts[:, 1], (path[:, None, 1] + slots[None, :, 1]).ravel()])
+    altitude = scenario.origin_altitude_m + float(scenario.leader.initial_position_m[1])
+    return FlightConditions(d, scenario.n, n_ticks, dt, scenario.seed, scenario.communication_graph(), altitude,
+                            (float(xs.min()), float(xs.max())), (float(zs.min()), float(zs.max())), span_m)  # fmt: skip

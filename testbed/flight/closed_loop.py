@@ -1,0 +1,504 @@
+"""The closed loop: one owner of time, stepping plant and controller in a fixed order.
+
+Per control tick k (t = k dt), for every plant (:func:`fly_ticks`):
+
+1. **read** the plant state at t (the state array holds it);
+2. **envelope**: every follower finite and inside the flight envelope, else the flight stops;
+3. **conditions** (:mod:`testbed.conditions.flight_conditions`, when the scenario has disturbances): the measurements
+the
+   controller reads instead of the truth, and the wind of the coming period;
+4. **control**: the controller's tick from the state (or the measurements) and the leader broadcast at t,
+   then the actuator faults turn its commands into the plant's;
+5. **log** the tick (every ``log_every`` ticks, and the last one) into the log block;
+6. **hold**: the plant holds the commands (in the wind) for one control period.
+
+Steps 1-5 are compiled.  Step 6 is compiled too for a plant that can advance in compiled code
+(it says so by returning a step record from ``compiled_step()``: the simplified plant); then one
+call flies until the log block is full.  Any other plant (JSBSim) is advanced in Python between
+two calls, one tick per call.  The order and the arithmetic are the same either way, so the log
+does not depend on it.
+
+A flight that leaves its envelope stops cleanly: the log up to that tick is on disk, and
+:func:`envelope_breach` words why.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, controller_tick
+from controller.jit import compiled_entry, jit, record_array
+from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, state_rows
+from fdm_bridge.simplified_kernel import advance_period
+from testbed.conditions.flight_conditions import (
+    FaultsRecord,
+    FlightConditions,
+    LinksRecord,
+    SensorsRecord,
+    WindRecord,
+    draws_ready,
+    fault_tick,
+    links_tick,
+    sensors_tick,
+    wind_tick,
+)
+from testbed.files.log_csv import COLUMNS
+from testbed.flight.interrupts import signal_of
+from testbed.flight.result import Divergence
+
+__all__ = [
+    "EnvelopeRecord",
+    "LogLayout",
+    "FlightOutcome",
+    "inside_envelope",
+    "envelope_breach",
+    "log_layout",
+    "fly_ticks",
+    "run_closed_loop",
+    "STATIC_FIELDS",
+]
+
+
+class EnvelopeRecord(NamedTuple):
+    """The flight envelope as the loop checks it (SI)."""
+
+    airspeed_min_mps: float
+    airspeed_max_mps: float
+    alpha_max_rad: float
+    gamma_max_rad: float
+    origin_altitude_m: float
+    altitude_min_m: float
+
+
+# Why a follower is outside the envelope (:func:`follower_breach`), and the words for it.
+INSIDE, NOT_FINITE, SLOW, FAST, STALL, STEEP, LOW = range(7)
+
+
+@jit
+def follower_breach(s, env: EnvelopeRecord) -> int:
+    """INSIDE, or the first envelope limit follower state ``s`` (a plant-state record) breaks."""
+    if not (
+        math.isfinite(s["x"])
+        and math.isfinite(s["z"])
+        and math.isfinite(s["V"])
+        and math.isfinite(s["gamma"])
+        and math.isfinite(s["alpha"])
+        and math.isfinite(s["q"])
+    ):
+        return NOT_FINITE
+    if s["V"] < env.airspeed_min_mps:
+        return SLOW
+    if s["V"] > env.airspeed_max_mps:
+        return FAST
+    if abs(s["alpha"]) > env.alpha_max_rad:
+        return STALL
+    if abs(s["gamma"]) > env.gamma_max_rad:
+        return STEEP
+    if env.origin_altitude_m + s["z"] < env.altitude_min_m:
+        return LOW
+    return INSIDE
+
+
+@jit
+def inside_envelope(state: np.ndarray, env: EnvelopeRecord) -> bool:
+    """Every follower of ``state`` ((n,) plant-state array) inside the envelope."""
+    for i in range(state.shape[0]):
+        if follower_breach(state[i], env) != INSIDE:
+            return False
+    return True
+
+
+def envelope_breach(state: np.ndarray, env: EnvelopeRecord) -> str | None:
+    """None inside the envelope, else which followers break which limit (the first limit broken)."""
+    codes = np.array([follower_breach(state[i], env) for i in range(state.shape[0])])
+    if not np.any(codes != INSIDE):
+        return None
+    words = {
+        NOT_FINITE: "the state is not finite (NaN or inf)",
+        SLOW: f"airspeed below {env.airspeed_min_mps:g} m/s",
+        FAST: f"airspeed above {env.airspeed_max_mps:g} m/s",
+        STALL: f"angle of attack beyond +-{env.alpha_max_rad:g} rad (stall)",
+        STEEP: f"flight-path angle beyond +-{env.gamma_max_rad:g} rad",
+        LOW: f"height below {env.altitude_min_m:g} m (ground contact)",
+    }
+    code = int(codes[codes != INSIDE].min())
+    who = ", ".join(str(i + 1) for i in np.flatnonzero(codes == code))
+    return f"follower {who}: {words[code]}"
+
+
+# ------------------------------------------------------------------------------------------------
+# The log row builder
+# ------------------------------------------------------------------------------------------------
+
+STATIC_FIELDS = ("uav", "slot", "slot_x", "slot_z", "b_x", "b_z", "c")
+"""Per-follower constants of a flight that the log carries (number, slot, slot offset, b_i, c_i)."""
+STATIC_DTYPE = np.dtype([(name, np.float64) for name in STATIC_FIELDS])
+_SLOT_X = STATIC_FIELDS.index("slot_x")  # slot_z follows it
+
+# Sources of a log column (LogLayout.source).
+FROM_TIME, FROM_STATIC, FROM_STATE, FROM_DIAGNOSTICS, FROM_LEADER, FROM_ERROR, FROM_CONDITIONS = range(7)
+
+
+class LogLayout(NamedTuple):
+    """Where each column of :data:`testbed.files.log_csv.COLUMNS` comes from, found by name once."""
+
+    source: np.ndarray  #: (columns,) int64, FROM_*
+    field: np.ndarray  #: (columns,) int64, the field's position in its source's record
+
+
+def log_layout(diagnostic_names: tuple[str, ...], extra: tuple[str, ...] = ()) -> LogLayout:
+    """The layout of the log columns (:data:`COLUMNS`, then ``extra``: the conditions' columns, from
+    :class:`testbed.conditions.flight_conditions.FlightConditions`' ``extras``) over the static, plant-state and
+    diagnostics records.
+
+    ``leader_x``/``leader_z`` are the leader's broadcast; ``e_x``/``e_z`` are p_i - (p_l + slot),
+    the error against the true leader.  A column with no source is a ValueError."""
+    columns = COLUMNS + tuple(extra)
+    source = np.empty(len(columns), np.int64)
+    index = np.empty(len(columns), np.int64)
+    for c, name in enumerate(columns):
+        if c >= len(COLUMNS):
+            source[c], index[c] = FROM_CONDITIONS, c - len(COLUMNS)
+        elif name == "t":
+            source[c], index[c] = FROM_TIME, 0
+        elif name in STATIC_FIELDS:
+            source[c], index[c] = FROM_STATIC, STATIC_FIELDS.index(name)
+        elif name in STATE_FIELDS:
+            source[c], index[c] = FROM_STATE, STATE_FIELDS.index(name)
+        elif name in ("leader_x", "leader_z"):
+            source[c], index[c] = FROM_LEADER, ("leader_x", "leader_z").index(name)
+        elif name in ("e_x", "e_z"):
+            source[c], index[c] = FROM_ERROR, ("e_x", "e_z").index(name)
+        elif name in diagnostic_names:
+            source[c], index[c] = FROM_DIAGNOSTICS, diagnostic_names.index(name)
+        else:
+            raise ValueError(f"log column {name!r} has no source in testbed.flight.closed_loop")
+    return LogLayout(source, index)
+
+
+def _floats(records: np.ndarray) -> np.ndarray:
+    """An (n,) structured array of float64 fields as an (n, fields) float view (no copy)."""
+    return records.view(np.float64).reshape(records.shape[0], -1)
+
+
+@jit
+def write_log_rows(
+    t: float,
+    static: np.ndarray,
+    state: np.ndarray,
+    diagnostics: np.ndarray,
+    extras: np.ndarray,
+    leader_x: float,
+    leader_z: float,
+    layout: LogLayout,
+    block: np.ndarray,
+    r0: int,
+) -> None:
+    """One logged tick, a row per follower, into block[r0:r0 + n] (float views of the records)."""
+    for i in range(state.shape[0]):
+        for c in range(layout.source.shape[0]):
+            s = layout.source[c]
+            j = layout.field[c]
+            if s == FROM_TIME:
+                v = t
+            elif s == FROM_STATIC:
+                v = static[i, j]
+            elif s == FROM_STATE:
+                v = state[i, j]
+            elif s == FROM_DIAGNOSTICS:
+                v = diagnostics[i, j]
+            elif s == FROM_LEADER:
+                v = leader_x if j == 0 else leader_z
+            elif s == FROM_CONDITIONS:
+                v = extras[i, j]
+            else:  # FROM_ERROR: x - (leader_x + slot_x), z - (leader_z + slot_z)
+                v = state[i, j] - ((leader_x if j == 0 else leader_z) + static[i, _SLOT_X + j])
+            block[r0 + i, c] = v
+
+
+# ------------------------------------------------------------------------------------------------
+# The ticks
+# ------------------------------------------------------------------------------------------------
+
+# What fly_ticks stopped for (FlightOutcome.status).
+HOLD, BLOCK_FULL, OUTSIDE, DONE, REFILL = range(5)
+
+
+class Flight(NamedTuple):
+    """What the compiled ticks read and write besides the controller."""
+
+    dt: float
+    t0: float  #: the controller's reset time [s]
+    n_ticks: int  #: the last tick
+    log_every: int
+    leader_positions: np.ndarray  #: (n_ticks + 1, 2) [m]
+    leader_velocities: np.ndarray  #: (n_ticks + 1, 2) [m/s]
+    leader: np.ndarray  #: (2, 2) this tick's broadcast
+    envelope: np.ndarray  #: (1,) record array of the EnvelopeRecord
+    state: np.ndarray  #: (n,) plant-state records, the state at t
+    state_rows: np.ndarray  #: (8, n) float view of ``state`` (what a plant's read_state fills)
+    static_floats: np.ndarray  #: (n, len(STATIC_FIELDS))
+    state_floats: np.ndarray  #: (n, 8)
+    diagnostics_floats: np.ndarray  #: (n, diagnostics) view of the controller's diagnostics
+    layout: LogLayout
+    block: np.ndarray  #: (rows, len(COLUMNS)) the log rows not yet written
+    inner_commands: (
+        np.ndarray
+    )  #: (n_ticks + 1, 2, n) V_bar, gamma_bar for the inner loops alone; (0, 2, n) = the full law
+    progress: np.ndarray  #: (3,) int64: next tick, rows in the block, status
+    extras: (
+        np.ndarray
+    )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
+
+
+@jit
+def fly_ticks(F: Flight, K: ControllerConstants, B: ControllerBuffers, plant_step, W, S, L, X) -> None:
+    """Ticks from ``F.progress[0]`` on, in the order of the module docstring, until the plant must be
+    advanced in Python (``plant_step`` None), the log block is full, the envelope is left, the random
+    draws of the conditions must be refilled or the flight ends; ``F.progress`` says where and why (status
+    HOLD, BLOCK_FULL, OUTSIDE, REFILL, DONE).  ``W, S, L, X``: the wind, sensors, links and faults records
+    of :class:`testbed.conditions.flight_conditions.ConditionsParts`, each None when off (its code is then compiled
+    out)."""
+    n = F.state.shape[0]
+    k = F.progress[0]
+    rows = F.progress[1]
+    full = F.inner_commands.shape[0] == 0
+    while True:
+        # 1. read: F.state holds the plant at t = k dt.  2. envelope.
+        if not inside_envelope(F.state, F.envelope[0]):
+            F.progress[2] = OUTSIDE
+            break
+        # 3. conditions
+        if not draws_ready(k, S, L):
+            F.progress[2] = REFILL
+            break
+        t = k * F.dt
+        if S is not None:
+            sensors_tick(k, F.state_floats, S)
+        if W is not None:
+            wind_tick(k, F.dt, F.state, W)
+        # 4. control
+        F.leader[0, 0] = F.leader_positions[k, 0]
+        F.leader[0, 1] = F.leader_positions[k, 1]
+        F.leader[1, 0] = F.leader_velocities[k, 0]
+        F.leader[1, 1] = F.leader_velocities[k, 1]
+        if not full:
+            for i in range(n):
+                B.diagnostics[i]["V_cmd"] = F.inner_commands[k, 0, i]
+                B.diagnostics[i]["gamma_cmd"] = F.inner_commands[k, 1, i]
+        if L is not None:
+            if full:
+                links_tick(k, t - F.t0, F.leader, B, L)
+        if S is not None:
+            controller_tick(t - F.t0, full, S.measured, F.leader, K, B)
+        else:
+            controller_tick(t - F.t0, full, F.state, F.leader, K, B)
+        if X is not None:
+            fault_tick(k, F.dt, F.state, B.diagnostics["thrust_cmd_n"], B.diagnostics["elevator_cmd_rad"], X)
+        # 5. log
+        if k % F.log_every == 0 or k == F.n_ticks:
+            write_log_rows(
+                t,
+                F.static_floats,
+                F.state_floats,
+                F.diagnostics_floats,
+                F.extras,
+                F.leader[0, 0],
+                F.leader[0, 1],
+                F.layout,
+                F.block,
+                rows,
+            )
+            rows += n
+        if k == F.n_ticks:
+            F.progress[2] = DONE
+            break
+        # 6. hold
+        k += 1
+        if plant_step is None:
+            F.progress[2] = HOLD
+            break
+        else:
+            if X is not None:
+                advance_period(plant_step, X.commands[0], X.commands[1], F.state_rows)
+            else:
+                advance_period(
+                    plant_step, B.diagnostics["thrust_cmd_n"], B.diagnostics["elevator_cmd_rad"], F.state_rows
+                )
+            if rows + n > F.block.shape[0]:
+                F.progress[2] = BLOCK_FULL
+                break
+    F.progress[0] = k
+    F.progress[1] = rows
+
+
+@dataclass
+class FlightOutcome:
+    """How a flight ended: ``divergence`` (where it left its envelope) or None; ``interrupted``: the signal that
+    stopped it (SIGINT = Ctrl-C, or SIGTERM, :mod:`testbed.flight.interrupts`), or None."""
+
+    divergence: Divergence | None
+    interrupted: int | None
+
+
+def run_closed_loop(
+    plant: Plant,
+    controller: FormationController,
+    *,
+    n_ticks: int,
+    log_every: int,
+    leader_positions: np.ndarray,
+    leader_velocities: np.ndarray,
+    envelope: EnvelopeRecord,
+    static: np.ndarray,
+    write_block: Callable[[np.ndarray], None],
+    block_ticks: int,
+    inner_commands: np.ndarray | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    timing: dict | None = None,
+    conditions: FlightConditions | None = None,
+) -> FlightOutcome:
+    """Fly ticks 0 .. n_ticks of ``plant`` under ``controller`` (both reset), logging as it goes.
+
+    Args:
+        leader_positions, leader_velocities: the leader's broadcast at every tick, (n_ticks + 1, 2).
+        static: (n,) records of :data:`STATIC_FIELDS`.
+        write_block: receives the logged rows (rows, len(COLUMNS)) every ``block_ticks`` logged
+            ticks and at the end (also after a divergence or an interrupt).
+        inner_commands: None = the full law; else (n_ticks + 1, 2, n) V_bar [m/s], gamma_bar [rad]
+            for the inner loops alone (the position law and the observer are not run).
+        progress: None, or called as ``progress(fraction, t)`` now and then.
+        timing: gets ``controller_s`` (the compiled ticks; with a compiled plant this includes
+            the plant, and ``fused`` is True), ``logging_s``, ``ticks``.
+        conditions: the flight's wind, sensors and faults (None: still air, the truth measured, no
+            faults); its :attr:`~FlightConditions.columns` follow :data:`COLUMNS` in the logged rows.
+    """
+    timing = {} if timing is None else timing
+    for key in ("controller_s", "logging_s"):
+        timing.setdefault(key, 0.0)
+    timing.setdefault("ticks", 0)
+    n = plant.n
+    dt = plant.rates.control_dt_s
+    state = np.zeros(n, STATE_DTYPE)
+    rows_view = state_rows(state)
+    plant.read_state(rows_view)
+    diagnostics = controller.buffers.diagnostics
+    plant_step = plant.compiled_step()
+    columns: tuple[str, ...] = ()
+    W: WindRecord | None = None
+    S: SensorsRecord | None = None
+    L: LinksRecord | None = None
+    X: FaultsRecord | None = None
+    extras = np.zeros((n, 1))
+    if conditions is not None:
+        columns, extras = conditions.columns, conditions.extras
+        W, S, L, X = conditions.parts
+        if W is not None:
+            W = W._replace(wind=plant.wind_input)  # the plant reads the wind the compiled ticks write
+    block = np.empty((max(1, block_ticks) * n, len(COLUMNS) + len(columns)))
+    F = Flight(
+        dt=dt,
+        t0=controller.t0,
+        n_ticks=int(n_ticks),
+        log_every=int(log_every),
+        leader_positions=np.ascontiguousarray(leader_positions, dtype=float),
+        leader_velocities=np.ascontiguousarray(leader_velocities, dtype=float),
+        leader=np.zeros((2, 2)),
+        envelope=record_array(envelope),
+        state=state,
+        state_rows=rows_view,
+        static_floats=_floats(static),
+        state_floats=_floats(state),
+        diagnostics_floats=_floats(diagnostics),
+        layout=log_layout(tuple(diagnostics.dtype.names or ()), columns),
+        block=block,
+        inner_commands=(
+            np.zeros((0, 2, n)) if inner_commands is None else np.ascontiguousarray(inner_commands, dtype=float)
+        ),
+        progress=np.zeros(3, np.int64),
+        extras=extras,
+    )
+    if plant_step is not None:
+        timing["fused"] = True
+    K, B = controller.constants, controller.buffers
+    clock = time.perf_counter
+    divergence: Divergence | None = None
+    interrupted: int | None = None
+    ticks = compiled_entry(fly_ticks, F, K, B, plant_step, W, S, L, X)
+
+    def flush() -> None:
+        rows = int(F.progress[1])
+        F.progress[1] = 0  # an interrupt from here on loses these rows rather than writing them twice
+        if rows:
+            c0 = clock()
+            write_block(block[:rows])
+            timing["logging_s"] += clock() - c0
+
+    # The objects that exist now (the plant, the controller, every module) live through the flight: leave them
+    # out of the garbage collector's passes, which the loop's few short-lived objects per tick trigger now and
+    # then (a full pass over them cost the JSBSim loop several percent, measured).
+    gc.freeze()
+    try:
+        next_report = 0
+        if X is not None:
+            thrust_cmd, elevator_cmd = X.commands[0], X.commands[1]
+        else:
+            thrust_cmd, elevator_cmd = diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"]
+        capacity = block.shape[0] - n  # a block with more rows than this cannot take another tick
+        k = 0
+        while True:
+            k0 = k
+            c0 = clock()
+            try:
+                ticks(F, K, B, plant_step, W, S, L, X)
+            finally:
+                timing["controller_s"] += clock() - c0
+                k, rows, status = F.progress.tolist()
+                advanced = k - k0
+                if plant_step is not None and advanced:
+                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd)
+            timing["ticks"] += advanced + (status == DONE)
+            if status == OUTSIDE:
+                divergence = Divergence(time_s=k * dt, reason=str(envelope_breach(state, envelope)))
+                break
+            if status == DONE:
+                break
+            if status == REFILL:
+                assert conditions is not None
+                conditions.refill(k)
+                continue
+            if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
+                flush()
+            if status == HOLD:
+                plant.advance(thrust_cmd.copy(), elevator_cmd.copy())
+                plant.read_state(rows_view)
+            if progress is not None and k >= next_report:
+                progress(k / max(n_ticks, 1), k * dt)
+                next_report = k + 100
+        if progress is not None:  # where the flight ended (a compiled plant flies whole blocks between reports)
+            progress(k / max(n_ticks, 1), k * dt)
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM under testbed.flight.interrupts.stop_on_signals
+        interrupted = signal_of(exc)
+    finally:
+        gc.unfreeze()
+    flush()
+    return FlightOutcome(divergence=divergence, interrupted=interrupted)
+
+
+def static_records(slot_numbers: np.ndarray, slot_offsets: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The (n,) :data:`STATIC_FIELDS` records of a flight."""
+    n = slot_numbers.size
+    static = np.zeros(n, STATIC_DTYPE)
+    static["uav"] = np.arange(1, n + 1)
+    static["slot"] = slot_numbers
+    static["slot_x"], static["slot_z"] = slot_offsets[:, 0], slot_offsets[:, 1]
+    static["b_x"], static["b_z"] = b[:, 0], b[:, 1]
+    static["c"] = c
+    return static

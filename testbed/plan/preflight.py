@@ -1,0 +1,535 @@
+"""Pre-flight feasibility check of a scenario: what can be said before the flight.
+
+Everything here is computed from the scenario, the assignment (:func:`testbed.plan.formation.plan_formation`)
+and the nominal airframe; nothing is flown.  Each check returns :class:`Finding` lines, ``"risky"`` or an
+informational ``"ok"``, each with its numbers and, when risky, a remedy.  The checks (``docs/scenarios.md``,
+"Pre-flight check"):
+
+1. ``clearance``: two straight paths p_i(0) -> p_id (leader-fixed frame) pass closer than the collision
+   radius.
+2. ``collinear``: two paths nearly on one line (directions within 5 deg, lateral offset below the
+   collision radius): a lane, where one follower flies through another's path or slot.
+3. ``braking`` / ``acceleration``: the along-track acceleration the position law asks for, about
+   k11 times the relative speed (capped by ``max_relative_speed``), against zero thrust (D/m + g sin gamma)
+   and full thrust ((T_max - D)/m - g sin gamma) at the follower's airspeed and the leader's flight-path
+   angle.
+4. ``envelope``: the PPC envelope c_i varpi(t) at its floor (t > 3 / kappa) before the follower's
+   expected transit time (:func:`testbed.plan.derived_defaults.transit_times`: at the relative-speed cap, then the
+   law's exponential approach to the convergence threshold; T when synchronised).  ``transit``: that time
+   against the flight's ``duration_s``.
+   ``observer``: the observer stepped along the leader's path through the graph
+   (:func:`testbed.plan.derived_defaults.observer_error`); twice its largest error plus the manoeuvre lag must fit the
+   envelope's floor c_i varpi_inf; reports the graph's depth.
+5. ``start``: every start at least the collision radius from every other follower's path and slot.
+
+Run once per flight by :func:`testbed.plan.flight_plan.plan_flight`; ``formation check SCENARIO`` prints the
+findings, and a flight keeps them in ``summary.json`` under ``"preflight"`` (the risky ones also on stderr).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from controller.assignment import segment_distances
+from controller.nominal_model import NominalAirframe
+from testbed.plan.derived_defaults import (  # E: varpi(t) at its floor after E / kappa
+    ENVELOPE_E_FOLDINGS,
+    OBSERVER_MARGIN,
+    active_law,
+    authority,
+    envelope_floor_needed,
+    observer_error,
+    transit_times,
+)
+from testbed.plan.formation import Formation, start_drift
+
+__all__ = ["Finding", "check_plan", "is_feasible", "verdict", "COLLINEAR_ANGLE_DEG", "ENVELOPE_E_FOLDINGS"]
+
+Level = Literal["ok", "risky"]
+
+COLLINEAR_ANGLE_DEG = 5.0
+"""Two paths whose directions differ by less than this [deg] count as parallel (check 2)."""
+MAX_PAIR_LINES = 10
+"""At most this many risky pair lines per check; the rest are counted in one more line."""
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One line of the pre-flight check.
+
+    Attributes:
+        level: ``"risky"`` (the flight may break a guarantee) or ``"ok"`` (informational).
+        code: which check: ``clearance``, ``collinear``, ``braking``, ``acceleration``, ``envelope``,
+            ``transit``, ``observer``, ``start``, ``timing``.
+        message: one line with the numbers (SI units named) and, when risky, a remedy.
+    """
+
+    level: Level
+    code: str
+    message: str
+
+    def as_dict(self) -> dict[str, str]:
+        """``{"level", "code", "message"}``, as in ``summary.json``."""
+        return {"level": self.level, "code": self.code, "message": self.message}
+
+    def line(self) -> str:
+        """``<level> <code>: <message>``, one terminal line."""
+        return f"{self.level:5s} {self.code}: {self.message}"
+
+
+def is_feasible(findings: list[Finding]) -> bool:
+    """True when no finding is risky."""
+    return not any(f.level == "risky" for f in findings)
+
+
+def verdict(findings: list[Finding]) -> str:
+    """The closing line of ``formation check``."""
+    risky = sum(f.level == "risky" for f in findings)
+    if risky == 0:
+        return "verdict: feasible (no risky finding)"
+    return f"verdict: risky ({risky} risky finding{'s' if risky > 1 else ''})"
+
+
+# ----------------------------------------------------------------------------------------------------------
+# set-up
+# ----------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Paths:
+    starts: np.ndarray  #: p_bar_i(0), (n, 2) [m], LFRF
+    targets: np.ndarray  #: p_bar_id, (n, 2) [m], LFRF
+    slot_numbers: np.ndarray  #: 1-based slot of each follower, (n,)
+    c: np.ndarray | None  #: c_i [m], None when no positive radius exists (touching paths)
+    synchronised: bool = False  #: flown on the common clock of controller/path_timing.py
+    sync_clearance: np.ndarray | None = None  #: each target's clearance under synchronised timing (n,) [m]
+
+
+def _floor2(x: float) -> float:
+    """``x`` rounded down to 2 decimals (a remedy that satisfies the bound)."""
+    return math.floor(100.0 * x) / 100.0
+
+
+def _who(indices) -> str:
+    """0-based follower indices as the messages name them: ``"1, 3, 4"``."""
+    return ", ".join(str(int(i) + 1) for i in indices)
+
+
+def _pairs_text(pairs: list[str]) -> str:
+    return ", ".join(pairs)
+
+
+def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance [m] from point p to the segment a -> b."""
+    ab = b - a
+    denom = float(ab @ ab)
+    s = 0.0 if denom == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / denom))
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def _point_line(p: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:
+    """Distance [m] from point p to the line through a with unit direction u."""
+    d = p - a
+    return abs(float(d[0] * u[1] - d[1] * u[0]))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# the checks
+# ----------------------------------------------------------------------------------------------------------
+
+
+def _check_clearance(paths: _Paths, radius: float) -> list[Finding]:
+    n = len(paths.starts)
+    if n < 2:
+        return [Finding("ok", "clearance", "one follower: no other path")]
+    eps = segment_distances(paths.starts, paths.targets)
+    out: list[Finding] = []
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if eps[i, j] < radius]
+    pairs.sort(key=lambda ij: eps[ij])
+    for i, j in pairs[:MAX_PAIR_LINES]:
+        text = (
+            f"followers {i + 1} and {j + 1}: paths (to slots {paths.slot_numbers[i]} and "
+            f"{paths.slot_numbers[j]}) pass {eps[i, j]:.3g} m apart, below the collision radius {radius:g} m"
+        )
+        if paths.synchronised:
+            out.append(Finding("ok", "clearance", text + _synchronised_text(paths, i, j)))
+            continue
+        out.append(
+            Finding(
+                "risky",
+                "clearance",
+                text + f" (c = {0.0 if paths.c is None else min(paths.c[i], paths.c[j]):.3g} m); remedy: move their "
+                f"starts or slots apart (>= {radius:g} m between the paths) or fly them synchronised "
+                "(controller.path_timing.mode: synchronised)",
+            )
+        )
+    if len(pairs) > MAX_PAIR_LINES:
+        more = f"and {len(pairs) - MAX_PAIR_LINES} more pairs below {radius:g} m"
+        out.append(Finding(_pair_level(paths), "clearance", more + (" (synchronised)" if paths.synchronised else "")))
+    if not pairs:
+        a, b = (int(k) for k in np.unravel_index(int(np.argmin(eps)), eps.shape))
+        c_text = "" if paths.c is None else f"; c_i = {paths.c.min():.3g} .. {paths.c.max():.3g} m"
+        out.append(
+            Finding(
+                "ok",
+                "clearance",
+                f"closest paths: followers {min(a, b) + 1} and {max(a, b) + 1}, {eps[a, b]:.3g} m apart "
+                f">= collision radius {radius:g} m{c_text}",
+            )
+        )
+    return out
+
+
+def _pair_level(paths: _Paths) -> Level:
+    """A lane pair is no risk when the formation flies synchronised (the ``timing`` finding holds its clearance)."""
+    return "ok" if paths.synchronised else "risky"
+
+
+def _synchronised_text(paths: _Paths, i: int, j: int) -> str:
+    assert paths.sync_clearance is not None
+    return (
+        f"; flown synchronised (controller/path_timing.py): their targets keep >= "
+        f"{min(paths.sync_clearance[i], paths.sync_clearance[j]):.3g} m"
+    )
+
+
+def _check_timing(paths: _Paths, radius: float) -> list[Finding]:
+    if not paths.synchronised or paths.sync_clearance is None or len(paths.starts) < 2:
+        return []
+    k = int(np.argmin(paths.sync_clearance))
+    worst = float(paths.sync_clearance[k])
+    if worst >= radius:
+        return [
+            Finding(
+                "ok",
+                "timing",
+                f"synchronised: the closest targets (follower {k + 1}) keep {worst:.3g} m"
+                f" >= collision radius {radius:g} m",
+            )
+        ]
+    return [
+        Finding(
+            "risky",
+            "timing",
+            f"synchronised: follower {k + 1}'s target passes {worst:.3g} m from another's, below the collision radius "
+            f"{radius:g} m; remedy: space the starts or the slots further apart (>= {radius * math.sqrt(2.0):.3g} m "
+            "keeps every pair of ray_scan or capt targets >= the radius)",
+        )
+    ]
+
+
+def _check_start_drift(scenario, paths: _Paths) -> list[Finding]:
+    """Velocity across the path at t = 0 against the PPC envelope c_i varpi_0."""
+    if paths.c is None:
+        return []
+    params = scenario.effective_controller()
+    v_l = np.asarray(scenario.leader.velocity(0.0), dtype=float)
+    drift, across, rate = start_drift(scenario, paths.starts, paths.targets)
+    room = paths.c * params.performance.varpi_0
+    bad = np.flatnonzero(drift > room)
+    if bad.size == 0:
+        return []
+    w = int(bad[np.argmax(drift[bad] / room[bad])])
+    who = _who(bad)
+    return [
+        Finding(
+            "risky",
+            "start",
+            f"followers {who}: velocity across the path at t = 0 up to {across[w]:.3g} m/s (follower {w + 1}) drifts "
+            f"~{drift[w]:.3g} m (first-order estimate) before the inner loops (rate {rate:g} 1/s) arrest it, beyond "
+            "the PPC envelope "
+            f"c varpi_0 = {room[w]:.3g} m; remedy: start them at the leader's velocity "
+            f"(airspeed {float(np.hypot(*v_l)):.4g} m/s, gamma {math.atan2(v_l[1], v_l[0]):.4g} rad) or give the paths "
+            "more clearance",
+        )
+    ]
+
+
+def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
+    n = len(paths.starts)
+    if n < 2:
+        return []
+    d = paths.targets - paths.starts
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    cos_limit = math.cos(math.radians(COLLINEAR_ANGLE_DEG))
+    hits: list[tuple[float, int, int, float, float]] = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            cos = float(u[i] @ u[j])
+            if cos < cos_limit:
+                continue
+            p, q, a, b = paths.starts[i], paths.targets[i], paths.starts[j], paths.targets[j]
+            offset = max(
+                _point_line(a, p, u[i]), _point_line(b, p, u[i]), _point_line(p, a, u[j]), _point_line(q, a, u[j])
+            )
+            if offset >= radius:
+                continue
+            # overlap of path j's projection on path i's line with path i itself [m]
+            s = sorted((float((a - p) @ u[i]), float((b - p) @ u[i])))
+            overlap = min(s[1], float(length[i])) - max(s[0], 0.0)
+            angle = math.degrees(math.acos(min(1.0, cos)))
+            hits.append((offset, i, j, angle, overlap))
+    hits.sort()
+    out = []
+    for offset, i, j, angle, overlap in hits[:MAX_PAIR_LINES]:
+        text = (
+            f"followers {i + 1} and {j + 1}: paths nearly on one line (directions {angle:.2g} deg apart, lateral "
+            f"offset {offset:.3g} m < collision radius {radius:g} m, overlapping over {max(overlap, 0.0):.3g} m)"
+        )
+        if paths.synchronised:
+            out.append(Finding("ok", "collinear", text + _synchronised_text(paths, i, j)))
+        else:
+            out.append(
+                Finding(
+                    "risky",
+                    "collinear",
+                    text + f": one flies through the other's path; remedy: offset the lanes by >= {radius:g} m or fly "
+                    "them synchronised (controller.path_timing.mode: synchronised, assignment: ray_scan or capt)",
+                )
+            )
+    if len(hits) > MAX_PAIR_LINES:
+        more = f"and {len(hits) - MAX_PAIR_LINES} more nearly collinear pairs"
+        out.append(Finding(_pair_level(paths), "collinear", more + (" (synchronised)" if paths.synchronised else "")))
+    if not hits:
+        out.append(
+            Finding(
+                "ok",
+                "collinear",
+                f"no two paths within {COLLINEAR_ANGLE_DEG:g} deg and {radius:g} m of one line",
+            )
+        )
+    return out
+
+
+def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_max: float) -> list[Finding]:
+    params = scenario.effective_controller()
+    law = active_law(params)
+    gain_name, k, cap = law.gain_name, law.gain, law.cap
+
+    auth = authority(scenario, nominal, thrust_max)
+    g_down, g_up = auth.brake_at[1], auth.accel_at[1]  # worst for braking, worst for acceleration
+    v0 = np.asarray(scenario.leader.velocity_mps, dtype=float)
+    along = v0 / np.linalg.norm(v0)
+    b = paths.starts - paths.targets
+    length = np.linalg.norm(b, axis=1)
+    v_rel = np.minimum(cap, k * length)  # relative speed the law reaches on the path [m/s]
+    cos_along = np.abs(b @ along) / np.where(length > 0.0, length, 1.0)
+    demand = k * v_rel * cos_along  # along-track acceleration / deceleration asked [m/s^2]
+    n = len(length)
+    a_brake = np.full(n, auth.brake_mps2)
+    a_acc = np.full(n, auth.accel_mps2)
+    airspeeds = np.array([auth.brake_at[0]] * n)
+    cap_text = "unbounded" if math.isinf(cap) else f"{cap:g} m/s"
+    out: list[Finding] = []
+    for code, avail, gam, what in (
+        ("braking", a_brake, g_down, "zero thrust gives D/m + g sin(gamma)"),
+        ("acceleration", a_acc, g_up, f"full thrust ({thrust_max:g} N) gives (T_max - D)/m - g sin(gamma)"),
+    ):
+        bad = np.flatnonzero(demand > avail)
+        w = int(np.argmax(demand - avail))
+        if bad.size == 0:
+            out.append(
+                Finding(
+                    "ok",
+                    code,
+                    f"asked up to {demand.max():.3g} m/s^2 along track ({gain_name} = {k:g} 1/s, relative speed "
+                    f"{cap_text}); {what} = {avail.min():.3g} m/s^2 at V = {airspeeds[int(np.argmin(avail))]:g} m/s, "
+                    f"gamma = {gam:.3g} rad",
+                )
+            )
+            continue
+        # the largest cap (gain) that keeps every follower's demand within its authority
+        ratio = float(np.min(avail / np.where(cos_along > 0.0, cos_along, 1.0)))
+        cap_ok = ratio / k if k > 0.0 else math.inf
+        gain_ok = ratio / float(np.max(v_rel))
+        who = _who(bad)
+        if avail.min() <= 0.0:
+            remedy = f"no gain helps: the airframe has no {code} authority on this path (change the leader's path)"
+        else:
+            remedy = (
+                f"controller.{gain_name.split('.')[0]}.max_relative_speed <= {_floor2(cap_ok):g} m/s or "
+                f"controller.{gain_name} <= {_floor2(gain_ok):g} 1/s"
+            )
+        out.append(
+            Finding(
+                "risky",
+                code,
+                f"followers {who}: the position law asks up to {demand[w]:.3g} m/s^2 along track ({gain_name} = "
+                f"{k:g} 1/s x relative speed {v_rel[w]:.3g} m/s), {what} = {avail[w]:.3g} m/s^2 only (follower "
+                f"{w + 1}, V = {airspeeds[w]:g} m/s, gamma = {gam:.3g} rad); remedy: {remedy}",
+            )
+        )
+    return out
+
+
+def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
+    params = scenario.effective_controller()
+    perf = params.performance
+    length = np.linalg.norm(paths.starts - paths.targets, axis=1)
+    transit = transit_times(params, length, scenario.convergence_threshold_m)
+    if transit is None:
+        law = active_law(params)
+        return [Finding("ok", "envelope", f"{law.gain_name} = {law.gain:g}: no linear gain, no transit estimate")]
+    how = (
+        f"synchronised, T = {transit[0]:.3g} s"
+        if params.path_timing.mode == "synchronised" and params.path_timing.duration_s is not None
+        else f"at the relative-speed cap, then the law's exponential approach to {scenario.convergence_threshold_m:g} m"
+    )
+    horizon = ENVELOPE_E_FOLDINGS / perf.kappa
+    w = int(np.argmax(transit))
+    tw = float(transit[w])
+    varpi = perf.varpi_inf + (perf.varpi_0 - perf.varpi_inf) * math.exp(-perf.kappa * tw)
+    above = varpi / perf.varpi_inf - 1.0
+    c_text = (
+        ""
+        if paths.c is None
+        else f", c varpi = {paths.c[w] * varpi:.3g} m against its floor " + (f"{paths.c[w] * perf.varpi_inf:.3g} m")
+    )
+    longest = f"transit ~{tw:.3g} s (follower {w + 1}, {length[w]:.3g} m, {how})"
+    arrival: list[Finding] = []
+    if tw > scenario.duration_s:
+        late = _who(np.flatnonzero(transit > scenario.duration_s))
+        arrival.append(
+            Finding(
+                "risky",
+                "transit",
+                f"followers {late}: {longest} outlasts the flight, duration_s = {scenario.duration_s:g} s: they "
+                f"cannot reach {scenario.convergence_threshold_m:g} m of their slots; remedy: duration_s >= "
+                f"{math.ceil(1.2 * tw):g} s, or starts nearer their slots, or more authority on the leader's path "
+                "(the relative-speed cap follows from it)",
+            )
+        )
+    bad = np.flatnonzero(transit > horizon * (1.0 + 1e-9))
+    if bad.size == 0:
+        return [
+            *arrival,
+            Finding(
+                "ok",
+                "envelope",
+                f"longest {longest} within {ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s (kappa = {perf.kappa:g} "
+                f"1/s); there varpi is {100 * above:.0f} % above its floor{c_text}",
+            ),
+        ]
+    who = _who(bad)
+    return [
+        *arrival,
+        Finding(
+            "risky",
+            "envelope",
+            f"followers {who}: {longest} outlasts {ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s: the PPC envelope "
+            f"is {100 * above:.0f} % above its floor while the follower is still on its way{c_text}; remedy: "
+            f"controller.performance.kappa <= {_floor2(ENVELOPE_E_FOLDINGS / tw):g} 1/s",
+        ),
+    ]
+
+
+def _check_observer(scenario, paths: _Paths) -> list[Finding]:
+    """The observer's error through the graph (stepped along the leader's path) against the envelope's floor."""
+    graph = scenario.communication_graph()
+    depth = graph.depth()
+    error = observer_error(scenario)
+    perf = scenario.controller.performance
+    gamma = scenario.controller.observer.velocity.gamma
+    a_bar = scenario.leader.acceleration_bound_mps2
+    sign_text = (
+        f"observer.velocity.gamma = {gamma:g} m/s^2 dominates a_bar = {a_bar:.3g} m/s^2"
+        if gamma > a_bar
+        else f"observer.velocity.gamma = {gamma:g} m/s^2 does not dominate a_bar = {a_bar:.3g} m/s^2 (no exact "
+        "fixed-time convergence)"
+    )
+    w = int(np.argmax(error))
+    head = (
+        f"graph depth {int(depth.max())} (follower {int(np.argmax(depth)) + 1}); the observer's largest position error "
+        f"over the flight {error[w]:.2g} m (follower {w + 1}, depth {int(depth[w])}); {sign_text}"
+    )
+    if paths.c is None:
+        return [Finding("ok", "observer", head)]
+    need = envelope_floor_needed(scenario, paths.c, error)
+    bad = np.flatnonzero(need > perf.varpi_inf * (1.0 + 1e-9))
+    if bad.size == 0:
+        return [
+            Finding(
+                "ok",
+                "observer",
+                f"{head}; {OBSERVER_MARGIN:g} x that error and the manoeuvre lag fit the envelope's floor "
+                f"c varpi_inf >= {float(np.min(paths.c)) * perf.varpi_inf:.3g} m",
+            )
+        ]
+    v = int(bad[np.argmax(need[bad])])
+    who = _who(bad)
+    remedy = (
+        f"controller.performance.varpi_inf >= {math.ceil(100.0 * float(need[v])) / 100.0:g}"
+        if need[v] < perf.varpi_0
+        else f"controller.observer.velocity.gamma > {a_bar:.3g} m/s^2 and more clearance between the paths"
+    )
+    return [
+        Finding(
+            "risky",
+            "observer",
+            f"followers {who}: {head}; with the manoeuvre lag it needs varpi_inf >= {need[v]:.3g} (follower {v + 1}, "
+            f"c = {paths.c[v]:.3g} m) against {perf.varpi_inf:g}; remedy: {remedy}",
+        )
+    ]
+
+
+def _check_starts(paths: _Paths, radius: float) -> list[Finding]:
+    if paths.synchronised:  # a start on another's path is what synchronised timing is for: see "timing"
+        return [Finding("ok", "start", "synchronised: the targets start at the followers (clearance: timing)")]
+    n = len(paths.starts)
+    hits: list[tuple[float, int, int, str]] = []
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                continue
+            p = paths.starts[i]
+            d_slot = float(np.linalg.norm(p - paths.targets[j]))
+            d_path = _point_segment(p, paths.starts[j], paths.targets[j])
+            if d_slot < radius:
+                hits.append((d_slot, i, j, "slot"))
+            elif d_path < radius:
+                hits.append((d_path, i, j, "path"))
+    hits.sort()
+    out = [
+        Finding(
+            "risky",
+            "start",
+            f"follower {i + 1} starts {d:.3g} m from follower {j + 1}'s {what}, inside the collision radius "
+            f"{radius:g} m; remedy: move the start >= {radius:g} m away",
+        )
+        for d, i, j, what in hits[:MAX_PAIR_LINES]
+    ]
+    if len(hits) > MAX_PAIR_LINES:
+        out.append(Finding("risky", "start", f"and {len(hits) - MAX_PAIR_LINES} more starts too close"))
+    if not hits:
+        out.append(
+            Finding(
+                "ok",
+                "start",
+                f"every start on its own path (l_i(0) = 0) and >= {radius:g} m from every other path and slot",
+            )
+        )
+    return out
+
+
+def check_plan(scenario, formation: Formation, nominal: NominalAirframe, thrust_max_n: float) -> list[Finding]:
+    """Every pre-flight finding of ``scenario`` (its controller as it flies) with its planned ``formation``,
+    ``nominal`` airframe and largest thrust [N]; called once per flight by
+    :func:`testbed.plan.flight_plan.plan_flight`."""
+    radius = scenario.collision_radius_m
+    f = formation
+    paths = _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c, f.synchronised, f.sync_clearance)
+    return [
+        *_check_clearance(paths, radius),
+        *_check_collinear(paths, radius),
+        *_check_timing(paths, radius),
+        *_check_authority(scenario, paths, nominal, thrust_max_n),
+        *_check_envelope(scenario, paths),
+        *_check_observer(scenario, paths),
+        *_check_starts(paths, radius),
+        *_check_start_drift(scenario, paths),
+    ]

@@ -1,0 +1,243 @@
+"""A log as a Tacview replay: ACMI 2.2 text (``docs/replay.md``; the format is Tacview's "Technical Reference -
+ACMI flight recordings 2.2").
+
+The file, in order:
+
+* the header: ``FileType=text/acmi/tacview``, ``FileVersion=2.2``, then the global object 0's ReferenceTime
+  (the scenario's ``origin.time_utc``), ReferenceLongitude and ReferenceLatitude (the origin), DataSource,
+  Title (the scenario's name) and Comments (how the frame lies on the Earth);
+* one frame ``#t`` per logged tick, t [s] since ReferenceTime, in which
+  - each follower (id :data:`FOLLOWER_BASE` + its number, hexadecimal) has
+    ``T=lon|lat|alt|roll|pitch|yaw`` (lon and lat relative to the reference, degrees; alt metres above sea
+    level; roll 0, pitch theta = gamma + alpha, yaw the heading of the x axis, degrees), TAS (V) and AOA
+    (alpha, degrees); in the first frame also Type=Air+FixedWing, Name, Group (the formation) and Color;
+  - the virtual leader (id :data:`LEADER_ID`) and each slot k (id :data:`SLOT_BASE` + k: the true leader plus
+    that slot's offset) are ``Navaid+Waypoint`` markers with ``T=lon|lat|alt``;
+  - events: a Message at the first tick of each collision (two followers closer than the collision radius,
+    naming both), a Message at the closest approach of the flight, and a Bookmark when the formation has
+    converged (every follower within the convergence threshold of its slot from then on, as the summary's
+    ``convergence_time_s``).
+
+Positions go through :func:`testbed.scenario.geodesy.paper_to_geodetic`.  Numbers are written with fixed decimals
+(degrees of position to 1e-9, about 0.1 mm; metres to 1e-3; angles to 1e-6 deg), so the same log gives the same
+bytes.  UTF-8 with a byte-order mark and LF line ends, as the reference advises.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from testbed.analysis.metrics import collision_intervals, convergence_time, first_finite, log_grid, separation_minima
+from testbed.files.writing import write_text_atomic
+from testbed.replay.meta import ReplayMeta
+from testbed.scenario.geodesy import paper_to_geodetic
+
+__all__ = [
+    "ACMI_FILE",
+    "ACMI_COLUMNS",
+    "LEADER_ID",
+    "FOLLOWER_BASE",
+    "SLOT_BASE",
+    "TACVIEW_COLORS",
+    "acmi_text",
+    "write_acmi",
+]
+
+ACMI_FILE = "flight.txt.acmi"
+"""The replay's name in a run folder (``formation run --acmi``) and ``formation export``'s default, beside the log:
+Tacview's own name for text recordings ends in ``.txt.acmi``."""
+ACMI_COLUMNS = (
+    "t",
+    "uav",
+    "slot",
+    "x",
+    "z",
+    "V",
+    "gamma",
+    "alpha",
+    "leader_x",
+    "leader_z",
+    "slot_x",
+    "slot_z",
+    "e_x",
+    "e_z",
+)
+"""The log columns the replay needs (docs/log-format.md); every log since issue 1 has them, from either plant."""
+LEADER_ID = 0x100
+FOLLOWER_BASE = 0x1000
+"""Follower u is object FOLLOWER_BASE + u (0x1001, ...); up to 1024 followers stay below :data:`SLOT_BASE`."""
+SLOT_BASE = 0x2000
+"""Slot k is object SLOT_BASE + k."""
+TACVIEW_COLORS = ("Blue", "Orange", "Green", "Red", "Violet", "Cyan", "Yellow")
+"""Tacview's named colours, follower u taking ``TACVIEW_COLORS[(u - 1) % 7]``: the first five in the order of
+matplotlib's tab10, which the plots and the animation use."""
+
+_UNSAFE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
+
+
+def _text(value: str, event: bool = False) -> str:
+    """A text property: line breaks and controls as spaces, commas escaped (the reference's rule); in an event's
+    text also ``|`` (which separates its fields) as ``/``."""
+    value = _UNSAFE.sub(" ", value).replace(",", "\\,")
+    return value.replace("|", "/") if event else value
+
+
+def _deg(values: np.ndarray, decimals: int) -> list[str]:
+    """Fixed-decimal text of ``values``, without a ``-0``."""
+    rounded = np.round(np.asarray(values, dtype=float), decimals) + 0.0
+    return [f"{v:.{decimals}f}" for v in rounded.tolist()]
+
+
+def _time(t: float) -> str:
+    """A frame time [s]: microseconds, trailing zeros dropped (``0.02``, ``15``)."""
+    text = f"{t:.6f}".rstrip("0").rstrip(".")
+    return "0" if text in ("", "-0") else text
+
+
+def _events(ticks: np.ndarray, uavs: np.ndarray, g: dict, meta: ReplayMeta) -> dict[int, list[str]]:
+    """Event lines by tick index (module docstring): ticks (T,) [s], uavs (n,) follower numbers, g the log grid
+    ({column: (T, n)}, :func:`testbed.analysis.metrics.log_grid`; x, z, e_x, e_z [m])."""
+    events: dict[int, list[str]] = {}
+    index = {float(t): k for k, t in enumerate(ticks)}
+    ids = {int(u): f"{FOLLOWER_BASE + int(u):X}" for u in uavs}
+    radius = meta.collision_radius_m
+    for c in collision_intervals(ticks, uavs, g["x"], g["z"], radius):
+        i, j = c["pair"]
+        text = _text(
+            f"collision: {meta.name(i)} and {meta.name(j)} closer than {radius:g} m from t = {c['t_start_s']:g} s "
+            f"to {c['t_end_s']:g} s (closest {c['min_distance_m']:.3f} m)",
+            event=True,
+        )
+        events.setdefault(index[c["t_start_s"]], []).append(f"0,Event=Message|{ids[i]}|{ids[j]}|{text}")
+    if len(uavs) >= 2:
+        _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
+        if np.isfinite(tick_min).any():
+            k = int(np.argmin(tick_min))
+            i, j = int(uavs[tick_pair[k, 0]]), int(uavs[tick_pair[k, 1]])
+            text = _text(
+                f"closest approach: {meta.name(i)} and {meta.name(j)} {tick_min[k]:.3f} m apart "
+                f"(collision radius {radius:g} m)",
+                event=True,
+            )
+            events.setdefault(k, []).append(f"0,Event=Message|{ids[i]}|{ids[j]}|{text}")
+    t_conv = convergence_time(ticks, g["e_x"], g["e_z"], meta.convergence_threshold_m)
+    if t_conv is not None:
+        text = f"formation converged: every follower within {meta.convergence_threshold_m:g} m of its slot from here on"
+        events.setdefault(index[t_conv], []).append(f"0,Event=Bookmark|{_text(text, event=True)}")
+    return events
+
+
+def _positions(x: np.ndarray, z: np.ndarray, meta: ReplayMeta) -> tuple[list[str], list[str], list[str]]:
+    """(lon, lat relative to the reference [deg], alt [m above sea level]) as text, flattened in x's order; x, z
+    [m] in the paper's frame, any one shape."""
+    lat, lon, alt = paper_to_geodetic(x, z, meta.origin, meta.origin_altitude_m)
+    return (
+        _deg(lon.ravel() - meta.origin.longitude_deg, 9),
+        _deg(lat.ravel() - meta.origin.latitude_deg, 9),
+        _deg(alt.ravel(), 3),
+    )
+
+
+def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
+    """The file's lines, without line ends: the header, then one frame per tick (module docstring)."""
+    ticks, uavs, g = log_grid(log, tuple(c for c in ACMI_COLUMNS if c not in ("t", "uav")))
+    T, n = g["x"].shape
+    o = meta.origin
+    group = _text(meta.title or "formation")
+    # Followers: (T, n) each.
+    lon, lat, alt = _positions(g["x"], g["z"], meta)
+    pitch = _deg(np.degrees(g["gamma"] + g["alpha"]).ravel(), 6)  # theta = gamma + alpha
+    tas = _deg(g["V"].ravel(), 3)
+    aoa = _deg(np.degrees(g["alpha"]).ravel(), 6)
+    yaw = _deg(np.array([o.heading_deg]), 6)[0]
+    finite = (np.isfinite(g["x"]) & np.isfinite(g["z"]) & np.isfinite(g["gamma"]) & np.isfinite(g["alpha"])).ravel()
+    fid = [f"{FOLLOWER_BASE + int(u):X}" for u in uavs]
+    first = [
+        f",Type=Air+FixedWing,Name={_text(meta.name(int(u)))},Group={group},"
+        f"Color={TACVIEW_COLORS[(int(u) - 1) % len(TACVIEW_COLORS)]}"
+        for u in uavs
+    ]
+    # The leader, as logged (every follower's row carries it), and the slots: leader + each slot's offset.
+    leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
+    llon, llat, lalt = _positions(leader_x, leader_z, meta)
+    lfinite = np.isfinite(leader_x) & np.isfinite(leader_z)
+    slot_of: dict[int, tuple[float, float]] = {}
+    # slot number and offset of each follower: constant, taken at its first logged tick
+    for s, ox, oz in zip(*(first_finite(g[c], axis=0) for c in ("slot", "slot_x", "slot_z"))):
+        if np.isfinite(s):
+            slot_of.setdefault(int(s), (float(ox), float(oz)))
+    slots = sorted(slot_of)
+    sx = leader_x[:, None] + np.array([slot_of[s][0] for s in slots])[None, :]
+    sz = leader_z[:, None] + np.array([slot_of[s][1] for s in slots])[None, :]
+    slon, slat, salt = _positions(sx, sz, meta)
+    sfinite = (np.isfinite(sx) & np.isfinite(sz)).ravel()
+    sid = [f"{SLOT_BASE + s:X}" for s in slots]
+    events = _events(ticks, uavs, g, meta)
+
+    yield "FileType=text/acmi/tacview"
+    yield "FileVersion=2.2"
+    yield f"0,ReferenceTime={o.time_utc}"
+    yield f"0,ReferenceLongitude={o.longitude_deg!r}"
+    yield f"0,ReferenceLatitude={o.latitude_deg!r}"
+    yield "0,DataSource=formation-testbed"
+    yield f"0,Title={group}"
+    yield "0,Comments=" + _text(
+        f"paper frame: x along the rhumb line of true heading {o.heading_deg:g} deg from latitude "
+        f"{o.latitude_deg:g} deg, longitude {o.longitude_deg:g} deg; altitude = {meta.origin_altitude_m:g} m + z; "
+        "pitch = gamma + alpha"
+    )
+    seen_follower = [False] * n
+    seen_leader = False
+    seen_slot = [False] * len(slots)
+    for k in range(T):
+        yield f"#{_time(float(ticks[k]))}"
+        for j in range(n):
+            q = k * n + j
+            if not finite[q]:
+                continue  # a tick without a row for it (Tacview keeps the last state)
+            head = "" if seen_follower[j] else first[j]
+            seen_follower[j] = True
+            yield (
+                f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|0|{pitch[q]}|{yaw},TAS={tas[q]},AOA={aoa[q]}{head}"
+                if math.isfinite(g["V"][k, j])
+                else f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|0|{pitch[q]}|{yaw}{head}"
+            )
+        if lfinite[k]:
+            head = "" if seen_leader else f",Type=Navaid+Waypoint,Name=virtual leader,Group={group}"
+            seen_leader = True
+            yield f"{LEADER_ID:X},T={llon[k]}|{llat[k]}|{lalt[k]}{head}"
+        for m in range(len(slots)):
+            q = k * len(slots) + m
+            if not sfinite[q]:
+                continue
+            head = "" if seen_slot[m] else f",Type=Navaid+Waypoint,Name=slot {slots[m]},Group={group}"
+            seen_slot[m] = True
+            yield f"{sid[m]},T={slon[q]}|{slat[q]}|{salt[q]}{head}"
+        yield from events.get(k, ())
+
+
+def acmi_text(log: pd.DataFrame, meta: ReplayMeta) -> str:
+    """The ACMI 2.2 text of ``log`` (docs/log-format.md; needs :data:`ACMI_COLUMNS`) placed by ``meta``, with its
+    byte-order mark; one ``#t`` frame per logged tick.
+
+    Raises:
+        ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
+        (:func:`testbed.analysis.metrics.log_grid`).
+    """
+    return "\ufeff" + "\n".join(_lines(log, meta)) + "\n"
+
+
+def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path) -> Path:
+    """Write :func:`acmi_text` to ``path`` whole or not at all (a temporary file, then a rename); returns the path.
+
+    Raises:
+        OutputError (exit 3) or ConfigError (a wrong path, exit 2): the file could not be written.
+    """
+    write_text_atomic(path, acmi_text(log, meta))
+    return Path(path)

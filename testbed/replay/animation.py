@@ -1,0 +1,365 @@
+"""The formation as a film (``formation animate``, ``docs/replay.md``): a matplotlib animation of a log.
+
+Each video frame shows the latest logged tick at or before its flight time (``speed`` flight seconds per video
+second, :data:`FPS` frames per second; no interpolation, so what is drawn is what was logged):
+
+* every follower (a dot in its colour) with its trail, the path flown so far;
+* the collision-avoidance regions Omega_ib and the slots, drawn by the same functions as ``trajectories.png``
+  (:func:`testbed.analysis.plots.region_collection`, :func:`testbed.analysis.plots.draw_slots`), and the virtual leader;
+* the separations: a segment for every pair (up to 10 followers; beyond, each follower to its nearest
+  neighbour), red closer than the collision radius, orange closer than twice it, grey otherwise;
+* a clock and the worst separation so far (red once it is below the collision radius).
+
+``frame="leader"``: positions relative to the virtual leader (the leader-fixed frame, where slots and regions
+stand still).  ``frame="inertial"``: the paper's inertial frame, the view moving with the leader (the same
+window as the leader frame's, so the scale does not change) and the trails the paths over the ground.
+
+The figure's artists are made once and updated in place (``set_offsets``, ``set_data``, ``set_segments``), which
+is what makes a matplotlib animation fast.  MP4 goes through matplotlib's FFMpegWriter with the ffmpeg binary that
+imageio-ffmpeg ships; GIF through Pillow (matplotlib's own dependency), also the fallback when no ffmpeg runs.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+from testbed.analysis.metrics import first_finite, log_grid, region_outline, separation_minima
+from testbed.analysis.plots import draw_slots, follower_colors, region_collection
+from testbed.replay.meta import ReplayMeta
+
+__all__ = [
+    "ANIMATE_COLUMNS",
+    "ANIMATION_FILE",
+    "FPS",
+    "DPI_RANGE",
+    "FRAMES",
+    "SPEED_RANGE",
+    "FormationAnimation",
+    "build_animation",
+    "save_animation",
+]
+
+ANIMATE_COLUMNS = ("t", "uav", "x", "z", "leader_x", "leader_z", "slot_x", "slot_z", "b_x", "b_z", "c")
+"""The log columns the animation needs (docs/log-format.md)."""
+ANIMATION_FILE = "animation.mp4"
+"""``formation animate``'s default output, beside the log."""
+FPS = 25
+"""Video frames per second (a GIF counts its frame delay in 1/100 s: 4 of them, exactly)."""
+FRAMES = ("leader", "inertial")
+SPEED_RANGE = (0.1, 100.0)
+"""Flight seconds per video second allowed (a 60 s flight: 10 min of video to 0.6 s)."""
+DPI_RANGE = (10.0, 600.0)
+"""Pixels per inch of the figure allowed (``formation animate --dpi``; 960 x 540 pixels at the default 100)."""
+_PAIRS_ALL = 10  # up to this many followers a segment for every pair, beyond it the nearest neighbour only
+_MARGIN = 0.08  # of the window's size, around everything the leader frame shows
+_GREY, _ORANGE, _RED = (0.6, 0.6, 0.6, 0.6), (1.0, 0.55, 0.0, 0.9), (0.85, 0.0, 0.0, 1.0)
+
+
+@dataclass
+class FormationAnimation:
+    """A figure of one log and how to put it at any logged tick.
+
+    Attributes:
+        fig: the figure (no pyplot: :class:`matplotlib.figure.Figure`).
+        ticks: (T,) the logged times [s].
+        frame_ticks: (F,) the tick index each video frame shows.
+        speed: flight seconds per video second; fps: video frames per second.
+        frame: ``"leader"`` or ``"inertial"``.
+        uavs: (n,) follower numbers, in the column order of every (T, n) array and artist.
+        followers: the dots (a PathCollection: its offsets are the n positions drawn, (n, 2) [m]).
+        trails: one Line2D per follower (the path up to the tick drawn).
+        regions, slots, leader, links, clock, worst: the other artists (module docstring).
+    """
+
+    fig: Figure
+    ticks: np.ndarray
+    frame_ticks: np.ndarray
+    speed: float
+    fps: int
+    frame: str
+    uavs: np.ndarray
+    followers: object
+    trails: list
+    regions: object
+    slots: object
+    leader: object
+    links: LineCollection
+    clock: object
+    worst: object
+    _x: np.ndarray  # (T, n) drawn x [m], in the animation's frame
+    _z: np.ndarray
+    _lx: np.ndarray  # (T,) leader in the drawn frame (0 in the leader frame)
+    _lz: np.ndarray
+    _outlines: list  # each follower's region outline relative to the leader, (m, 2)
+    _slot_rel: np.ndarray  # (n, 2) slots relative to the leader
+    _pairs: np.ndarray | None  # (P, 2) column pairs drawn; None: nearest neighbours
+    _window: tuple[float, float, float, float]  # x0, x1, z0, z1 relative to the leader
+    _worst: np.ndarray  # (T,) worst separation up to each tick [m]
+    _worst_at: np.ndarray  # (T,) the tick index where it happened
+    _worst_pair: np.ndarray  # (T, 2) its pair's follower numbers
+    _radius: float
+
+    @property
+    def n_frames(self) -> int:
+        """The number of video frames, F."""
+        return len(self.frame_ticks)
+
+    def tick_at(self, t: float) -> int:
+        """The index of the latest logged tick at or before flight time ``t`` [s] (the first tick before it)."""
+        return max(0, int(np.searchsorted(self.ticks, t + 1e-9 * max(1.0, abs(t)), side="right")) - 1)
+
+    def update(self, k: int) -> tuple:
+        """Video frame ``k``: draw its tick; the artists changed (FuncAnimation's ``func``)."""
+        return self.show(int(self.frame_ticks[k]))
+
+    def show(self, tick: int) -> tuple:
+        """Put every artist at logged tick index ``tick``; the artists changed."""
+        x, z = self._x[tick], self._z[tick]
+        lx, lz = float(self._lx[tick]), float(self._lz[tick])
+        self.followers.set_offsets(np.column_stack([x, z]))  # type: ignore[attr-defined]
+        for j, line in enumerate(self.trails):
+            line.set_data(self._x[: tick + 1, j], self._z[: tick + 1, j])
+        if self.frame == "inertial":
+            shift = np.array([lx, lz])
+            self.regions.set_verts([o + shift for o in self._outlines])  # type: ignore[attr-defined]
+            self.slots.set_offsets(self._slot_rel + shift)  # type: ignore[attr-defined]
+            self.leader.set_data([lx], [lz])  # type: ignore[attr-defined]
+            x0, x1, z0, z1 = self._window
+            self.fig.axes[0].set_xlim(lx + x0, lx + x1)
+            self.fig.axes[0].set_ylim(lz + z0, lz + z1)
+        segments, colors = self._links_at(x, z)
+        self.links.set_segments(segments)
+        self.links.set_colors(colors)
+        t = float(self.ticks[tick])
+        self.clock.set_text(f"t = {t:6.2f} s   ({self.speed:g}x)")  # type: ignore[attr-defined]
+        d = float(self._worst[tick])
+        if math.isfinite(d):
+            i, j = self._worst_pair[tick]
+            when = float(self.ticks[self._worst_at[tick]])
+            self.worst.set_text(  # type: ignore[attr-defined]
+                f"worst separation so far {d:.2f} m (UAV {i}-{j}, t = {when:.2f} s); "
+                f"collision radius {self._radius:g} m"
+            )
+            self.worst.set_color(_RED if d < self._radius else "0.15")  # type: ignore[attr-defined]
+        return (self.followers, *self.trails, self.regions, self.slots, self.leader, self.links, self.clock, self.worst)
+
+    def _links_at(self, x: np.ndarray, z: np.ndarray) -> tuple[list, list]:
+        """The separation segments at positions x, z ((n,) [m], drawn frame) and their colours (module docstring)."""
+        n = len(x)
+        if n < 2:
+            return [], []
+        if self._pairs is not None:
+            pairs = self._pairs
+        else:  # each follower to its nearest neighbour (each pair once)
+            d2 = (x[:, None] - x[None, :]) ** 2 + (z[:, None] - z[None, :]) ** 2
+            np.fill_diagonal(d2, np.inf)
+            d2[~np.isfinite(d2)] = np.inf
+            nearest = np.argmin(d2, axis=1)
+            pairs = np.unique(np.sort(np.column_stack([np.arange(n), nearest]), axis=1), axis=0)
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = np.hypot(x[i] - x[j], z[i] - z[j])
+        ok = np.isfinite(d)
+        segments = [((x[a], z[a]), (x[b], z[b])) for a, b in zip(i[ok], j[ok])]
+        colors = [_RED if v < self._radius else _ORANGE if v < 2 * self._radius else _GREY for v in d[ok]]
+        return segments, colors
+
+
+def _window(rel_x: np.ndarray, rel_z: np.ndarray, outlines: list, slots: np.ndarray, aspect: float) -> tuple:
+    """x0, x1, z0, z1 relative to the leader: everything the leader frame shows, with a margin, widened to the
+    axes' aspect ratio (equal scales on x and z)."""
+    xs = [rel_x[np.isfinite(rel_x)], slots[:, 0], [0.0]] + [o[:, 0] for o in outlines]
+    zs = [rel_z[np.isfinite(rel_z)], slots[:, 1], [0.0]] + [o[:, 1] for o in outlines]
+    x_all, z_all = np.concatenate(xs), np.concatenate(zs)
+    x0, x1, z0, z1 = float(x_all.min()), float(x_all.max()), float(z_all.min()), float(z_all.max())
+    w, h = max(x1 - x0, 1.0), max(z1 - z0, 1.0)
+    w, h = w * (1 + 2 * _MARGIN), h * (1 + 2 * _MARGIN)
+    if w / h < aspect:
+        w = h * aspect
+    else:
+        h = w / aspect
+    cx, cz = (x0 + x1) / 2, (z0 + z1) / 2
+    return cx - w / 2, cx + w / 2, cz - h / 2, cz + h / 2
+
+
+def build_animation(
+    log: pd.DataFrame,
+    meta: ReplayMeta,
+    *,
+    frame: str = "leader",
+    speed: float = 10.0,
+    fps: int = FPS,
+    size_in: tuple[float, float] = (9.6, 5.4),
+) -> FormationAnimation:
+    """The animation of ``log`` (docs/log-format.md; needs :data:`ANIMATE_COLUMNS`), drawn at its first tick.
+
+    Args:
+        log: the tidy log.
+        meta: names, the collision radius and the title (:func:`testbed.replay.meta.replay_meta`).
+        frame: ``"leader"`` or ``"inertial"`` (module docstring).
+        speed: flight seconds per video second, in :data:`SPEED_RANGE`.
+        fps: video frames per second.
+        size_in: figure size [in] (the pixels are this times the dpi given to :func:`save_animation`).
+
+    Raises:
+        ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
+        (:func:`testbed.analysis.metrics.log_grid`).
+        ValueError: ``frame`` or ``speed`` outside what is allowed (the command line checks both first).
+    """
+    if frame not in FRAMES:
+        raise ValueError(f"frame = {frame!r}: must be one of {', '.join(FRAMES)}")
+    if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
+        raise ValueError(f"speed = {speed!r}: must be in [{SPEED_RANGE[0]:g}, {SPEED_RANGE[1]:g}]")
+    ticks, uavs, g = log_grid(log, tuple(c for c in ANIMATE_COLUMNS if c not in ("t", "uav")))
+    T, n = g["x"].shape
+    colors = follower_colors(n)
+    lx = first_finite(g["leader_x"], axis=1)  # every row of a tick carries the same leader
+    lz = first_finite(g["leader_z"], axis=1)
+    rel_x, rel_z = g["x"] - lx[:, None], g["z"] - lz[:, None]
+    # each follower's slot and region (constant through a flight), taken at its first logged tick
+    slot_x, slot_z, b_x, b_z, c = (first_finite(g[k], axis=0) for k in ("slot_x", "slot_z", "b_x", "b_z", "c"))
+    slot_rel = np.column_stack([slot_x, slot_z])
+    outlines = [region_outline(float(b_x[j]), float(b_z[j]), float(c[j])) + slot_rel[j] for j in range(n)]
+    if frame == "leader":
+        x, z, llx, llz = rel_x, rel_z, np.zeros(T), np.zeros(T)
+    else:
+        x, z, llx, llz = g["x"], g["z"], lx, lz
+
+    fig = Figure(figsize=size_in, layout=None)
+    ax = fig.add_axes((0.07, 0.1, 0.9, 0.78))
+    aspect = (size_in[0] * 0.9) / (size_in[1] * 0.78)  # of the axes box: equal scales on x and z
+    window = _window(rel_x, rel_z, outlines, slot_rel, aspect)
+    ax.set_xlim(window[0] + llx[0], window[1] + llx[0])
+    ax.set_ylim(window[2] + llz[0], window[3] + llz[0])
+    ax.set_aspect("equal", adjustable="box")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("x - x_leader [m]" if frame == "leader" else "x [m]")
+    ax.set_ylabel("z - z_leader [m]" if frame == "leader" else "z [m]")
+    title = meta.title or "formation"
+    fig.suptitle(f"{title}: {'leader-fixed' if frame == 'leader' else 'inertial'} frame", fontsize=11, y=0.985)
+
+    regions = region_collection([o + np.array([llx[0], llz[0]]) for o in outlines], colors)
+    ax.add_collection(regions)
+    slots = draw_slots(ax, slot_rel[:, 0] + llx[0], slot_rel[:, 1] + llz[0], colors, label="slot")
+    (leader,) = ax.plot([llx[0]], [llz[0]], "+", color="k", ms=10, mew=1.5, zorder=5, label="virtual leader")
+    links = LineCollection([], linewidths=1.0, zorder=2)
+    ax.add_collection(links)
+    trails = [ax.plot([], [], "-", color=colors[j], lw=1.0, alpha=0.8, zorder=3)[0] for j in range(n)]
+    followers = ax.scatter(x[0], z[0], c=colors, s=30, zorder=6, edgecolors="k", linewidths=0.4)
+    for j in range(min(n, _PAIRS_ALL)):
+        ax.plot([], [], "o", color=colors[j], ms=5, label=meta.name(int(uavs[j])))
+    ax.plot([], [], "-", color=_RED[:3], label=f"< {meta.collision_radius_m:g} m (collision)")
+    ax.plot([], [], "-", color=_ORANGE[:3], label=f"< {2 * meta.collision_radius_m:g} m")
+    ax.fill([], [], color="k", alpha=0.12, label="region Omega_ib")
+    ax.legend(loc="upper left", fontsize=7, ncol=2, framealpha=0.8)
+    clock = fig.text(0.07, 0.905, "", fontsize=10, family="monospace")
+    worst_text = fig.text(0.97, 0.905, "", fontsize=9, ha="right")
+
+    if n >= 2:
+        _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
+        safe = np.where(np.isfinite(tick_min), tick_min, np.inf)
+        worst = np.minimum.accumulate(safe)
+        # the tick of the running minimum: where safe reaches a new low
+        is_new = np.concatenate([[True], safe[1:] < worst[:-1]])
+        worst_at = np.maximum.accumulate(np.where(is_new, np.arange(T), 0))
+        worst_pair = uavs[tick_pair[worst_at]]
+    else:
+        worst, worst_at, worst_pair = np.full(T, np.inf), np.zeros(T, int), np.zeros((T, 2), int)
+    pairs = np.column_stack(np.triu_indices(n, k=1)) if n <= _PAIRS_ALL else None
+    count = int(math.floor((ticks[-1] - ticks[0]) * fps / speed + 1e-9)) + 1
+    frame_times = ticks[0] + np.arange(count) * (speed / fps)
+    anim = FormationAnimation(
+        fig=fig,
+        ticks=ticks,
+        frame_ticks=np.array([0] * count, dtype=int),
+        speed=float(speed),
+        fps=int(fps),
+        frame=frame,
+        uavs=uavs,
+        followers=followers,
+        trails=trails,
+        regions=regions,
+        slots=slots,
+        leader=leader,
+        links=links,
+        clock=clock,
+        worst=worst_text,
+        _x=x,
+        _z=z,
+        _lx=llx,
+        _lz=llz,
+        _outlines=outlines,
+        _slot_rel=slot_rel,
+        _pairs=pairs,
+        _window=window,
+        _worst=worst,
+        _worst_at=worst_at,
+        _worst_pair=worst_pair,
+        _radius=meta.collision_radius_m,
+    )
+    anim.frame_ticks = np.array([anim.tick_at(float(t)) for t in frame_times], dtype=int)
+    anim.show(0)
+    return anim
+
+
+def _writer(path: Path, fps: int) -> tuple[object, Path, str]:
+    """(matplotlib writer, the path it writes, a note): FFMpegWriter for ``.mp4`` with imageio-ffmpeg's binary,
+    Pillow for ``.gif``, and Pillow to ``path`` with ``.gif`` when no ffmpeg can be had."""
+    from matplotlib.animation import FFMpegWriter, PillowWriter
+
+    if path.suffix.lower() == ".mp4":
+        try:
+            import imageio_ffmpeg
+
+            exe = imageio_ffmpeg.get_ffmpeg_exe()
+        except (ImportError, RuntimeError, OSError) as exc:
+            gif = path.with_suffix(".gif")
+            return PillowWriter(fps=fps), gif, f"no ffmpeg ({type(exc).__name__}: {exc}); wrote a GIF instead"
+        writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p", "-preset", "veryfast"])
+        writer.bin_path = lambda: exe  # type: ignore[method-assign]  # imageio-ffmpeg's binary, not the PATH's
+        return writer, path, ""
+    return PillowWriter(fps=fps), path, ""
+
+
+def save_animation(
+    anim: FormationAnimation,
+    path: Path,
+    *,
+    dpi: float = 100.0,
+    progress: Callable[[float, float], None] | None = None,
+) -> tuple[Path, float, str]:
+    """Render every frame of ``anim`` into ``path`` (``.mp4`` or ``.gif``).
+
+    Args:
+        anim: from :func:`build_animation`.
+        path: the video file.
+        dpi: pixels per inch of the figure (960 x 540 pixels at 100 for the default size).
+        progress: called as ``progress(fraction done, flight time of the frame)`` after each frame.
+
+    Returns:
+        (the file written, the wall time of the render [s], a note: why a GIF was written instead, or "").
+
+    Raises:
+        OSError: the file could not be written (the caller turns it into one line).
+    """
+    from matplotlib.animation import FuncAnimation
+
+    writer, out, note = _writer(Path(path), anim.fps)
+    total = anim.n_frames
+
+    def tick(i: int, n: int) -> None:
+        if progress is not None:
+            progress((i + 1) / n, float(anim.ticks[anim.frame_ticks[i]]))
+
+    t0 = time.perf_counter()
+    film = FuncAnimation(anim.fig, anim.update, frames=total, blit=False, repeat=False, cache_frame_data=False)
+    film.save(str(out), writer=writer, dpi=dpi, progress_callback=tick)  # type: ignore[arg-type]
+    return out, time.perf_counter() - t0, note

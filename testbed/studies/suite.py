@@ -1,0 +1,129 @@
+"""`formation suite`: fly the formation set (:mod:`testbed.studies.formation_set`) on both plants and write its table.
+
+A flight keeps the paper's promises when it has no collision, no prescribed-performance or region
+violation, converges to the convergence threshold (0.5 m), ends with a final error <= ``FINAL_ERROR_M``
+and keeps its inputs inside their limits.  The table (``docs/formations.md``) lists, per formation and
+plant, the timing the formation flew with, the minimum separation, collisions, the convergence time,
+the final error, the PPC margin (min over the flight of 1 - |l| / (c varpi)), the largest region excess
+and the verdict.  ``--export DIR`` writes every formation as a scenario file, to run one with
+``formation run``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+__all__ = ["FINAL_ERROR_M", "keeps_promises", "fly_formation", "run_suite", "suite_table", "export_formations"]
+
+FINAL_ERROR_M = 0.2
+"""Largest final position error [m] of a flight that keeps its promises (issue 11)."""
+
+
+def keeps_promises(summary: Mapping[str, Any], limits: tuple[float, float, float]) -> list[str]:
+    """The promises a flight broke (empty: it kept them all); ``limits`` = (T_min, T_max, |delta|_max)."""
+    broken = []
+    if summary.get("diverged"):
+        broken.append("diverged")
+    if summary["collisions"]:
+        broken.append("collision")
+    if summary["ppc_violation"]:
+        broken.append("PPC")
+    if summary["region_violation"]:
+        broken.append("region")
+    if summary["convergence_time_s"] is None:
+        broken.append("no convergence")
+    final = summary["final_position_error_m"]
+    if final is None or final > FINAL_ERROR_M:
+        broken.append("final error")
+    t_min, t_max, d_max = limits
+    if not (t_min <= summary["thrust_min_n"] and summary["thrust_max_n"] <= t_max):
+        broken.append("thrust limit")
+    if not (-d_max <= summary["elevator_min_rad"] and summary["elevator_max_rad"] <= d_max):
+        broken.append("elevator limit")
+    return broken
+
+
+def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
+    """Fly the formation ``scenario`` (a Scenario) on ``plant`` (a process-pool job); one table row as a dict."""
+    scenario, plant = job
+    from testbed.flight.run import fly_plan
+    from testbed.plan.flight_plan import plan_flight
+    from testbed.scenario.validation import validate
+
+    name = scenario.name
+    validate(scenario, name)
+    plan = plan_flight(scenario, name)
+    scenario = plan.scenario
+    result = fly_plan(plan, plant)
+    s = result.summary
+    lim = scenario.limits
+    broken = keeps_promises(s, (lim.thrust_min_n, lim.thrust_max_n, lim.elevator_max_rad))
+    return {
+        "formation": name,
+        "n": scenario.n,
+        "plant": plant,
+        "timing": scenario.controller.path_timing.mode,
+        "min_separation_m": s["min_separation_m"],
+        "collisions": len(s["collisions"]),
+        "convergence_time_s": s["convergence_time_s"],
+        "final_error_m": s["final_position_error_m"],
+        "ppc_margin": s.get("ppc_margin_min"),
+        "region_excess_m": s.get("region_excess_max_m"),
+        "verdict": "kept" if not broken else "broken: " + ", ".join(broken),
+    }
+
+
+def run_suite(plants: tuple[str, ...] = ("simplified", "jsbsim"), workers: int = 2, scenarios: list | None = None):
+    """Every formation (default :func:`testbed.studies.formation_set.formation_set`) on every plant, in order; a list
+    of rows (:func:`fly_formation`)."""
+    from testbed.studies.formation_set import formation_set
+
+    jobs = [(scenario, plant) for scenario in (scenarios or formation_set()) for plant in plants]
+    if workers <= 1:
+        return [fly_formation(job) for job in jobs]
+    with ProcessPoolExecutor(workers) as pool:
+        return list(pool.map(fly_formation, jobs))
+
+
+def _num(value: Any, fmt: str) -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def suite_table(rows: list[dict[str, Any]]) -> str:
+    """The markdown table of ``docs/formations.md`` and a closing count."""
+    lines = [
+        "| formation | n | plant | timing | min separation [m] | collisions | converged (0.5 m) [s] | final error [m] "
+        "| PPC margin | region excess [m] | promises |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['formation']} | {r['n']} | {r['plant']} | {r['timing']} | {_num(r['min_separation_m'], '.2f')} "
+            f"| {r['collisions']} | {_num(r['convergence_time_s'], '.1f')} | {_num(r['final_error_m'], '.1e')} "
+            f"| {_num(r['ppc_margin'], '.2f')} | {_num(r['region_excess_m'], '.1e')} | {r['verdict']} |"
+        )
+    kept = sum(r["verdict"] == "kept" for r in rows)
+    lines.append("")
+    lines.append(f"{kept} of {len(rows)} flights keep every promise.")
+    return "\n".join(lines) + "\n"
+
+
+def export_formations(out_dir: Path) -> list[Path]:
+    """Write every formation as ``<name>.yaml`` (resolved) into ``out_dir``; the paths written."""
+    from testbed.files.writing import prepare_output_dir
+    from testbed.plan.flight_plan import plan_flight
+    from testbed.scenario.loading import dump_scenario
+    from testbed.scenario.validation import validate
+    from testbed.studies.formation_set import formation_set
+
+    out_dir = prepare_output_dir(out_dir, "--export")
+    paths = []
+    for scenario in formation_set():
+        validate(scenario, scenario.name)
+        path = out_dir / f"{scenario.name}.yaml"
+        dump_scenario(plan_flight(scenario, scenario.name).scenario, path)
+        paths.append(path)
+    return paths

@@ -1,0 +1,135 @@
+"""A sweep's rows, store, table and report without dask (testbed/campaigns/dask_runs.py,
+testbed/campaigns/sweep_report.py).
+
+Runs fly on the simplified plant, a few seconds each."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from testbed.campaigns.dask_runs import SweepStore, fly_run, results_table, write_results
+from testbed.campaigns.sweep_file import expand, load_sweep
+from testbed.campaigns.sweep_report import wilson, write_report
+
+ROOT = Path(__file__).resolve().parents[4]
+PAPER = (ROOT / "scenarios" / "paper_diamond.yaml").as_posix()
+
+
+def _sweep(tmp_path: Path, body: str):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: t\nbase: {PAPER}\nplant: simplified\n{body}")
+    return load_sweep(path)
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 10), (3, 10), (10, 10), (1, 1), (37, 120)])
+def test_wilson_is_the_closed_form(k, n):
+    """The Wilson score interval: (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n), z the normal 97.5 %
+    quantile (1.959963984540054), to 1e-12."""
+    z = 1.959963984540054
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    r = wilson(k, n)
+    assert r.low == pytest.approx(max(0.0, centre - half), abs=1e-12)
+    assert r.high == pytest.approx(min(1.0, centre + half), abs=1e-12)
+
+
+def test_rows_say_what_each_run_did(tmp_path):
+    """A run that flies, one the envelope stops, and one the schema refuses: each is a row with its reason;
+    the row carries the run's place, what varied, and the summary (nested keys joined by '.', lists as JSON)."""
+    sweep = _sweep(tmp_path, "seeds: 1\nset: {duration_s: 3.0}\ngrid:\n  envelope.airspeed_max_mps: [50.0, 30.5]\n")
+    runs = expand(sweep)
+    ok, stopped = (fly_run(r, logs=False)["row"] for r in runs)
+    assert ok["status"] == "ok" and ok["reason"] == "" and ok["envelope.airspeed_max_mps"] == 50.0
+    assert ok["run"] == 0 and ok["cell"] == 0 and ok["seed"] == 0 and ok["plant"] == "simplified"
+    assert isinstance(ok["min_separation_m"], float) and json.loads(ok["min_separation_pair"]) == [2, 3]
+    assert "summary.seed" not in ok and "summary.plant" not in ok  # the summary's copies of seed and plant agree
+    assert stopped["status"] == "diverged" and "airspeed" in stopped["reason"]
+    refused = fly_run(
+        expand(_sweep(tmp_path, "random:\n  - {field: log_rate_hz, uniform: [25.0, 50.0]}\n"))[0], logs=False
+    )
+    assert refused["row"]["status"] == "invalid" and "log_rate_hz" in refused["row"]["reason"]
+
+
+def test_the_store_keeps_rows_whole_and_resume_keeps_them(tmp_path):
+    sweep = _sweep(tmp_path, "seeds: 2\nset: {duration_s: 1.0}\n")
+    runs = expand(sweep)
+    store = SweepStore(tmp_path / "out", resume=False)
+    out = fly_run(runs[0], logs=True)
+    store.write(runs[0], out["row"], out["log"])
+    assert store.done(runs[0].run_id) and not store.done(runs[1].run_id)
+    folder = store.runs_dir / runs[0].run_id
+    assert sorted(p.name for p in folder.iterdir()) == ["log.csv", "row.json", "scenario.resolved.yaml"]
+    assert (folder / "scenario.resolved.yaml").read_text() == runs[0].scenario_yaml
+    assert store.read(runs[0].run_id) == json.loads(json.dumps(out["row"]))
+    assert SweepStore(tmp_path / "out", resume=True).done(runs[0].run_id)  # --resume keeps it
+    assert not SweepStore(tmp_path / "out", resume=False).done(runs[0].run_id)  # a new sweep starts afresh
+
+
+def test_the_table_and_the_report(tmp_path):
+    """Rows with different columns make one table (a column a row lacks is null), written as Parquet and CSV; the
+    report counts each cell's statuses and rates, draws a figure per metric and compares the categorical axis."""
+    import polars as pl
+
+    sweep = _sweep(
+        tmp_path,
+        "seeds: 2\nset: {duration_s: 2.0}\nmetrics: [final_position_error_m, no_such_column]\n"
+        "grid:\n  controller.position_law: [paper, backstepping]\n",
+    )
+    rows = [fly_run(r, logs=False)["row"] for r in expand(sweep)]
+    rows[3] = {**rows[3], "status": "error", "reason": "RuntimeError: x | y"}
+    store = SweepStore(tmp_path / "out", resume=False)
+    write_results(store, rows)
+    table = pl.read_parquet(store.folder / "results.parquet")
+    assert table.height == 4 and table["run"].to_list() == [0, 1, 2, 3]
+    assert pl.read_csv(store.folder / "results.csv").columns == table.columns
+    assert results_table([{"a": 1}, {"b": "x"}]).to_dicts() == [{"a": 1, "b": None}, {"a": None, "b": "x"}]
+    report = write_report(sweep, rows, store.folder, 1.0, "2 local workers").read_text()
+    assert "| 1 | paper | 2 | 0 | 2 | 2/2 = 1.00 [0.34, 1.00] |" in report
+    assert "| 2 | backstepping | 2 | 1 | 1 | 1/2 = 0.50 [0.09, 0.91] |" in report
+    assert "No run has a number for `no_such_column`." in report
+    assert "RuntimeError: x \\| y" in report  # a reason cannot break the table
+    assert "### controller.position_law" in report and "Paired by seed" in report
+    for name in ("min_separation_m", "final_position_error_m", "compare_controller_position_law"):
+        assert (store.folder / "figures" / f"{name}.png").stat().st_size > 1000
+
+
+def test_the_campaign_bench_derives_its_figures_from_its_rounds(monkeypatch):
+    """measure_campaign with the flights and the sweeps replaced by fakes of known times (no dask, no JSBSim):
+    the figures are what their definitions give from each round's times, medians over the rounds."""
+    import itertools
+
+    from testbed.campaigns import dask_runs as campaign
+    from testbed.studies import bench
+
+    rounds = [(1.0, 2.0, 0.45), (1.2, 2.4, 0.5), (0.9, 2.2, 0.5)]  # per round: 2 workers [s], 1 worker [s], a run [s]
+    calls = iter(rounds)
+    current: tuple = ()
+
+    def run_campaign(runs, store, logs, workers):  # each round sweeps with 2 workers, then with 1
+        nonlocal current
+        if workers == 2:
+            current = next(calls)
+        two, one, run_s = current
+        rows = [{"status": "ok", "wall_s": run_s}] * len(runs)
+        return campaign.CampaignOutcome(rows, len(runs), 0, 9.0, None, two if workers == 2 else one)
+
+    monkeypatch.setattr(campaign, "run_campaign", run_campaign)
+    monkeypatch.setattr(campaign, "fly_run", lambda run, logs: {"row": {"status": "ok", "wall_s": 0.0}})
+    monkeypatch.setattr(campaign, "warm_up", lambda runs: None)
+    clock = itertools.count(0.0, 1.0)  # each perf_counter call 1 s after the last: every serial round takes 1 s
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: next(clock))
+    camp = bench.measure_campaign(4, 2.0, rounds=3)
+    assert camp["flew"] and len(camp["rounds"]) == 3
+    assert [r["serial_s"] for r in camp["rounds"]] == [1.0, 1.0, 1.0]
+    assert camp["speedups"] == pytest.approx([1.0 / 1.0, 1.0 / 1.2, 1.0 / 0.9])
+    assert camp["speedup_2_workers"] == pytest.approx(1.0)
+    assert camp["serial_runs_per_s"] == pytest.approx(4.0) and camp["workers_2_runs_per_s"] == pytest.approx(4.0)
+    assert camp["workers_1_runs_per_s"] == pytest.approx(4 / 2.2)
+    scheduling = sorted((one / 4 - run_s) / (1.0 / 4) for _, one, run_s in rounds)
+    assert camp["scheduling_fraction"] == pytest.approx(scheduling[1])
+    assert "2 workers" in bench.format_campaign(camp)

@@ -1,0 +1,189 @@
+"""Sweep files (testbed/campaigns/sweep_file.py, testbed/scenario/field_paths.py): paths, expansion, draws and refusals.
+
+No flight here: the runs are expanded and their scenarios loaded, nothing flies."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+from controller.errors import ConfigError
+from testbed.campaigns.sweep_file import _scenario_mapping, expand, load_sweep
+from testbed.cli.main import EXIT_BAD_INPUT, main
+from testbed.scenario.field_paths import concrete_paths, get_value, parse_path, with_value
+
+ROOT = Path(__file__).resolve().parents[4]
+PAPER = (ROOT / "scenarios" / "paper_diamond.yaml").as_posix()
+
+
+def _sweep(tmp_path: Path, body: str, name: str = "s.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(f"name: t\nbase: {PAPER}\nplant: simplified\n{body}")
+    return path
+
+
+def test_paths_parse_and_refuse():
+    p = parse_path("followers[1].slot_m[0]", "grid")
+    assert p.steps == ("followers", 1, "slot_m", 0) and not p.has_wildcard
+    assert parse_path("followers[*].position_m", "grid").has_wildcard
+    for bad in ("", "a..b", ".a", "a.", "a[x]", "[0].a", "a[0]b", "a b", 3):
+        with pytest.raises(ConfigError, match="field path"):
+            parse_path(bad, "grid")
+
+
+def test_paths_read_write_and_expand():
+    data = {"followers": [{"position_m": [1.0, 2.0]}, {"position_m": [3.0, 4.0]}], "realism": None}
+    paths = concrete_paths(parse_path("followers[*].position_m", "x"), data, "x")
+    assert [p.text for p in paths] == ["followers[0].position_m", "followers[1].position_m"]
+    assert get_value(data, paths[1], "x") == [3.0, 4.0]
+    out = with_value(data, parse_path("realism.servo", "x"), False, "x")  # a null block becomes a mapping
+    out = with_value(out, parse_path("disturbances.wind.turbulence.level", "x"), "light", "x")
+    out = with_value(out, parse_path("followers[0].position_m[1]", "x"), -5.0, "x")
+    assert out["realism"] == {"servo": False}
+    assert out["disturbances"] == {"wind": {"turbulence": {"level": "light"}}}
+    assert out["followers"][0]["position_m"] == [1.0, -5.0]
+    assert data["followers"][0]["position_m"] == [1.0, 2.0] and data["realism"] is None  # the input is untouched
+    with pytest.raises(ConfigError, match="index 2 is outside the list"):
+        with_value(data, parse_path("followers[2].name", "x"), "a", "x")
+
+
+def test_runs_are_cells_times_seeds_cell_major(tmp_path):
+    sweep = load_sweep(
+        _sweep(
+            tmp_path,
+            "seeds: 3\nfirst_seed: 5\nset: {duration_s: 5.0}\ngrid:\n"
+            "  controller.position_law: [paper, backstepping]\n  plant: [simplified, jsbsim]\n",
+        )
+    )
+    runs = expand(sweep)
+    assert sweep.n_runs == len(runs) == 12
+    assert [(r.cell, r.seed) for r in runs[:4]] == [(0, 5), (0, 6), (0, 7), (1, 5)]
+    assert [r.index for r in runs] == list(range(12))
+    assert [r.plant for r in runs[::3]] == ["simplified", "jsbsim", "simplified", "jsbsim"]
+    assert [r.values["controller.position_law"] for r in runs[::3]] == ["paper", "paper", "backstepping"] * 1 + [
+        "backstepping"
+    ]
+    for r in runs:
+        assert r.plan.scenario.seed == r.seed and r.plan.scenario.duration_s == 5.0
+        assert r.plan.scenario.controller.position_law == r.values["controller.position_law"]
+    assert len({r.run_id for r in runs}) == 12  # a key per run
+    assert [r.run_id for r in expand(sweep)] == [r.run_id for r in runs]  # and the same key every time
+    assert [r.index for r in expand(sweep, first_seed_only=True)] == [0, 3, 6, 9]
+
+
+def test_draws_are_per_seed_the_same_in_every_cell_and_inside_their_ranges(tmp_path):
+    sweep = load_sweep(
+        _sweep(
+            tmp_path,
+            "seeds: 4\ngrid:\n  controller.position_law: [paper, backstepping]\nrandom:\n"
+            '  - {field: "followers[*].position_m", uniform: [-2.0, 2.0], add: true}\n'
+            '  - {field: "followers[*].airspeed_mps", normal: [30.0, 1.0], range: [29.0, 31.0]}\n',
+        )
+    )
+    runs = expand(sweep)
+    by_seed = {}
+    for r in runs:
+        by_seed.setdefault(r.seed, []).append(r.drawn)
+    for draws in by_seed.values():
+        assert draws[0] == draws[1]  # paper and backstepping fly the same realisation
+    assert by_seed[0] != by_seed[1]
+    base = [(-8.0, -8.0), (-10.0, 4.0), (-12.0, 3.0), (-9.0, 12.0)]
+    for r in runs:
+        for i, f in enumerate(r.plan.scenario.followers):
+            dx, dz = r.drawn[f"followers[{i}].position_m[0]"], r.drawn[f"followers[{i}].position_m[1]"]
+            assert -2.0 <= dx <= 2.0 and -2.0 <= dz <= 2.0
+            assert f.position_m == pytest.approx((base[i][0] + dx, base[i][1] + dz), abs=1e-12)
+            assert 29.0 <= f.airspeed_mps <= 31.0 and f.airspeed_mps == r.drawn[f"followers[{i}].airspeed_mps"]
+
+
+def test_the_draws_follow_their_distributions(tmp_path):
+    """2000 seeds' draws against the closed forms: uniform on [-2, 2] has mean 0 and variance 16/12; the normal
+    (30, 1) truncated to [29.5, 32] has mean mu + sigma (phi(a) - phi(b)) / (Phi(b) - Phi(a)) with a, b the
+    standardised bounds.  Each sample mean is checked to 4 standard errors (sd / sqrt(2000)), the uniform's
+    variance to 10 % (its sampling error is about 2.7 %)."""
+    sweep = load_sweep(
+        _sweep(
+            tmp_path,
+            "seeds: 1\nrandom:\n"
+            '  - {field: "followers[0].slot_m", uniform: [-2.0, 2.0], add: true}\n'
+            '  - {field: "followers[0].airspeed_mps", normal: [30.0, 1.0], range: [29.5, 32.0]}\n',
+        )
+    )
+    n = 2000
+    draws = [_scenario_mapping(sweep, (), seed)[1] for seed in range(n)]
+    u = np.array([[d["followers[0].slot_m[0]"], d["followers[0].slot_m[1]"]] for d in draws]).ravel()
+    v = np.array([d["followers[0].airspeed_mps"] for d in draws])
+    sd_u = math.sqrt(16.0 / 12.0)
+    assert abs(u.mean()) < 4 * sd_u / math.sqrt(u.size)
+    assert u.var() == pytest.approx(16.0 / 12.0, rel=0.1)
+    a, b = -0.5, 2.0
+    Z = norm.cdf(b) - norm.cdf(a)
+    mean = 30.0 + (norm.pdf(a) - norm.pdf(b)) / Z
+    var = 1.0 + (a * norm.pdf(a) - b * norm.pdf(b)) / Z - ((norm.pdf(a) - norm.pdf(b)) / Z) ** 2
+    assert v.min() >= 29.5 and v.max() <= 32.0
+    assert abs(v.mean() - mean) < 4 * math.sqrt(var / n)
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("seeds: 0\n", "seeds = 0: must be an integer in 1 .. 100000"),
+        ("sedes: 3\n", "sedes"),
+        ("grid:\n  disturbances.wind.turbulence.level: [light, extreme]\n", "disturbances.wind.turbulence.level"),
+        ("grid:\n  controller.position_lwa: [paper]\n", "position_lwa"),
+        ("grid:\n  controller.position_law: []\n", "grid.controller.position_law = []: must be a list of at least"),
+        ("grid:\n  plant: [jsbsim, xplane]\n", "grid.plant = 'xplane': must be one of jsbsim, simplified"),
+        ("grid:\n  seed: [1, 2]\n", "seeds are their own axis"),
+        ("grid:\n  a..b: [1]\n", "must be a field path"),
+        ("set: {duration_s: 5.0}\ngrid:\n  duration_s: [10.0, 20.0]\n", "overlaps set field 'duration_s'"),
+        (
+            'random:\n  - {field: "followers[*].airspeed_mps", normal: [30.0, 1.0]}\n',
+            "normal needs range: [low, high]",
+        ),
+        ('random:\n  - {field: "followers[*].airspeed_mps", uniform: [31.0, 29.0]}\n', "low < high"),
+        ('random:\n  - {field: "name", uniform: [0.0, 1.0], add: true}\n', "name has no number to add to"),
+        (
+            'grid:\n  followers[0].airspeed_mps: [30.0]\nrandom:\n  - {field: "followers[*].airspeed_mps",'
+            " uniform: [29.0, 31.0]}\n",
+            "overlaps grid field 'followers[0].airspeed_mps'",
+        ),
+        ('random:\n  - {field: "followers[*].airspeed_mps", uniform: [10.0, 31.0]}\n', "airspeed_mps = 10"),
+    ],
+)
+def test_bad_sweeps_are_refused_in_one_line(tmp_path, capsys, body, message):
+    path = _sweep(tmp_path, body)
+    with pytest.raises(ConfigError) as info:
+        load_sweep(path)
+    assert message in str(info.value) and "\n" not in str(info.value)
+    code = main(["sweep", str(path), "--dry-run"])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+
+
+def test_a_draw_that_makes_a_run_invalid_is_that_runs_error(tmp_path):
+    """log_rate_hz must divide control_hz (100 Hz): both ends of [25, 50] do, the draws between them do not.
+    The checks of load_sweep pass (they load the range ends); each run's refusal is carried in its RunSpec (it
+    becomes a row with that reason), not raised."""
+    path = _sweep(tmp_path, "seeds: 5\nrandom:\n  - {field: log_rate_hz, uniform: [25.0, 50.0]}\n")
+    runs = expand(load_sweep(path))
+    assert len(runs) == 5
+    for r in runs:
+        assert r.plan is None and r.run_id and r.error is not None
+        assert "log_rate_hz" in r.error and "\n" not in r.error
+    assert len({r.run_id for r in runs}) == 5
+
+
+def test_a_report_folder_that_cannot_be_is_refused_before_anything_flies(tmp_path, capsys):
+    path = _sweep(tmp_path, "seeds: 2\n")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("", encoding="utf-8")
+    code = main(["sweep", str(path), "--out", str(tmp_path / "out"), "--report", str(blocker / "report")])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT
+    assert err.count("\n") == 1 and "--report" in err and "not a folder" in err and "Traceback" not in err
+    assert not any((tmp_path / "out" / "runs").iterdir())
