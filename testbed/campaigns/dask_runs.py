@@ -310,7 +310,9 @@ def _client(scheduler: str | None, workers: int):
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
-        silence_logs=logging.ERROR,
+        # Only critical worker logs: a worker that loses the scheduler (a Ctrl-C closes it) logs a traceback at
+        # ERROR, and what a run does is its row anyway (a killed worker's run is flown again or is `crashed`).
+        silence_logs=logging.CRITICAL,
     )
     return Client(cluster), cluster
 
