@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -68,6 +68,14 @@ from controller.input_channel import (
     channel_step,
 )
 from controller.jit import jit, record_array
+from controller.law_registry import (
+    EXTERNAL_LAW,
+    LawInputs,
+    PositionLawSpec,
+    channel,
+    position_law,
+    register_position_law,
+)
 from controller.nominal_model import (
     NominalAirframe,
     alpha_gain,
@@ -118,9 +126,36 @@ __all__ = [
     "controller_tick",
 ]
 
-# Position laws (ControllerParams.position_law).
+# The position laws compiled into the kernel (ControllerParams.position_law), registered with their codes.
 PAPER, BACKSTEPPING, APF = 0, 1, 2
-_POSITION_LAWS = {"paper": PAPER, "backstepping": BACKSTEPPING, "apf": APF}
+register_position_law(
+    PositionLawSpec(
+        "paper",
+        "the paper's (23): prescribed performance and the position-error term, collision-free regions",
+        code=PAPER,
+        params_field="position",
+        gain_field="k11",
+        paper_regions=True,
+    )
+)
+register_position_law(
+    PositionLawSpec(
+        "backstepping",
+        "plain backstepping on e_ip, no collision avoidance (Fig. 14)",
+        code=BACKSTEPPING,
+        params_field="backstepping",
+        gain_field="k1",
+    )
+)
+register_position_law(
+    PositionLawSpec(
+        "apf",
+        "artificial potential field with inter-UAV repulsion (Fig. 15)",
+        code=APF,
+        params_field="apf",
+        gain_field="k_att",
+    )
+)
 
 
 def _linear(bandwidth: float, limit: float | None = None) -> DifferentiatorParams:
@@ -190,16 +225,19 @@ class ControllerParams:
     flight_path_command_limit: float = 0.3
     input_margin: float = 0.005
     """Desired thrust and elevator are held this fraction of their range inside the limits (IDSBC)."""
-    position_law: Literal["paper", "backstepping", "apf"] = "paper"
-    """"paper": (23); "backstepping": plain e_ip law, no collision avoidance (Fig. 14);
-    "apf": artificial potential field with inter-UAV repulsion (Fig. 15)."""
+    position_law: str = "paper"
+    """A registered position law (:mod:`controller.law_registry`): "paper": (23); "backstepping": plain e_ip
+    law, no collision avoidance (Fig. 14); "apf": artificial potential field with inter-UAV repulsion (Fig. 15);
+    or a per-tick law registered in or out of tree (``examples/consensus_law.py``)."""
+    law_params: Any = None
+    """A per-tick law's parameters, a mapping of its parameters dataclass's fields (None: its defaults)."""
     backstepping: BacksteppingParams = field(
         default_factory=lambda: BacksteppingParams(k1=0.3, k2=0.2, sig_mode="norm", max_relative_speed=3.0)
     )
     apf: ApfParams = field(default_factory=lambda: ApfParams(max_relative_speed=3.0))
-    thrust_saturation: Literal["idsbc", "asbc", "none"] = "idsbc"
+    thrust_saturation: str = "idsbc"
     """Saturation handling of the thrust channel (DSBC handles symmetric limits only)."""
-    elevator_saturation: Literal["idsbc", "dsbc", "asbc", "none"] = "idsbc"
+    elevator_saturation: str = "idsbc"
     """Saturation handling of the elevator channel: the paper's IDSBC, ref. [27]'s DSBC, the
     auxiliary system of refs. [24, 25] (ASBC), or none (the desired input unlimited)."""
     dsbc: DsbcParams = field(default_factory=lambda: DsbcParams())
@@ -214,15 +252,14 @@ class ControllerParams:
         lo, hi = self.speed_command_limits
         if not 0.0 < lo < hi:
             raise ConfigError(f"speed_command_limits = {self.speed_command_limits!r}: need 0 < min < max")
-        if self.position_law not in _POSITION_LAWS:
-            raise ConfigError(f"position_law = {self.position_law!r}: must be paper, backstepping or apf")
-        if self.thrust_saturation not in ("idsbc", "asbc", "none"):
+        law = position_law(self.position_law)
+        if self.law_params is not None and law.compiled:
             raise ConfigError(
-                f"thrust_saturation = {self.thrust_saturation!r}: must be idsbc, asbc or none "
-                "(dsbc handles symmetric limits only)"
+                f"law_params = {self.law_params!r}: only a per-tick law takes law_params; {law.name!r} has its "
+                f"gains under controller.{law.params_field}"
             )
-        if self.elevator_saturation not in ("idsbc", "dsbc", "asbc", "none"):
-            raise ConfigError(f"elevator_saturation = {self.elevator_saturation!r}: must be idsbc, dsbc, asbc or none")
+        channel(self.thrust_saturation, "thrust_saturation", asymmetric=True)
+        channel(self.elevator_saturation, "elevator_saturation")
         if not 0.0 < self.flight_path_command_limit < 1.5:
             raise ConfigError(
                 f"flight_path_command_limit = {self.flight_path_command_limit!r}: must be in (0, 1.5) rad"
@@ -238,7 +275,7 @@ class ControllerParams:
         return ControllerRecord(
             dt=float(dt),
             r=float(self.r),
-            position_law=_POSITION_LAWS[self.position_law],
+            position_law=position_law(self.position_law).code,
             position=self.position.record(),
             backstepping=self.backstepping.record(),
             apf=self.apf.record(),
@@ -378,6 +415,12 @@ DIAGNOSTIC_FIELDS: tuple[tuple[str, str], ...] = (
 )
 """Every quantity one tick leaves for the log, with its meaning and unit."""
 
+COMPILED_LAW_FIELDS = (
+    *("p_dot_des_x", "p_dot_des_z", "u_x", "u_z", "u_raw_x", "u_raw_z", "speed_limited"),
+    *("l", "l_bound", "inside_envelope", "eps", "rho", "l1", "f_ie", "S_x", "S_z", "mu_det", "lyapunov", "varpi"),
+)
+"""The diagnostics the compiled position laws fill (the paper's terms among them); NaN under a per-tick law."""
+
 DIAGNOSTICS_DTYPE = np.dtype([(name, np.float64) for name, _ in DIAGNOSTIC_FIELDS])
 
 
@@ -452,6 +495,12 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     """Step 1 for follower i: (V_bar, gamma_bar) from the selected position law, inside the command
     limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s]."""
     P = K.params[0]
+    limit = P.flight_path_command_limit
+    if P.position_law == EXTERNAL_LAW:  # a per-tick law wrote its commands before the tick
+        return (
+            clip_to_interval(d["V_cmd_raw"], P.speed_command_min, P.speed_command_max),
+            clip_to_interval(d["gamma_cmd_raw"], -limit, limit),
+        )
     m = meas[i]
     # synchronised timing: the target is the point of the path at the common progress s (path_timing.py)
     s, s_dot = progress(t_rel, P.path_timing)
@@ -496,7 +545,6 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     d["mu_det"] = terms.mu_det
     d["lyapunov"] = terms.lyapunov
     d["varpi"] = c.varpi
-    limit = P.flight_path_command_limit
     return (
         clip_to_interval(c.speed_command, P.speed_command_min, P.speed_command_max),
         clip_to_interval(c.flight_path_command, -limit, limit),
@@ -761,6 +809,8 @@ class FormationController:
             external_links=bool(external_links),
         )
         self.n_edges = int(self.constants.graph.indices.shape[0])
+        self.law = position_law(params.position_law)
+        self.law_params = self.law.params_type(**(params.law_params or {})) if self.law.params_type else None
         self.buffers = _new_buffers(n, self.n_edges)
         self.t0 = 0.0
         self._meas = np.zeros(n, MEASUREMENTS_DTYPE)
@@ -781,6 +831,9 @@ class FormationController:
             0.0, B.estimate, broadcast, self.constants.graph, B.heard, B.heard_sent, B.heard_leader, B.heard_leader_sent
         )
         P = self.record
+        if P.position_law == EXTERNAL_LAW:  # what only the compiled laws compute is not a per-tick law's
+            for name in COMPILED_LAW_FIELDS:
+                B.diagnostics[name] = math.nan
         thrust0 = np.broadcast_to(np.asarray(thrust_n, dtype=float), (self.n,))
         elevator0 = np.broadcast_to(np.asarray(elevator_rad, dtype=float), (self.n,))
         if self.params.initial_inputs == "zero":
@@ -819,6 +872,43 @@ class FormationController:
         """delta_ie acting now (from the elevator channel) [rad], a copy."""
         return self.buffers.diagnostics["elevator_cmd_rad"].copy()
 
+    # -- a per-tick law ------------------------------------------------------------------------
+    @property
+    def per_tick(self) -> bool:
+        """The position law is a per-tick law: :meth:`supply_law_commands` must run before every tick."""
+        return not self.law.compiled
+
+    def supply_law_commands(self, t: float, state: np.ndarray) -> None:
+        """Run a per-tick law for every follower at time t from ``state`` ((n,) records with the
+        :data:`MEASUREMENT_FIELDS`) and each follower's own leader estimate; its commands go where the next
+        tick reads them (``V_cmd_raw``, ``gamma_cmd_raw`` of the diagnostics), before the command limits."""
+        assert self.law.command is not None
+        g = self.constants.graph
+        senders = g.indices
+        x, z = state["x"], state["z"]
+        V, gamma = state["V"], state["gamma"]
+        position = np.column_stack([x, z])
+        slots = self.constants.slot_offsets
+        inputs = LawInputs(
+            t_s=float(t) - self.t0,
+            position_m=position,
+            velocity_mps=np.column_stack([V * np.cos(gamma), V * np.sin(gamma)]),
+            airspeed_mps=np.array(V, dtype=float),
+            flight_path_rad=np.array(gamma, dtype=float),
+            leader_position_m=self.buffers.estimate[0].T.copy(),
+            leader_velocity_mps=self.buffers.estimate[1].T.copy(),
+            slot_m=slots.copy(),
+            neighbour_offsets=g.indptr.copy(),
+            neighbour_index=senders.copy(),
+            neighbour_position_m=position[senders],
+            neighbour_slot_m=slots[senders],
+            dt_s=self.dt,
+        )
+        command = self.law.command(inputs, self.law_params)
+        d = self.buffers.diagnostics
+        d["V_cmd_raw"] = np.broadcast_to(np.asarray(command.speed_mps, dtype=float), (self.n,))
+        d["gamma_cmd_raw"] = np.broadcast_to(np.asarray(command.flight_path_rad, dtype=float), (self.n,))
+
     # -- one tick ------------------------------------------------------------------------------
     def _load(self, meas: Measurements) -> np.ndarray:
         for name in MEASUREMENT_FIELDS:
@@ -831,6 +921,8 @@ class FormationController:
 
     def update(self, t: float, meas: Measurements, leader: LeaderBroadcast) -> tuple[Commands, np.ndarray]:
         """Advance every follower one control period from the measurements at time t."""
+        if self.per_tick:
+            self.supply_law_commands(t, self._load(meas))
         controller_tick(float(t) - self.t0, True, self._load(meas), leader.as_array(), self.constants, self.buffers)
         return self._commands(), self.buffers.diagnostics
 

@@ -24,8 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.errors import ConfigError
 from controller.jit import jit
+from controller.law_registry import ChannelSpec, channel, register_channel
 from controller.saturation import ElevatorDynamicsParams, IdsbcRecord, IdsbcState, ThrustDynamicsParams
 from controller.saturation_asbc import (
     AsbcParams,
@@ -61,7 +61,6 @@ __all__ = [
     "DSBC",
     "ASBC",
     "NONE",
-    "KINDS",
     "CHANNEL_DTYPE",
     "ChannelRecord",
     "channel_record",
@@ -72,7 +71,13 @@ __all__ = [
 ]
 
 IDSBC, DSBC, ASBC, NONE = 0, 1, 2, 3
-KINDS = {"idsbc": IDSBC, "dsbc": DSBC, "asbc": ASBC, "none": NONE}
+for _spec in (
+    ChannelSpec("idsbc", "the paper's improved dynamic system (26)-(28), (34)-(36)", IDSBC),
+    ChannelSpec("dsbc", "ref. [27]'s dynamic system (symmetric limits only)", DSBC, asymmetric=False),
+    ChannelSpec("asbc", "the auxiliary system of refs. [24, 25]", ASBC),
+    ChannelSpec("none", "no saturation handling: the desired input, clipped by the actuator", NONE),
+):
+    register_channel(_spec)
 
 CHANNEL_DTYPE = np.dtype(
     [(f"idsbc_{name}", np.float64) for name in IdsbcState._fields]
@@ -101,8 +106,7 @@ def channel_record(
 ) -> ChannelRecord:
     """The record of one channel: ``kind`` ("idsbc", "dsbc", "asbc", "none") with the channel's
     limits from ``dynamics`` (the IDSBC parameters of that input)."""
-    if kind not in KINDS:
-        raise ConfigError(f"saturation handling {kind!r}: must be one of {', '.join(KINDS)}")
+    code = channel(kind, "saturation handling").code
     idsbc = dynamics.record()
     limits = InputLimits(idsbc.lower, idsbc.upper)
     if kind == "dsbc":
@@ -110,7 +114,7 @@ def channel_record(
     else:  # unused: a record of the right type, for symmetric stand-in limits
         dsbc_rec = dsbc.record(InputLimits(-abs(idsbc.upper), abs(idsbc.upper)))
     return ChannelRecord(
-        kind=KINDS[kind],
+        kind=code,
         holds_feasible=kind == "idsbc",
         subtracts_compensation=kind == "idsbc",
         compensates_error=kind == "asbc",

@@ -390,7 +390,8 @@ def run_closed_loop(
     rows_view = state_rows(state)
     plant.read_state(rows_view)
     diagnostics = controller.buffers.diagnostics
-    plant_step = plant.compiled_step()
+    # A per-tick law runs in Python before every tick, so the plant is advanced one tick per call.
+    plant_step = plant.compiled_step() if not controller.per_tick else None
     columns: tuple[str, ...] = ()
     W: WindRecord | None = None
     S: SensorsRecord | None = None
@@ -453,9 +454,13 @@ def run_closed_loop(
             thrust_cmd, elevator_cmd = diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"]
         capacity = block.shape[0] - n  # a block with more rows than this cannot take another tick
         k = 0
+        law_tick = -1
         while True:
             k0 = k
             c0 = clock()
+            if controller.per_tick and law_tick != k:
+                controller.supply_law_commands(k * dt + controller.t0, state)
+                law_tick = k
             try:
                 ticks(F, K, B, plant_step, W, S, L, X)
             finally:

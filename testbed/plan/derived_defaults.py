@@ -55,6 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.flight_path_loop import FlightPathLoopParams
+from controller.law_registry import position_law
 from controller.nominal_model import NominalAirframe
 from controller.observer import observer_tracking_error
 from testbed.plan.formation import Formation, start_drift
@@ -209,11 +210,13 @@ class ActiveLaw:
         return f"{self.field}.{self.gain_field}"
 
 
-def active_law(params) -> ActiveLaw:
-    """The active position law of ``params`` (a ControllerParams)."""
-    field, gain_field = {"paper": ("position", "k11"), "backstepping": ("backstepping", "k1"), "apf": ("apf", "k_att")}[
-        params.position_law
-    ]
+def active_law(params) -> ActiveLaw | None:
+    """The active position law of ``params`` (a ControllerParams), or None for a per-tick law (its gains are its
+    own: nothing is derived from them)."""
+    spec = position_law(params.position_law)
+    if spec.params_field is None or spec.gain_field is None:
+        return None
+    field, gain_field = spec.params_field, spec.gain_field
     law = getattr(params, field)
     cap = math.inf if law.max_relative_speed is None else float(law.max_relative_speed)
     return ActiveLaw(field, gain_field, float(getattr(law, gain_field)), cap)
@@ -228,7 +231,7 @@ def transit_times(params, length_m: np.ndarray, threshold_m: float) -> np.ndarra
     if params.path_timing.mode == "synchronised" and params.path_timing.duration_s is not None:
         return np.full(L.shape, float(params.path_timing.duration_s))
     law = active_law(params)
-    if law.gain <= 0.0:
+    if law is None or law.gain <= 0.0:
         return None
     d_star = law.cap / law.gain
     cruise = np.maximum(L - d_star, 0.0) / law.cap
@@ -269,12 +272,12 @@ def derive_controller(scenario, nominal: NominalAirframe, thrust_max_n: float, f
     mode = "synchronised" if formation.synchronised else "free"
     length = np.linalg.norm(formation.b, axis=1)
     active = active_law(params)
-    law = getattr(params, active.field)
-    gain, cap = active.gain, active.cap
+    law = None if active is None else getattr(params, active.field)
+    gain, cap = (0.0, math.inf) if active is None else (active.gain, active.cap)
     perf = params.performance
     auth = authority(scenario, nominal, thrust_max_n)
     usable = AUTHORITY_MARGIN * min(auth.brake_mps2, auth.accel_mps2)
-    if params.derived_bounds and gain > 0.0 and usable > 0.0:
+    if params.derived_bounds and gain > 0.0 and usable > 0.0 and law is not None:
         cap = min(cap, usable / gain)
         law = dataclasses.replace(law, max_relative_speed=cap)
     duration = timing.duration_s
@@ -287,9 +290,10 @@ def derive_controller(scenario, nominal: NominalAirframe, thrust_max_n: float, f
         timing, mode=mode, duration_s=duration if mode == "synchronised" else timing.duration_s
     )
     elevator = dataclasses.replace(params.flight_path.elevator, k38=elevator_bandwidth(scenario))
+    laws = {} if active is None else {active.field: law}
     flown = dataclasses.replace(
         params,
-        **{active.field: law},
+        **laws,
         path_timing=timing,
         speed_command_limits=speed_command_band(scenario),
         flight_path=dataclasses.replace(params.flight_path, elevator=elevator),

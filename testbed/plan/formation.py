@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.assignment import assign, avoidance_radius, min_segment_distance
+from controller.law_registry import position_law
 from controller.path_timing import synchronised_clearance
 from fdm_bridge.options import RealismOptions
 
@@ -52,7 +53,7 @@ def _needs_synchronised(scenario, eps_bar: np.ndarray, sync_clearance: np.ndarra
     mode = scenario.controller.path_timing.mode
     if mode != "auto":
         return mode == "synchronised"
-    if scenario.controller.position_law != "paper" or len(eps_bar) < 2:
+    if not position_law(scenario.controller.position_law).paper_regions or len(eps_bar) < 2:
         return False
     worst = float(np.min(eps_bar))
     return worst < scenario.collision_radius_m and float(np.min(sync_clearance)) > worst
@@ -75,7 +76,7 @@ def plan_formation(scenario) -> Formation:
         starts = starts + start_margin(scenario, starts, offsets)[:, None] * _unit(starts - offsets)
     eps_bar = min_segment_distance(starts, offsets)
     basis = sync if synchronised else eps_bar
-    if scenario.controller.position_law != "paper" and np.any(basis <= 0.0):
+    if not position_law(scenario.controller.position_law).paper_regions and np.any(basis <= 0.0):
         # A baseline law flown on crossing segments (e.g. the APF's bad allocation): no region of
         # the paper exists; c_i only sizes the logged envelope and region (half the collision radius).
         basis = np.where(basis > 0.0, basis, scenario.collision_radius_m)

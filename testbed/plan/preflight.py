@@ -309,6 +309,9 @@ def _check_collinear(paths: _Paths, radius: float) -> list[Finding]:
 def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_max: float) -> list[Finding]:
     params = scenario.effective_controller()
     law = active_law(params)
+    if law is None:
+        what = f"position_law = {params.position_law}: a per-tick law, its gains are its own"
+        return [Finding("ok", "braking", what)]
     gain_name, k, cap = law.gain_name, law.gain, law.cap
 
     auth = authority(scenario, nominal, thrust_max)
@@ -374,7 +377,8 @@ def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
     transit = transit_times(params, length, scenario.convergence_threshold_m)
     if transit is None:
         law = active_law(params)
-        return [Finding("ok", "envelope", f"{law.gain_name} = {law.gain:g}: no linear gain, no transit estimate")]
+        what = f"position_law = {params.position_law}" if law is None else f"{law.gain_name} = {law.gain:g}"
+        return [Finding("ok", "envelope", f"{what}: no linear gain, no transit estimate")]
     how = (
         f"synchronised, T = {transit[0]:.3g} s"
         if params.path_timing.mode == "synchronised" and params.path_timing.duration_s is not None

@@ -9,10 +9,11 @@ from typing import Any
 from controller.assignment import check_assumptions
 from controller.errors import AssumptionError, ConfigError
 from controller.formation_controller import ControllerParams
+from controller.law_registry import position_law
 from fdm_bridge.errors import RateError
 from testbed.conditions.links import LinkModel
 from testbed.scenario.geodesy import origin_problems
-from testbed.scenario.schema import config_error, to_plain
+from testbed.scenario.schema import build, config_error, to_plain
 from testbed.scenario.spec import (
     _RATIO_TOL,
     ASSIGNMENT_METHODS,
@@ -190,6 +191,9 @@ def validate(scenario: Scenario, source: str = "") -> None:
     # -- disturbances --------------------------------------------------------------------------
     _check_disturbances(s, fail)
 
+    # -- a per-tick position law ----------------------------------------------------------------
+    _check_per_tick_law(s, fail, source)
+
 
 def _check_disturbances(s: Scenario, fail) -> None:
     """Faults name followers of this scenario and start inside the flight; the sensors' rates and delays fit the
@@ -222,6 +226,24 @@ def _check_disturbances(s: Scenario, fail) -> None:
             d.wind.turbulence.parameters(s.origin_altitude_m + s.leader.initial_position_m[1])
         except ConfigError as exc:
             fail("disturbances.wind.turbulence.w20_mps", d.wind.turbulence.w20_mps, str(exc).partition(": ")[2])
+
+
+def _check_per_tick_law(s: Scenario, fail, source: str) -> None:
+    """A per-tick law's parameters build into its dataclass; it reads the plant's state, so it flies without a
+    sensor model."""
+    law = position_law(s.controller.position_law)
+    if law.compiled:
+        return
+    if law.params_type is not None:
+        build(law.params_type, dict(s.controller.law_params or {}), "controller.law_params", source)
+    elif s.controller.law_params:
+        fail("controller.law_params", s.controller.law_params, f"{law.name!r} takes no parameters")
+    if s.disturbances.measured:
+        fail(
+            "controller.position_law",
+            law.name,
+            "a per-tick law reads the plant's state: fly it without disturbances.sensors (or a sensor_preset)",
+        )
 
 
 def _check_controller_limits(s: Scenario, fail) -> None:

@@ -1,0 +1,47 @@
+"""The out-of-tree example law (examples/consensus_law.py) flies on both plants from a scenario that names it,
+through the same loop, log and summary as the paper's law."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import pytest
+
+from testbed.flight.result import Status
+from testbed.flight.run import fly
+from testbed.scenario.loading import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def consensus_scenario(tmp_path_factory) -> Path:
+    importlib.import_module("examples.consensus_law")  # registers "consensus" (the documented API)
+    path = tmp_path_factory.mktemp("law") / "consensus.yaml"
+    path.write_text(
+        f"base: {ROOT / 'scenarios' / 'paper_diamond.yaml'}\n"
+        "name: consensus_diamond\n"
+        "duration_s: 30.0\n"
+        "controller: {position_law: consensus, law_params: {k_leader: 0.3, k_consensus: 0.2}}\n",
+        encoding="utf-8",
+    )
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plant", ["simplified", "jsbsim"])
+def test_the_consensus_example_flies_with_the_paper_laws_log_and_summary(consensus_scenario, plant):
+    result = fly(consensus_scenario, plant)
+    paper = fly(load_scenario(ROOT / "scenarios" / "paper_diamond.yaml"), plant, duration_s=2.0)
+    assert result.status is Status.COMPLETED, result.message
+    assert list(result.log.columns) == list(paper.log.columns)
+    assert list(result.summary) == list(paper.summary)
+    s = result.summary
+    # the Table 1 diamond converges under the consensus law too: every follower within the 0.5 m threshold
+    # (scenario's convergence_threshold_m) by the end, and no pair ever within the 1 m collision radius
+    assert s.converged and s.final_position_error_m is not None and s.final_position_error_m < 0.5
+    assert not s.collided and s.min_separation_m is not None and s.min_separation_m > 1.0
+    # what only the compiled laws compute (the paper's l, eps, S_ie) is NaN, not a number it did not compute
+    assert result.log["eps"].isna().all() and result.log["l"].isna().all()
+    assert result.log["V_cmd"].notna().all()
