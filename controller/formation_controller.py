@@ -551,105 +551,160 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     )
 
 
+class LoopInputs(NamedTuple):
+    """What both inner loops of follower i read this tick (Section 3.2 and the channels' outputs)."""
+
+    thrust: float  #: T_i acting now [N]
+    elevator: float  #: delta_ie acting now [rad]
+    phi_sq: float  #: ||Phi||^2 of the minimum-parameter RBF network, on the Butterworth-filtered alpha, delta
+    zeta_1: float  #: the thrust channel's compensation [N]
+    zeta_2: float  #: the elevator channel's compensation [rad]
+
+
+class VelocityLoopOutput(NamedTuple):
+    """The velocity subsystem (24)-(28) of follower i this tick."""
+
+    e2: float  #: e_i2 = V - V_bar [m/s]
+    thrust_desired: float  #: g_iV^-1 nu before the limits [N]
+    thrust_target: float  #: the desired thrust held inside the feasible band (IDSBC) [N]
+    thrust_target_rate: float  #: its derivative from the differentiator [N/s]
+    g_V: float  #: thrust_gain [1/(kg)]: dV/dt per newton
+    e_T: float  #: T - target [N]
+
+
+class FlightPathLoopOutput(NamedTuple):
+    """The flight-path-angle subsystem (29)-(36) of follower i this tick."""
+
+    e4: float  #: gamma - gamma_bar [rad]
+    e5: float  #: alpha - alpha_bar [rad]
+    e6: float  #: q - q_bar [rad/s]
+    alpha_cmd: float  #: alpha_bar [rad]
+    q_cmd: float  #: q_bar [rad/s]
+    elevator_desired: float  #: nu_6 / b before the limits [rad]
+    elevator_target: float  #: held inside the feasible band (IDSBC) [rad]
+    elevator_target_rate: float  #: its derivative from the differentiator [rad/s]
+    b: float  #: elevator_gain: dq/dt per radian [1/s^2]
+    e_delta: float  #: delta - target [rad]
+
+
 @jit
-def inner_loops(
-    i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants, B: ControllerBuffers, d
-) -> None:
-    """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
-    state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
+def loop_inputs(i: int, primed: bool, m, K: ControllerConstants, B: ControllerBuffers) -> LoopInputs:
+    """Follower i's inputs acting now, its filtered alpha and elevator (Butterworth) and the RBF basis norm."""
     P = K.params[0]
-    nom = K.nominal[0]
-    dt = P.dt
-    r = P.r
-    diff = B.differentiators[i]
-    D = P.differentiators
-    V, gamma, alpha, q = m["V"], m["gamma"], m["alpha"], m["q"]
     tch = B.thrust_channel[i]
     ech = B.elevator_channel[i]
     thrust = channel_output(tch, P.thrust_channel)
     elevator = channel_output(ech, P.elevator_channel)
-    alpha_f = _filter(primed, alpha, B.filters[i, ALPHA_FILTER], P.butterworth)
+    alpha_f = _filter(primed, m["alpha"], B.filters[i, ALPHA_FILTER], P.butterworth)
     elevator_f = _filter(primed, elevator, B.filters[i, ELEVATOR_FILTER], P.butterworth)
-    phi_sq = phi_norm_sq(V, alpha_f, gamma, thrust, elevator_f, q, K.rbf)
-    ad = B.adaptation[i]
-    va = VelocityAdaptation(ad["chi_hat_1"], ad["chi_hat_2"])
-    fa = FlightPathAdaptation(
-        ad["chi_hat_4"], ad["chi_hat_5"], ad["chi_hat_6"], ad["chi_hat_7"], ad["chi_hat_8"], ad["chi_hat_9"]
+    phi_sq = phi_norm_sq(m["V"], alpha_f, m["gamma"], thrust, elevator_f, m["q"], K.rbf)
+    return LoopInputs(
+        thrust,
+        elevator,
+        phi_sq,
+        channel_compensation(tch, P.thrust_channel),
+        channel_compensation(ech, P.elevator_channel),
     )
-    zeta_1 = channel_compensation(tch, P.thrust_channel)
-    zeta_2 = channel_compensation(ech, P.elevator_channel)
-    d["chi_hat_1"] = va.chi_hat_1
-    d["chi_hat_2"] = va.chi_hat_2
-    d["chi_hat_3"] = tch["idsbc_chi_hat"]
-    d["chi_hat_4"] = fa.chi_hat_4
-    d["chi_hat_5"] = fa.chi_hat_5
-    d["chi_hat_6"] = fa.chi_hat_6
-    d["chi_hat_7"] = fa.chi_hat_7
-    d["chi_hat_8"] = fa.chi_hat_8
-    d["chi_hat_9"] = fa.chi_hat_9
-    d["chi_hat_10"] = ech["idsbc_chi_hat"]
 
-    # Velocity subsystem (24)-(28).  The law's command is T_bar = desired - zeta_1 (IDSBC); ASBC
-    # compensates the speed error instead (e2 - zeta); DSBC and none have no compensation.
+
+@jit
+def velocity_subsystem(
+    i: int, primed: bool, speed_cmd: float, m, u: LoopInputs, va: VelocityAdaptation, K: ControllerConstants, B
+) -> VelocityLoopOutput:
+    """(24)-(28) for follower i.  The law's command is T_bar = desired - zeta_1 (IDSBC); ASBC compensates the
+    speed error instead (e2 - zeta); DSBC and none have no compensation."""
+    P = K.params[0]
+    nom = K.nominal[0]
+    diff = B.differentiators[i]
+    V, gamma, alpha = m["V"], m["gamma"], m["alpha"]
     e2 = V - speed_cmd
-    e2_law = e2 - zeta_1 if P.thrust_channel.compensates_error else e2
-    speed_cmd_rate = _differentiate(primed, speed_cmd, diff[SPEED], D.speed)
+    e2_law = e2 - u.zeta_1 if P.thrust_channel.compensates_error else e2
+    speed_cmd_rate = _differentiate(primed, speed_cmd, diff[SPEED], P.differentiators.speed)
     g_V = thrust_gain(alpha, nom)
     thrust_desired = desired_thrust(
-        e2_law, speed_drift(V, gamma, alpha, nom), g_V, speed_cmd_rate, phi_sq, va, P.velocity, r
+        e2_law, speed_drift(V, gamma, alpha, nom), g_V, speed_cmd_rate, u.phi_sq, va, P.velocity, P.r
     )
     thrust_target = thrust_desired
     if P.thrust_channel.holds_feasible:
         thrust_target = clip_to_interval(thrust_desired, P.thrust_feasible_min, P.thrust_feasible_max)
     # Differentiate the unsaturated part nu / g_V only (docs/controller.md, "Derivative of the
     # input commands"): T_bar also holds -zeta_1, whose rate depends on T_bar_f itself.
-    thrust_target_rate = _differentiate(primed, thrust_target, diff[THRUST], D.thrust)
-    e_T = thrust - thrust_target
+    thrust_target_rate = _differentiate(primed, thrust_target, diff[THRUST], P.differentiators.thrust)
+    return VelocityLoopOutput(e2, thrust_desired, thrust_target, thrust_target_rate, g_V, u.thrust - thrust_target)
 
-    # Flight-path-angle subsystem (29)-(36).
-    Z = alpha_gain(V, thrust, nom)
+
+@jit
+def flight_path_subsystem(
+    i: int, primed: bool, gamma_cmd: float, m, u: LoopInputs, fa: FlightPathAdaptation, K: ControllerConstants, B
+) -> FlightPathLoopOutput:
+    """(29)-(36) for follower i: the flight-path angle, angle of attack and pitch-rate backstepping."""
+    P = K.params[0]
+    nom = K.nominal[0]
+    diff = B.differentiators[i]
+    D = P.differentiators
+    r = P.r
+    V, gamma, alpha, q = m["V"], m["gamma"], m["alpha"], m["q"]
+    Z = alpha_gain(V, u.thrust, nom)
     b = elevator_gain(V, nom)
-    gamma_rate = flight_path_rate(V, gamma, alpha, q, thrust, elevator, nom)
+    gamma_rate = flight_path_rate(V, gamma, alpha, q, u.thrust, u.elevator, nom)
     e4 = gamma - gamma_cmd
     gamma_cmd_rate = _differentiate(primed, gamma_cmd, diff[FLIGHT_PATH], D.flight_path)
-    alpha_cmd = alpha_command(e4, gamma_rate - Z * alpha, Z, gamma_cmd_rate, phi_sq, fa, P.flight_path, r)
+    alpha_cmd = alpha_command(e4, gamma_rate - Z * alpha, Z, gamma_cmd_rate, u.phi_sq, fa, P.flight_path, r)
     e5 = alpha - alpha_cmd
     alpha_cmd_rate = _differentiate(primed, alpha_cmd, diff[ALPHA], D.alpha)
-    q_cmd = pitch_rate_command(e4, e5, -gamma_rate, Z, alpha_cmd_rate, phi_sq, fa, P.flight_path, r)
+    q_cmd = pitch_rate_command(e4, e5, -gamma_rate, Z, alpha_cmd_rate, u.phi_sq, fa, P.flight_path, r)
     e6 = q - q_cmd
-    e6_law = e6 - zeta_2 if P.elevator_channel.compensates_error else e6
+    e6_law = e6 - u.zeta_2 if P.elevator_channel.compensates_error else e6
     q_cmd_rate = _differentiate(primed, q_cmd, diff[PITCH_RATE], D.pitch_rate)
     elevator_desired = desired_elevator(
-        e5, e6_law, pitch_drift(V, alpha, q, nom), b, q_cmd_rate, phi_sq, fa, P.flight_path, r
+        e5, e6_law, pitch_drift(V, alpha, q, nom), b, q_cmd_rate, u.phi_sq, fa, P.flight_path, r
     )
     elevator_target = elevator_desired
     if P.elevator_channel.holds_feasible:
         elevator_target = clip_to_interval(elevator_desired, P.elevator_feasible_min, P.elevator_feasible_max)
     elevator_target_rate = _differentiate(primed, elevator_target, diff[ELEVATOR], D.elevator)
-    e_delta = elevator - elevator_target
-
-    d["V_cmd"] = speed_cmd
-    d["gamma_cmd"] = gamma_cmd
-    d["alpha_cmd"] = alpha_cmd
-    d["q_cmd"] = q_cmd
-    d["thrust_desired_n"] = thrust_desired
-    d["elevator_desired_rad"] = elevator_desired
-    d["thrust_bar_n"] = thrust_target - zeta_1 if P.thrust_channel.subtracts_compensation else thrust_target
-    d["elevator_bar_rad"] = elevator_target - zeta_2 if P.elevator_channel.subtracts_compensation else elevator_target
-    d["e_V"] = e2
-    d["e_T"] = e_T
-    d["e_gamma"] = e4
-    d["e_alpha"] = e5
-    d["e_q"] = e6
-    d["e_delta"] = e_delta
-
-    # Advance every state one period (explicit Euler).
-    channel_step(tch, thrust_target, thrust_target_rate, e2, g_V, dt, P.thrust_channel)
-    channel_step(
-        ech, elevator_target, elevator_target_rate, P.flight_path.cross_coupling * e6, b, dt, P.elevator_channel
+    return FlightPathLoopOutput(
+        e4,
+        e5,
+        e6,
+        alpha_cmd,
+        q_cmd,
+        elevator_desired,
+        elevator_target,
+        elevator_target_rate,
+        b,
+        u.elevator - elevator_target,
     )
-    va = step_velocity_adaptation(va, e2, phi_sq, dt, P.velocity)
-    fa = step_flight_path_adaptation(fa, e4, e5, e6, phi_sq, dt, P.flight_path)
+
+
+@jit
+def advance_inner_states(
+    i: int,
+    vel: VelocityLoopOutput,
+    fp: FlightPathLoopOutput,
+    u: LoopInputs,
+    va: VelocityAdaptation,
+    fa: FlightPathAdaptation,
+    K: ControllerConstants,
+    B: ControllerBuffers,
+) -> None:
+    """Every state of follower i's inner loops one period on (explicit Euler): the two input channels (IDSBC
+    (26)-(28), (34)-(36) or a variant) and the adaptive laws."""
+    P = K.params[0]
+    dt = P.dt
+    channel_step(B.thrust_channel[i], vel.thrust_target, vel.thrust_target_rate, vel.e2, vel.g_V, dt, P.thrust_channel)
+    channel_step(
+        B.elevator_channel[i],
+        fp.elevator_target,
+        fp.elevator_target_rate,
+        P.flight_path.cross_coupling * fp.e6,
+        fp.b,
+        dt,
+        P.elevator_channel,
+    )
+    va = step_velocity_adaptation(va, vel.e2, u.phi_sq, dt, P.velocity)
+    fa = step_flight_path_adaptation(fa, fp.e4, fp.e5, fp.e6, u.phi_sq, dt, P.flight_path)
+    ad = B.adaptation[i]
     ad["chi_hat_1"] = va.chi_hat_1
     ad["chi_hat_2"] = va.chi_hat_2
     ad["chi_hat_4"] = fa.chi_hat_4
@@ -658,10 +713,56 @@ def inner_loops(
     ad["chi_hat_7"] = fa.chi_hat_7
     ad["chi_hat_8"] = fa.chi_hat_8
     ad["chi_hat_9"] = fa.chi_hat_9
-    d["zeta_1"] = channel_compensation(tch, P.thrust_channel)
-    d["zeta_2"] = channel_compensation(ech, P.elevator_channel)
-    d["thrust_cmd_n"] = channel_output(tch, P.thrust_channel)
-    d["elevator_cmd_rad"] = channel_output(ech, P.elevator_channel)
+
+
+@jit
+def inner_loops(
+    i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants, B: ControllerBuffers, d
+) -> None:
+    """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
+    state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
+    P = K.params[0]
+    u = loop_inputs(i, primed, m, K, B)
+    ad = B.adaptation[i]
+    va = VelocityAdaptation(ad["chi_hat_1"], ad["chi_hat_2"])
+    fa = FlightPathAdaptation(
+        ad["chi_hat_4"], ad["chi_hat_5"], ad["chi_hat_6"], ad["chi_hat_7"], ad["chi_hat_8"], ad["chi_hat_9"]
+    )
+    d["chi_hat_1"] = va.chi_hat_1
+    d["chi_hat_2"] = va.chi_hat_2
+    d["chi_hat_3"] = B.thrust_channel[i]["idsbc_chi_hat"]
+    d["chi_hat_4"] = fa.chi_hat_4
+    d["chi_hat_5"] = fa.chi_hat_5
+    d["chi_hat_6"] = fa.chi_hat_6
+    d["chi_hat_7"] = fa.chi_hat_7
+    d["chi_hat_8"] = fa.chi_hat_8
+    d["chi_hat_9"] = fa.chi_hat_9
+    d["chi_hat_10"] = B.elevator_channel[i]["idsbc_chi_hat"]
+
+    vel = velocity_subsystem(i, primed, speed_cmd, m, u, va, K, B)
+    fp = flight_path_subsystem(i, primed, gamma_cmd, m, u, fa, K, B)
+    d["V_cmd"] = speed_cmd
+    d["gamma_cmd"] = gamma_cmd
+    d["alpha_cmd"] = fp.alpha_cmd
+    d["q_cmd"] = fp.q_cmd
+    d["thrust_desired_n"] = vel.thrust_desired
+    d["elevator_desired_rad"] = fp.elevator_desired
+    d["thrust_bar_n"] = vel.thrust_target - u.zeta_1 if P.thrust_channel.subtracts_compensation else vel.thrust_target
+    d["elevator_bar_rad"] = (
+        fp.elevator_target - u.zeta_2 if P.elevator_channel.subtracts_compensation else fp.elevator_target
+    )
+    d["e_V"] = vel.e2
+    d["e_T"] = vel.e_T
+    d["e_gamma"] = fp.e4
+    d["e_alpha"] = fp.e5
+    d["e_q"] = fp.e6
+    d["e_delta"] = fp.e_delta
+
+    advance_inner_states(i, vel, fp, u, va, fa, K, B)
+    d["zeta_1"] = channel_compensation(B.thrust_channel[i], P.thrust_channel)
+    d["zeta_2"] = channel_compensation(B.elevator_channel[i], P.elevator_channel)
+    d["thrust_cmd_n"] = channel_output(B.thrust_channel[i], P.thrust_channel)
+    d["elevator_cmd_rad"] = channel_output(B.elevator_channel[i], P.elevator_channel)
 
 
 @jit
