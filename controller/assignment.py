@@ -59,9 +59,11 @@ between them, which in a lane (starts and slots nearly on one line, where every 
 Euclidean length and ``hungarian`` is a tie) keeps the front start on the front slot.  What it guarantees: if the
 followers moved synchronised along their straight paths, x_i(t) = (1 - s) p_i + s g_i with one s(t) for all, then
 |x_i - x_j|^2 = (1 - s)^2 |dp|^2 + s^2 |dg|^2 + 2 s (1 - s) dp . dg >= ((1 - s)^2 + s^2) min(|dp|, |dg|)^2, so every
-pair stays at least min(start separation, slot separation) / sqrt(2) apart (a test samples it).  The followers of
-this testbed are not synchronised (each closes on its slot under its own law), so that bound is the geometry's
-promise, not the flight's; it needs no Assumption 2 or 3.
+pair stays at least min(start separation, slot separation) / sqrt(2) apart (a test samples it).  Under synchronised
+path timing (:mod:`controller.path_timing`, which ``path_timing: auto`` chooses for lanes) the followers' targets move
+exactly so, r_i(t) = (1 - s(t)) p_i(0) + s(t) p_id in the LFRF, so the bound holds for the targets and for the
+followers as closely as they track them; under free timing (the paper's) each follower closes on its slot under its
+own law, and the bound is the geometry's promise, not the flight's.  It needs no Assumption 2 or 3.
 """
 
 from __future__ import annotations
