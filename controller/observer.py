@@ -60,7 +60,7 @@ with the broadcast arrays laid out as
 Follower indices are 0-based in arrays and in :meth:`CommunicationGraph.reachable_from`, and
 1-based in error messages and in :meth:`CommunicationGraph.from_edges`, as in the paper.
 
-What follower i heard (issue 13, late and lossy links).  The controller steps the observer with
+What follower i heard (late and lossy links).  The controller steps the observer with
 :func:`observer_follower_step_heard`, which reads the messages follower i *heard*, not its neighbours'
 memory: one per in-edge e of the CSR (:class:`GraphRecord`), and one from the leader per follower,
 

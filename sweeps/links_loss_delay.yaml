@@ -1,5 +1,5 @@
-# Issue 14's third example: packet loss x delay on every link of the graph (Bernoulli loss), 10 seeds per
-# cell, on JSBSim.  The loss realisations come from the scenario seed (docs/disturbances.md).
+# The third example sweep (docs/campaigns.md): packet loss x delay on every link of the graph (Bernoulli loss),
+# 10 seeds per cell, on JSBSim.  The loss realisations come from the scenario seed (docs/disturbances.md).
 name: links_loss_delay
 description: paper_diamond with lossy, late links, loss 0-50 % x delay 0-200 ms.
 base: ../scenarios/paper_diamond.yaml

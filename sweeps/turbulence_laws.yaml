@@ -1,4 +1,4 @@
-# Issue 14's first example: the paper's position law (23) against its backstepping baseline in light,
+# The first example sweep (docs/campaigns.md): the paper's position law (23) against its backstepping baseline in light,
 # moderate and severe turbulence, 50 seeds each, on JSBSim.  Both laws fly the same 50 turbulence fields
 # (the field comes from the scenario seed), so the report's paired differences compare like with like.
 name: turbulence_laws

@@ -1,4 +1,4 @@
-"""What the tests of the real conditions (issue 13) share: scenario files on top of the paper's diamond, flights
+"""What the tests of the real conditions share: scenario files on top of the paper's diamond, flights
 that must fly to their end, one follower's rows, and the turbulent scenario both plants' tests fly."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# Light turbulence measured by an RTK-class navigation solution: the issue's acceptance case.
+# Light turbulence measured by an RTK-class navigation solution: the conditions' acceptance case.
 base: ../paper_diamond.yaml
 name: turbulence_light_rtk
 description: paper_diamond in light turbulence with RTK-class sensors.

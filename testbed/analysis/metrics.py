@@ -590,7 +590,7 @@ def summarize(
 def conditions_metrics(
     log: pd.DataFrame, *, collision_radius_m: float, settle_time_s: float, region_tolerance_m: float = 1e-3
 ) -> dict:
-    """How a flight under real conditions held its formation (issue 13), JSON-ready.
+    """How a flight under real conditions held its formation, JSON-ready.
 
     Returns ``settle_time_s`` (as given: from it on the errors are counted, the time the law needs to bring
     every follower to its slot in still air); ``error_rms_m`` and ``error_p95_m``: the root mean square and

@@ -1,4 +1,4 @@
-"""The ``disturbances:`` block of a scenario (issue 13): what real conditions a flight meets.
+"""The ``disturbances:`` block of a scenario: what real conditions a flight meets.
 
 Every part is off by default, and a scenario without the block flies and logs exactly as before:
 

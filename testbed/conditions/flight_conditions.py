@@ -1,4 +1,4 @@
-"""A flight's real conditions as the compiled loop reads them (issue 13): wind, sensors, links, actuator faults.
+"""A flight's real conditions as the compiled loop reads them: wind, sensors, links, actuator faults.
 
 :func:`build_conditions` turns a scenario's ``disturbances:`` block (:mod:`testbed.conditions.disturbances_block`)
 into a

@@ -1,4 +1,4 @@
-"""Late and lossy links between the followers (issue 13): delay, packet loss and link failure.
+"""Late and lossy links between the followers: delay, packet loss and link failure.
 
 Channels.  One channel per edge of the communication graph: each in-edge j -> i of the CSR
 (:class:`~controller.observer.GraphRecord`), and leader -> i for each pinned follower i.  Every tick

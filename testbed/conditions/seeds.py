@@ -1,4 +1,4 @@
-"""The one rule that turns a scenario's seed into its random streams (issue 13).
+"""The one rule that turns a scenario's seed into its random streams.
 
 Every random stream of a run is ``numpy.random.Generator(PCG64(SeedSequence(seed, spawn_key=(stream,
 follower))))``: ``seed`` the scenario's seed, ``stream`` the stream's fixed number in :data:`STREAMS`,

@@ -1,4 +1,4 @@
-"""The sensor model: what the controller measures (issue 13).
+"""The sensor model: what the controller measures.
 
 The controller reads the six :data:`controller.formation_controller.MEASUREMENT_FIELDS` of each follower:
 x, z [m], V [m/s], gamma, alpha [rad], q [rad/s].  With sensors on it reads measurements of them; the true

@@ -1,4 +1,4 @@
-"""Dryden turbulence (MIL-F-8785C, MIL-HDBK-1797) as one frozen field in space (issue 13).
+"""Dryden turbulence (MIL-F-8785C, MIL-HDBK-1797) as one frozen field in space.
 
 Intensities and scale lengths (:func:`dryden_parameters`), altitude h in feet as the standard writes them:
 

@@ -1,4 +1,4 @@
-"""Winds that do not vary in space (issue 13): a steady wind and a 1-cos gust, with their rates.
+"""Winds that do not vary in space: a steady wind and a 1-cos gust, with their rates.
 
 Both are functions of time only, so every follower feels the same value at the same time, on both plants.
 The gust (the "1-cos" discrete gust of MIL-F-8785C and MIL-HDBK-1797, with a hold between its rise and

@@ -68,7 +68,7 @@ ACMI_COLUMNS = (
     "e_x",
     "e_z",
 )
-"""The log columns the replay needs (docs/log-format.md); every log since issue 1 has them, from either plant."""
+"""The log columns the replay needs (docs/log-format.md); every log, old or new, has them, from either plant."""
 LEADER_ID = 0x100
 FOLLOWER_BASE = 0x1000
 """Follower u is object FOLLOWER_BASE + u (0x1001, ...); up to 1024 followers stay below :data:`SLOT_BASE`."""

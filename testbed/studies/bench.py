@@ -20,7 +20,7 @@ ratios hold on a noisy machine):
 * peak memory of one n = 256 JSBSim run in a subprocess (``python -c``), read from
   ``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss`` (KiB on Linux).
 
-``formation bench --animate`` measures only the replay's render time (:func:`measure_animation`, issue 15):
+``formation bench --animate`` measures only the replay's render time (:func:`measure_animation`):
 ``formation animate`` of a 60 s paper_diamond log at 10x to MP4 and to GIF, each a subprocess timed whole.
 
 The formations are :func:`testbed.studies.formation_generator.generate_formation` (seed 0) and
@@ -127,7 +127,7 @@ VARIANTS = (
 """Flown on the paper scenario, simplified plant (its compiled loop shows the controller's cost best)."""
 
 GOALS = (
-    # (key, what, comparison, threshold): the "done when" of the performance issues (6, then 10)
+    # (key, what, comparison, threshold): the speed goals the testbed is held to
     ("paper_jsbsim_rtf", "paper scenario on JSBSim: rtf", ">=", 60.0),
     ("overhead_n4", "overhead, n = 4 on JSBSim (paper and generated; the largest)", "<=", 3.0),
     ("overhead_n64_up", "overhead, n >= 64 on JSBSim (the largest)", "<=", 0.5),
@@ -141,7 +141,7 @@ GOALS = (
     ("campaign_scheduling", "sweep, 1 worker: scheduling per run / a 60 s paper run's time", "<", 0.05),
 )
 ANIMATION_GOAL = ("animation_mp4_s", "animation of paper_diamond, 60 s at 10x, render time [s]", "<", 60.0)
-"""Issue 15's "done when", judged by ``formation bench --animate`` on the MP4 (the default output)."""
+"""The animation's speed goal, judged by ``formation bench --animate`` on the MP4 (the default output)."""
 
 
 def paper_scenario_path() -> Path:
@@ -329,7 +329,7 @@ def measure_variants(
 
 
 CONDITIONS = {"wind": {"turbulence": {"level": "light"}}, "sensor_preset": "rtk"}
-"""The real conditions the bench flies (issue 13's speed goal: turbulence and noise on)."""
+"""The real conditions the bench flies (the conditions' speed goal: turbulence and noise on)."""
 
 
 CONDITIONS_PAIR_S = 20.0
@@ -867,9 +867,9 @@ def format_table(results: dict) -> str:
     if goals:
         lines += [
             "",
-            "goals (issues 6, 10, 13 and 14"
-            + (", judged on the full bench; these are --quick's short flights" if results["quick"] else "")
-            + "):",
+            "goals"
+            + (" (judged on the full bench; these are --quick's short flights)" if results["quick"] else "")
+            + ":",
         ]
         lines += [format_goal(g) for g in goals.values()]
     return "\n".join(lines)
@@ -896,7 +896,7 @@ def format_animation(results: dict) -> str:
         f"load average {m.get('load_average_start')}; code: {(m.get('code') or {}).get('commit') or 'unknown'}"
         + (" with uncommitted changes" if (m.get("code") or {}).get("dirty") else ""),
         "",
-        "goal (issue 15):" + ("" if a["flew"] else " (the flight did not reach its end)"),
+        "goal:" + ("" if a["flew"] else " (the flight did not reach its end)"),
         format_goal(a["goal"]),
     ]
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""The formation set: formations a user would fly, beyond the paper's Table 1 (issue 11).
+"""The formation set: formations a user would fly, beyond the paper's Table 1.
 
 Each entry is a plain scenario built from a few numbers a user would write: slots of a familiar
 shape (column, V, grid, ring, rows, square, echelon), starts where a user would put them (the same

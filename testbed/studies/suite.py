@@ -19,7 +19,7 @@ from typing import Any
 __all__ = ["FINAL_ERROR_M", "keeps_promises", "fly_formation", "run_suite", "suite_table", "export_formations"]
 
 FINAL_ERROR_M = 0.2
-"""Largest final position error [m] of a flight that keeps its promises (issue 11)."""
+"""Largest final position error [m] of a flight that keeps its promises."""
 
 
 def keeps_promises(summary: Mapping[str, Any], limits: tuple[float, float, float]) -> list[str]:

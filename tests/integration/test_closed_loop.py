@@ -1,4 +1,4 @@
-"""The whole controller flying the scenarios: the figures the controller and runner issues ask for.
+"""The whole controller flying the scenarios: the figures the controller and the runner are held to.
 
 Each scenario is flown once per plant (module-scoped fixtures) and several tests read the result.
 Asked of every formation on every plant: no NaN (the flight is not cut short), min separation

@@ -1,4 +1,4 @@
-"""The real conditions of issue 13 on JSBSim, closed loop: the wind the loop computes reaches JSBSim as it
+"""The real conditions (``disturbances:``) on JSBSim, closed loop: the wind the loop computes reaches JSBSim as it
 reaches the simplified plant, the turbulence is sampled where JSBSim's followers really are, and every random
 stream is as reproducible on JSBSim as on the simplified plant.  Each flight is at most 5 s of simulated time.
 """

@@ -1,4 +1,4 @@
-"""Formations beyond Table 1 fly and keep the paper's promises (issue 11; the whole set: `formation suite`).
+"""Formations beyond Table 1 fly and keep the paper's promises (the whole set: `formation suite`).
 
 Two flights of `testbed/studies/formation_set.py`, each against the promises `testbed.studies.suite.keeps_promises`
 checks (no

@@ -2,9 +2,9 @@
 
 ``data/golden/paper_diamond_simplified_10s.csv.gz`` and ``paper_diamond_jsbsim_5s.csv.gz`` are the
 ``log.csv`` of ``formation run scenarios/paper_diamond.yaml --plant P --duration D --no-plots``,
-gzipped (``gzip -9 -n``), written when the law became one source (issue 10) and again when the log
-gained its ``sync_progress`` column (issue 11; every other column bit for bit the same), and once more
-when the path starts moved back for the leader's initial acceleration (issue 11: under 0.03 mm, which moved
+gzipped (``gzip -9 -n``), written when the law became one source and again when the log
+gained its ``sync_progress`` column (every other column bit for bit the same), and once more
+when the path starts moved back for the leader's initial acceleration (under 0.03 mm, which moved
 the logs by at most 1.5e-6 of a column's range, largest in f_ie and b_z); regenerate them
 the same way, and only for a change meant to alter the flight or the log's columns.
 

@@ -1,4 +1,4 @@
-"""The JSBSim plant in wind (issue 13): a trimmed start in a steady wind, the wind read back, a gust
+"""The JSBSim plant in wind: a trimmed start in a steady wind, the wind read back, a gust
 against the simplified plant and against the physics, the workers, and JSBSim's own turbulence.
 
 Each flight is a few seconds.  JSBSim and the simplified plant are different models of the same

@@ -1,4 +1,4 @@
-"""The replays of a flight (issue 15): ``formation run --acmi`` writes what ``formation export`` writes of its
+"""The replays of a flight: ``formation run --acmi`` writes what ``formation export`` writes of its
 log, and the animation's artists at t = 15 s hold the log's positions (a 20 s simplified flight of
 paper_diamond, flown once for the module)."""
 

@@ -1,4 +1,4 @@
-"""``formation sweep`` on dask (issue 14): the same table with 1 or 2 workers, logs byte for byte those of
+"""``formation sweep`` on dask: the same table with 1 or 2 workers, logs byte for byte those of
 ``formation run``, a worker killed mid-sweep, and an interrupted sweep resumed.
 
 The reference is the same runs flown one after the other in this process (no dask): every sweep's table must

@@ -14,7 +14,7 @@ from fdm_bridge.units import FT_TO_M
 @pytest.mark.parametrize("V", [25.0, 30.0, 35.0])
 @pytest.mark.parametrize("gamma", [0.0, np.radians(3.0)])
 def test_trims_agree(V, gamma):
-    """alpha and elevator within 0.002 rad, thrust within 5 % (the issue's tolerance).
+    """alpha and elevator within 0.002 rad, thrust within 5 % (the tolerance the trims are held to).
 
     Both trims solve the same equations on the same numbers (test_airframe_identity),
     JSBSim adding only Earth rotation, which the simplified plant's apparent gravity

@@ -343,7 +343,7 @@ def test_compiled_equals_python_source() -> None:
     np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=0.0)
 
 
-# -- what follower i heard (issue 13: late and lossy links) ---------------------------------------
+# -- what follower i heard (late and lossy links) ---------------------------------------------------
 
 
 def _heard_arrays(graph: CommunicationGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""The simplified plant in wind (issue 13): the derivatives against eqs. (2w)-(5w) written out, a
+"""The simplified plant in wind: the derivatives against eqs. (2w)-(5w) written out, a
 steady wind against the closed form, a wind ramp against an independent ODE solver, a gust that
 leaves the ground velocity continuous, and the compiled step against the plant's own advance.
 

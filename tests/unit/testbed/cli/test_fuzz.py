@@ -1,4 +1,4 @@
-"""Fuzzing the command line (issue 12): random and mutated scenario files, command-line arguments and logs.
+"""Fuzzing the command line: random and mutated scenario files, command-line arguments and logs.
 
 Every example runs ``testbed.cli.main.main`` in this process.  The property: it returns one of the documented exit
 codes (docs/errors.md), a refusal (exit 2 or 3) is one line on stderr, and no exception escapes ``main`` (an

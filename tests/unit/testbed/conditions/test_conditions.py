@@ -1,4 +1,4 @@
-"""The real conditions of issue 13 (``disturbances:``) flown end to end on the simplified plant, each checked
+"""The real conditions (``disturbances:``) flown end to end on the simplified plant, each checked
 against a closed form or a computation independent of the loop: off is off, the seed rule, the frozen
 turbulence field, the ground track in wind, the gust, the sensors' noise, bias and delay, the links' loss and
 age, the actuator faults, and the refusals of bad input.

@@ -313,7 +313,7 @@ def test_a_log_of_the_old_format_reads_as_its_text():
     """Logs written before the library writer ("%.12g", 12 significant digits) load as before, value by value."""
     with FIXTURE.open(newline="") as f:
         text = list(csv.reader(f))
-    old_columns = [c for c in logs.COLUMNS if c != "sync_progress"]  # the column came with issue 11
+    old_columns = [c for c in logs.COLUMNS if c != "sync_progress"]  # the column came with synchronised timing
     assert text[0] == old_columns and len(text) == 9
     assert any("e-" in cell for row in text[1:] for cell in row)  # exponent notation in there
     log = logs.read_csv_log(FIXTURE)

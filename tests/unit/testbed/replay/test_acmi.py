@@ -4,7 +4,7 @@ golden paper_diamond logs (10 s on the simplified plant, 5 s on JSBSim; no fligh
 Positions go back to the paper's frame through pymap3d's Vincenty *inverse* geodesic (``vdist``), another
 algorithm than the rhumb-line *direct* solution the writer uses: between the same two points the rhumb line is
 longer than the geodesic by a relative (d tan(lat) / R)^2 / 24, below 1e-9 m over this log's 400 m, so the
-issue's 0.1 m tolerance is all for the writer's rounding (1e-9 deg, about 0.1 mm) and its mistakes.
+replay's 0.1 m tolerance is all for the writer's rounding (1e-9 deg, about 0.1 mm) and its mistakes.
 Events: pyacmi does not keep them ("Unknown global property: Event"), so they are read by the few lines of
 ``events_of`` below, written from the reference's event syntax (``0,Event=Type|id|...|text`` after a ``#t``).
 """
@@ -32,8 +32,8 @@ ROOT = Path(__file__).resolve().parents[4]
 GOLDEN = ROOT / "tests" / "integration" / "data" / "golden" / "paper_diamond_simplified_10s.csv.gz"
 GOLDEN_JSBSIM = GOLDEN.with_name("paper_diamond_jsbsim_5s.csv.gz")
 PAPER = ROOT / "scenarios" / "paper_diamond.yaml"
-POSITION_TOL_M = 0.1  # the issue's
-ANGLE_TOL_DEG = 0.01  # the issue's
+POSITION_TOL_M = 0.1  # the replay's promise (docs/replay.md)
+ANGLE_TOL_DEG = 0.01  # the replay's promise (docs/replay.md)
 ORIGINS = (GeoOrigin(), GeoOrigin(latitude_deg=47.4, longitude_deg=8.5, heading_deg=30.0))
 
 
