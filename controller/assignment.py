@@ -44,8 +44,8 @@ hull forever, which is what the guard catches (see the tests).
 
 Cost: a hop is a few vector operations over the remaining points, O(n).  A round restarts at the same lowest
 follower and repeats the previous round's walk up to the pivot that was matched (removing points that were not the
-first hit does not change the first hit), so the walk is kept on a stack and resumed instead of repeated; with the
-angle rows cached per pivot, n = 1000 takes about 0.1 s, plus about 0.1 s for :func:`check_assumptions`.
+first hit does not change the first hit), so the walk is kept on a stack and resumed instead of repeated, and the
+angle rows are cached per pivot (``formation bench`` times the scan at n = 100 and 1000, docs/performance.md).
 
 The paper claims that the segments ``p̄_i(0) -> p̄_id`` never cross under Assumptions 2 and 3; the tests check this
 on random configurations rather than trusting it.  ``method="hungarian"`` (minimum total Euclidean length, scipy's
@@ -407,7 +407,7 @@ def _pseudo_angle(dx: NDArray[np.float64], dz: NDArray[np.float64]) -> NDArray[n
     """Clockwise angle from -x as a cheap monotone "diamond" angle in [0, 4] (0 -> -x, 1 -> +z, 2 -> +x, 3 -> -z).
 
     It is an increasing function of ``atan2(dz, -dx) mod 2π`` with slope between 1/2 and 1 per rad (``1 / (1 +
-    |sin 2φ|)``), exact to rounding and about 5x cheaper than ``np.arctan2``.  The opposite direction is exactly
+    |sin 2φ|)``), exact to rounding and cheaper than ``np.arctan2``.  The opposite direction is exactly
     2 further on.  A zero direction gives NaN.
     """
     u = -dx
@@ -467,7 +467,7 @@ def _ray_scan(starts: NDArray[np.float64], slots: NDArray[np.float64]) -> NDArra
         # clockwise angle from the ray, in [0, 4); the origin is moved back by the tie tolerance so that a point on
         # the ray itself (possibly rounded to just below 4) counts as met now
         np.subtract(row, theta - _SCAN_ANGLE_TOL, out=buf)
-        np.add(buf, 4.0, out=buf, where=buf < 0.0)  # (np.mod is ~10x slower)
+        np.add(buf, 4.0, out=buf, where=buf < 0.0)  # (cheaper than np.mod)
         buf += penalty
         buf[pivot] = np.inf
         k = int(np.argmin(buf))

@@ -10,11 +10,10 @@ and waits for one byte back from each.  Every follower's instance does exactly w
 single-process plant, so the states, and the log, are the same bit for bit (a test).  With wind
 the coming period's wind crosses the same array, and each block's total wind comes back in it.
 
-A pipe round trip costs about 40 us, and the rest of the loop stays in one process, so workers
-pay only for large formations.
-Measured (generated formations, real-time factor with 1 -> 2 processes): n = 16: 19.4 -> 13.7,
-n = 32: 9.1 -> 9.2, n = 64: 3.9 -> 4.6, n = 128: 1.76 -> 2.55; :func:`default_workers` asks for
-them from 64 followers on, one process per usable CPU.
+The hand-over costs a pipe round trip per control period, and the rest of the loop stays in one
+process, so workers pay only for large formations (the measurements: docs/performance.md, "What each
+optimisation bought"); :func:`default_workers` asks for them from 64 followers on, one process per
+usable CPU.
 """
 
 from __future__ import annotations

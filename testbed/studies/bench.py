@@ -25,8 +25,8 @@ ratios hold on a noisy machine):
 
 The formations are :func:`testbed.studies.formation_generator.generate_formation` (seed 0) and
 ``scenarios/paper_diamond.yaml``.  ``--quick`` flies short flights with 3 repetitions; the full bench
-flies the paper's 60 s and shorter generated flights, chosen to keep it within about 15 minutes
-(both plans are printed with the table and stored in the JSON).
+flies the paper's 60 s and shorter generated flights, chosen to keep its wall time (printed as ``bench wall
+time``) short (both plans are printed with the table and stored in the JSON).
 """
 
 from __future__ import annotations
@@ -101,8 +101,8 @@ QUICK = BenchPlan(
     variants_s=2.0,
     variants_repetitions=3,
 )
-"""``--quick``: about 30 s on the 2-core machine before the loop was optimised (n = 256: one repetition,
-since building and trimming 256 JSBSim instances alone takes about 2 s)."""
+"""``--quick``: short flights, a check that every figure is produced (n = 256: one repetition, since building
+and trimming 256 JSBSim instances is much of its time)."""
 
 FULL = BenchPlan(
     repetitions=5,
@@ -112,7 +112,7 @@ FULL = BenchPlan(
     memory_s=60.0,
     campaign_runs=12,
 )
-"""The full bench: about 10 minutes on the 2-core machine before the loop was optimised."""
+"""The full bench: the flights behind the figures of docs/performance.md."""
 
 VARIANTS = (
     # (label, the scenario's controller fields): each comparison variant of docs/controller.md
@@ -339,7 +339,7 @@ CONDITIONS_PAIR_S = 20.0
 def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | None = None) -> dict:
     """``scenario`` on JSBSim in still air and under :data:`CONDITIONS`, flown back to back ``pairs`` times
     (:data:`CONDITIONS_PAIR_S` each): the median of the pairs' loop ratios, and the medians of the loops.  This
-    machine's speed drifts by tens of per cent between seconds and minutes; a pair flown back to back sees one
+    machine's speed drifts between seconds and minutes; a pair flown back to back sees one
     speed, and the median of many pairs' ratios is robust to the pairs that do not.  The field's build time is
     outside the loop and reported."""
     import dataclasses
@@ -389,7 +389,7 @@ def measure_campaign(
     seeds 0 .. runs - 1, which in still air fly the same), in ``rounds`` rounds of: flown one after the other in
     this process, then as a sweep on a new LocalCluster of 2 and of 1 workers.  A sweep is timed from the first
     run handed out to the last row back (the cluster's start and the workers' warm-up are before).  The rounds
-    interleave the three because this machine's speed drifts by tens of percent over a minute; each figure is
+    interleave the three because this machine's speed drifts over a minute; each figure is
     the median over the rounds of that round's figure.  ``scheduling_fraction``: with 1 worker, the sweep's time
     per run beyond what the runs themselves took in the worker, over the serial time of one run."""
     import statistics

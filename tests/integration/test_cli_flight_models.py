@@ -14,7 +14,7 @@ def formation(*args, cwd=None):
     )
 
 
-# Every test that gets past argument parsing is a `formation` process of about 3 s (imports): the
+# Every test that gets past argument parsing is a `formation` process (mostly imports): the
 # fast lane keeps only the ones argparse refuses.
 @pytest.mark.slow
 @pytest.mark.parametrize("plant", ["jsbsim", "simplified"])

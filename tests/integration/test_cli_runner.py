@@ -37,7 +37,7 @@ BAD = {
 }
 
 
-# Each case is a `formation` process (about 3 s, most of it imports): one stays in the fast lane.
+# Each case is a `formation` process (most of it imports): one stays in the fast lane.
 FAST_CASE = "unknown key"
 
 

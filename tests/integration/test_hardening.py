@@ -39,7 +39,7 @@ def whole_rows(path: Path) -> int:
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_mid_flight_ends_it_cleanly(tmp_path, sig):
     out = tmp_path / "run"
-    # an hour of flight on the simplified plant: about 15 s of work, so the signal lands mid-flight
+    # an hour of flight on the simplified plant: seconds of work, so the signal lands mid-flight
     argv = [FORMATION, "run", PAPER, "--plant", "simplified", "--duration", "3600", "--no-plots", "--out", out]
     proc = subprocess.Popen([str(a) for a in argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = out / "log.csv"

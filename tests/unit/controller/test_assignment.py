@@ -274,7 +274,7 @@ def _valid(starts, slots) -> bool:
     return True
 
 
-@pytest.mark.slow  # a few hundred hypothesis examples, ~4 s
+@pytest.mark.slow  # a few hundred hypothesis examples
 @PROPERTY_SETTINGS
 @given(configurations())
 def test_ray_scan_ends_is_a_permutation_without_crossings(config):
@@ -294,7 +294,7 @@ def test_ray_scan_ends_is_a_permutation_without_crossings(config):
         assert np.all((c > 0) & (c < eps_bar / 2))
 
 
-@pytest.mark.slow  # a few hundred hypothesis examples, ~4 s
+@pytest.mark.slow  # a few hundred hypothesis examples
 @PROPERTY_SETTINGS
 @given(configurations())
 def test_hungarian_is_a_permutation_without_crossings(config):

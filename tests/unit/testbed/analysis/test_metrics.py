@@ -536,7 +536,7 @@ def test_summary_is_fast_for_256_followers():
     t0 = time.perf_counter()
     s = summarize(log, plant="simplified", collision_radius_m=1.0, convergence_threshold_m=0.5, wall_time_s=0.0)
     elapsed = time.perf_counter() - t0
-    assert elapsed < 6.0, elapsed  # about 0.5 s on the development machine
+    assert elapsed < 6.0, elapsed  # an order of magnitude above its usual time, to hold on a loaded CI machine
     np.testing.assert_allclose(s["min_separation_m"], 0.3, rtol=0, atol=1e-9)
     assert s["min_separation_pair"] == [38, 54]
     np.testing.assert_allclose(s["min_separation_time_s"], 7.0, rtol=0, atol=1e-12)

@@ -113,7 +113,7 @@ def _check_pngs(paths, out_dir: Path, names: tuple[str, ...] = FIGURES):
         assert data[:8] == PNG_MAGIC
 
 
-# Drawing the six figures takes about 4 s: the fast lane draws them once, for the sparse log.
+# Drawing the six figures takes seconds: the fast lane draws them once, for the sparse log.
 @pytest.mark.slow
 def test_four_followers_full_log(tmp_path):
     out = tmp_path / "plots" / "run1"  # created, parents too

@@ -403,7 +403,7 @@ def test_a_log_torn_by_a_killed_process_reads_as_its_whole_ticks(tmp_path):
     """A SIGKILL can stop the kernel inside a write (CI saw a torn last row): cut a log of 6 ticks of 4
     rows inside its last two ticks, the reader returns exactly the ticks that are whole.  The cuts: each side
     of every row's newline and at it (where the answer changes), and 300 bytes drawn among the other ~10,900
-    (reading at every byte took 76 s for the same cases)."""
+    (reading at every byte is too slow for the fast lane)."""
     block = random_block(4, rows=24)
     block[:, 0] = np.repeat(np.arange(6) * 0.02, 4)  # t: 4 rows per tick
     path = tmp_path / "log.csv"
