@@ -115,8 +115,21 @@ def _floor2(x: float) -> float:
 
 
 def _who(indices) -> str:
-    """0-based follower indices as the messages name them: ``"1, 3, 4"``."""
-    return ", ".join(str(int(i) + 1) for i in indices)
+    """0-based follower indices as the messages name them, 1-based and in order, a run of three or more as a
+    range: ``[0, 1, 2, 4, 6, 7, 8]`` -> ``"1-3, 5, 7-9"``, ``[0, 1]`` -> ``"1, 2"``, 256 followers ``"1-256"``."""
+    numbers = sorted({int(i) + 1 for i in indices})
+    parts: list[str] = []
+    k = 0
+    while k < len(numbers):
+        end = k
+        while end + 1 < len(numbers) and numbers[end + 1] == numbers[end] + 1:
+            end += 1
+        if end - k >= 2:
+            parts.append(f"{numbers[k]}-{numbers[end]}")
+        else:
+            parts.extend(str(m) for m in numbers[k : end + 1])
+        k = end + 1
+    return ", ".join(parts)
 
 
 def _pairs_text(pairs: list[str]) -> str:

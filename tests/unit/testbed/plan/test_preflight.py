@@ -1,5 +1,6 @@
 """The pre-flight check (`testbed.plan.preflight`, `formation check`): nothing is flown."""
 
+import dataclasses
 import math
 import subprocess
 from pathlib import Path
@@ -7,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from testbed.plan.flight_plan import plan_flight
-from testbed.plan.preflight import Finding, is_feasible, verdict
+from testbed.plan.preflight import Finding, _who, is_feasible, verdict
 from testbed.scenario.loading import load_scenario
 from testbed.scenario.spec import Scenario
 from testbed.studies.formation_generator import generate_formation
@@ -162,6 +163,32 @@ def test_generated_formation_is_feasible_and_findings_are_one_line():
     findings = check_scenario(generate_formation(8, seed=0))
     assert is_feasible(findings)
     assert all("\n" not in f.line() and f.as_dict()["level"] in ("ok", "risky") for f in findings)
+
+
+@pytest.mark.parametrize(
+    ("indices", "expected"),
+    [
+        ([], ""),
+        ([4], "5"),
+        ([0, 1], "1, 2"),  # a pair stays a list
+        ([0, 1, 2], "1-3"),
+        ([0, 1, 2, 4, 6, 7, 8], "1-3, 5, 7-9"),
+        ([0, 2, 4], "1, 3, 5"),
+        ([8, 0, 7, 2, 1, 6, 4], "1-3, 5, 7-9"),  # any order, as sorted
+        ([3, 3, 4, 5], "4-6"),  # a repeat counts once
+        (list(range(256)), "1-256"),
+        ([0, 1, 3, 4, 5, 9, 10], "1, 2, 4-6, 10, 11"),
+    ],
+)
+def test_follower_lists_read_as_ranges(indices, expected):
+    assert _who(indices) == expected
+
+
+def test_a_short_flight_of_a_large_formation_names_its_followers_as_one_range():
+    # 16 generated followers flown 1 s: every one is still on its way at the end (transit > 1 s)
+    sc = dataclasses.replace(generate_formation(16, seed=0), duration_s=1.0)
+    (f,) = risky(check_scenario(sc), "transit")
+    assert f.message.startswith("followers 1-16: "), f.message
 
 
 def test_cli_check_exit_codes(tmp_path):
