@@ -31,6 +31,8 @@ time``) short (both plans are printed with the table and stored in the JSON).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import os
@@ -40,7 +42,7 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -60,6 +62,7 @@ __all__ = [
     "measure_animation",
     "format_animation",
     "paper_scenario_path",
+    "without_preflight_lines",
 ]
 
 PHASES = ("plant", "bridge", "controller", "logging")
@@ -144,6 +147,57 @@ ANIMATION_GOAL = ("animation_mp4_s", "animation of paper_diamond, 60 s at 10x, r
 """The animation's speed goal, judged by ``formation bench --animate`` on the MP4 (the default output)."""
 
 
+PREFLIGHT_PREFIX = "formation preflight: "
+"""How :func:`testbed.flight.run.fly_plan` starts each risky pre-flight finding it prints on stderr."""
+
+
+class _DropPreflightLines(io.TextIOBase):
+    """A text stream that passes every whole line on to ``target`` except those starting with
+    :data:`PREFLIGHT_PREFIX`; a last line without its newline goes on at :meth:`flush`."""
+
+    def __init__(self, target) -> None:
+        super().__init__()
+        self._target = target
+        self._pending = ""
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        *lines, self._pending = (self._pending + text).split("\n")
+        for line in lines:
+            if not line.startswith(PREFLIGHT_PREFIX):
+                self._target.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._pending and not self._pending.startswith(PREFLIGHT_PREFIX):
+            self._target.write(self._pending)
+        self._pending = ""
+        self._target.flush()
+
+
+@contextlib.contextmanager
+def without_preflight_lines() -> Iterator[None]:
+    """stderr without the run's pre-flight findings, for the bench's own flights: they are short on purpose
+    (every follower still on its way at the end: risky ``transit``), so each run would print the same lines; the
+    findings stay in each result's plan.  Every other line (a warning, an error) still reaches stderr."""
+    stream = _DropPreflightLines(sys.stderr)
+    try:
+        with contextlib.redirect_stderr(stream):
+            yield
+    finally:
+        stream.flush()
+
+
+def _fly(scenario, **options):
+    """:func:`testbed.flight.run.run_scenario` without its pre-flight lines (:func:`without_preflight_lines`)."""
+    from testbed.flight.run import run_scenario
+
+    with without_preflight_lines():
+        return run_scenario(scenario, **options)
+
+
 def paper_scenario_path() -> Path:
     """``scenarios/paper_diamond.yaml`` of the source tree (editable install), else of the working folder."""
     here = Path(__file__).resolve().parents[2] / "scenarios" / "paper_diamond.yaml"
@@ -224,8 +278,6 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     us_per_tick_per_follower (plant, bridge, controller, logging, other), the repetitions' wall_s,
     and whether every repetition flew to the end.
     """
-    from testbed.flight.run import run_scenario
-
     loops, totals, ok, ticks, messages = [], [], True, 0, set()
     phases: dict[str, list[float]] = {p: [] for p in (*PHASES, "other")}
     fused = False  # plant and controller in one compiled call (testbed.flight.closed_loop): plant reads 0
@@ -233,7 +285,7 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     n = scenario.n
     for _ in range(repetitions):
         t0 = time.perf_counter()
-        result = run_scenario(scenario, plant=plant, duration_s=duration_s, out_dir=None, plots=False)
+        result = _fly(scenario, plant=plant, duration_s=duration_s, out_dir=None, plots=False)
         totals.append(time.perf_counter() - t0)
         tm: dict[str, Any] = dict(result.timing)
         fused = fused or bool(tm.get("fused"))
@@ -346,7 +398,6 @@ def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | N
 
     from testbed.conditions.disturbances_block import DisturbancesSpec
     from testbed.conditions.flight_conditions import build_conditions
-    from testbed.flight.run import run_scenario
     from testbed.scenario.schema import build
 
     disturbed = dataclasses.replace(scenario, disturbances=build(DisturbancesSpec, CONDITIONS, "disturbances"))
@@ -359,7 +410,7 @@ def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | N
     flew = True
     for _ in range(pairs):
         for key, flight in (("still", scenario), ("conditions", disturbed)):
-            result = run_scenario(flight, plant="jsbsim", duration_s=CONDITIONS_PAIR_S, out_dir=None, plots=False)
+            result = _fly(flight, plant="jsbsim", duration_s=CONDITIONS_PAIR_S, out_dir=None, plots=False)
             loops[key].append(float(result.timing["loop_s"]))
             flew = flew and result.success
     t0 = time.perf_counter()
@@ -470,8 +521,10 @@ _MEMORY_CHILD = """\
 import json, resource, sys, time
 from testbed.studies.formation_generator import generate_formation
 from testbed.flight.run import run_scenario
+from testbed.studies.bench import without_preflight_lines
 t0 = time.perf_counter()
-r = run_scenario(generate_formation({n}), plant="jsbsim", duration_s={duration!r}, out_dir=None, plots=False)
+with without_preflight_lines():
+    r = run_scenario(generate_formation({n}), plant="jsbsim", duration_s={duration!r}, out_dir=None, plots=False)
 total = time.perf_counter() - t0
 print("BENCH-MEMORY " + json.dumps({{"timing": r.timing, "total_s": total, "success": r.success,
       "message": r.message, "self_maxrss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}}))
@@ -543,12 +596,10 @@ def measure_animation(
     import imageio_ffmpeg
     from PIL import Image
 
-    from testbed.flight.run import run_scenario
-
     out: dict = {"duration_s": float(duration_s), "speed": float(speed), "repetitions": int(repetitions)}
     with tempfile.TemporaryDirectory(prefix="bench-animate-") as tmp:
         _say(progress, f"bench: paper_diamond on simplified, {duration_s:g} s, for the animation's log")
-        flight = run_scenario(paper_scenario_path(), plant="simplified", duration_s=duration_s, out_dir=Path(tmp))
+        flight = _fly(paper_scenario_path(), plant="simplified", duration_s=duration_s, out_dir=Path(tmp))
         out["flew"] = bool(flight.success)
         for kind in ("mp4", "gif"):
             target = Path(tmp) / f"animation.{kind}"
@@ -648,7 +699,6 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     Returns the figures as a JSON-ready dict: machine, quick, plan, paper {jsbsim, simplified},
     scaling [rows], assignment {ray_scan, hungarian: {str(n): s}}, memory, bench_wall_s.
     """
-    from testbed.flight.run import run_scenario
     from testbed.scenario.loading import load_scenario
     from testbed.studies.formation_generator import generate_formation
 
@@ -659,7 +709,7 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     paper = load_scenario(paper_scenario_path())
     _say(progress, "bench: warm-up (one short flight on each plant, not counted)")
     for plant in ("jsbsim", "simplified"):
-        run_scenario(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
+        _fly(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
 
     results["paper"] = {}
     for plant in ("jsbsim", "simplified"):
