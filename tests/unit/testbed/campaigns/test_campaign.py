@@ -133,3 +133,28 @@ def test_the_campaign_bench_derives_its_figures_from_its_rounds(monkeypatch):
     scheduling = sorted((one / 4 - run_s) / (1.0 / 4) for _, one, run_s in rounds)
     assert camp["scheduling_fraction"] == pytest.approx(scheduling[1])
     assert "2 workers" in bench.format_campaign(camp)
+
+
+def test_pandas_reads_the_results_parquet(tmp_path):
+    """pandas, the declared analysis library, reads a sweep's results.parquet (through pyarrow, a dependency for
+    this): the table written as the sweep writes it (polars), every value back as written, floats exactly."""
+    import pandas as pd
+
+    rows = [
+        {"run": 0, "status": "ok", "min_separation_m": 2.2360679774997896, "converged": True, "reason": None},
+        {"run": 1, "status": "diverged", "min_separation_m": 0.1 + 0.2, "converged": False, "reason": "stall"},
+        {"run": 2, "status": "error", "reason": "RuntimeError: x", "controller.position_law": "backstepping"},
+    ]
+    store = SweepStore(tmp_path / "out", resume=False)
+    write_results(store, rows)
+    df = pd.read_parquet(store.folder / "results.parquet")
+    assert list(df.columns) == ["run", "status", "min_separation_m", "converged", "reason", "controller.position_law"]
+    assert df["run"].tolist() == [0, 1, 2]
+    assert df["status"].tolist() == ["ok", "diverged", "error"]
+    sep = df["min_separation_m"].tolist()
+    assert sep[:2] == [2.2360679774997896, 0.1 + 0.2] and math.isnan(sep[2])  # bit for bit; null reads as NaN
+    assert df["converged"].tolist()[:2] == [True, False] and pd.isna(df["converged"].iloc[2])
+    assert df["reason"].isna().tolist() == [True, False, False]
+    assert df["reason"].tolist()[1:] == ["stall", "RuntimeError: x"]
+    assert df["controller.position_law"].isna().tolist() == [True, True, False]
+    assert df["controller.position_law"].iloc[2] == "backstepping"
