@@ -20,17 +20,19 @@ ratios hold on a noisy machine):
 * peak memory of one n = 256 JSBSim run in a subprocess (``python -c``), read from
   ``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss`` (KiB on Linux).
 
-``formation bench --animate`` measures only the replay's render time (:func:`measure_animation`, issue 15):
+``formation bench --animate`` measures only the replay's render time (:func:`measure_animation`):
 ``formation animate`` of a 60 s paper_diamond log at 10x to MP4 and to GIF, each a subprocess timed whole.
 
 The formations are :func:`testbed.studies.formation_generator.generate_formation` (seed 0) and
 ``scenarios/paper_diamond.yaml``.  ``--quick`` flies short flights with 3 repetitions; the full bench
-flies the paper's 60 s and shorter generated flights, chosen to keep it within about 15 minutes
-(both plans are printed with the table and stored in the JSON).
+flies the paper's 60 s and shorter generated flights, chosen to keep its wall time (printed as ``bench wall
+time``) short (both plans are printed with the table and stored in the JSON).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import os
@@ -40,7 +42,7 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -60,6 +62,7 @@ __all__ = [
     "measure_animation",
     "format_animation",
     "paper_scenario_path",
+    "without_preflight_lines",
 ]
 
 PHASES = ("plant", "bridge", "controller", "logging")
@@ -101,8 +104,8 @@ QUICK = BenchPlan(
     variants_s=2.0,
     variants_repetitions=3,
 )
-"""``--quick``: about 30 s on the 2-core machine before the loop was optimised (n = 256: one repetition,
-since building and trimming 256 JSBSim instances alone takes about 2 s)."""
+"""``--quick``: short flights, a check that every figure is produced (n = 256: one repetition, since building
+and trimming 256 JSBSim instances is much of its time)."""
 
 FULL = BenchPlan(
     repetitions=5,
@@ -112,7 +115,7 @@ FULL = BenchPlan(
     memory_s=60.0,
     campaign_runs=12,
 )
-"""The full bench: about 10 minutes on the 2-core machine before the loop was optimised."""
+"""The full bench: the flights behind the figures of docs/performance.md."""
 
 VARIANTS = (
     # (label, the scenario's controller fields): each comparison variant of docs/controller.md
@@ -127,7 +130,7 @@ VARIANTS = (
 """Flown on the paper scenario, simplified plant (its compiled loop shows the controller's cost best)."""
 
 GOALS = (
-    # (key, what, comparison, threshold): the "done when" of the performance issues (6, then 10)
+    # (key, what, comparison, threshold): the speed goals the testbed is held to
     ("paper_jsbsim_rtf", "paper scenario on JSBSim: rtf", ">=", 60.0),
     ("overhead_n4", "overhead, n = 4 on JSBSim (paper and generated; the largest)", "<=", 3.0),
     ("overhead_n64_up", "overhead, n >= 64 on JSBSim (the largest)", "<=", 0.5),
@@ -141,7 +144,58 @@ GOALS = (
     ("campaign_scheduling", "sweep, 1 worker: scheduling per run / a 60 s paper run's time", "<", 0.05),
 )
 ANIMATION_GOAL = ("animation_mp4_s", "animation of paper_diamond, 60 s at 10x, render time [s]", "<", 60.0)
-"""Issue 15's "done when", judged by ``formation bench --animate`` on the MP4 (the default output)."""
+"""The animation's speed goal, judged by ``formation bench --animate`` on the MP4 (the default output)."""
+
+
+PREFLIGHT_PREFIX = "formation preflight: "
+"""How :func:`testbed.flight.run.fly_plan` starts each risky pre-flight finding it prints on stderr."""
+
+
+class _DropPreflightLines(io.TextIOBase):
+    """A text stream that passes every whole line on to ``target`` except those starting with
+    :data:`PREFLIGHT_PREFIX`; a last line without its newline goes on at :meth:`flush`."""
+
+    def __init__(self, target) -> None:
+        super().__init__()
+        self._target = target
+        self._pending = ""
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        *lines, self._pending = (self._pending + text).split("\n")
+        for line in lines:
+            if not line.startswith(PREFLIGHT_PREFIX):
+                self._target.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._pending and not self._pending.startswith(PREFLIGHT_PREFIX):
+            self._target.write(self._pending)
+        self._pending = ""
+        self._target.flush()
+
+
+@contextlib.contextmanager
+def without_preflight_lines() -> Iterator[None]:
+    """stderr without the run's pre-flight findings, for the bench's own flights: they are short on purpose
+    (every follower still on its way at the end: risky ``transit``), so each run would print the same lines; the
+    findings stay in each result's plan.  Every other line (a warning, an error) still reaches stderr."""
+    stream = _DropPreflightLines(sys.stderr)
+    try:
+        with contextlib.redirect_stderr(stream):
+            yield
+    finally:
+        stream.flush()
+
+
+def _fly(scenario, **options):
+    """:func:`testbed.flight.run.run_scenario` without its pre-flight lines (:func:`without_preflight_lines`)."""
+    from testbed.flight.run import run_scenario
+
+    with without_preflight_lines():
+        return run_scenario(scenario, **options)
 
 
 def paper_scenario_path() -> Path:
@@ -224,8 +278,6 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     us_per_tick_per_follower (plant, bridge, controller, logging, other), the repetitions' wall_s,
     and whether every repetition flew to the end.
     """
-    from testbed.flight.run import run_scenario
-
     loops, totals, ok, ticks, messages = [], [], True, 0, set()
     phases: dict[str, list[float]] = {p: [] for p in (*PHASES, "other")}
     fused = False  # plant and controller in one compiled call (testbed.flight.closed_loop): plant reads 0
@@ -233,7 +285,7 @@ def measure_run(scenario, plant: str, duration_s: float, repetitions: int) -> di
     n = scenario.n
     for _ in range(repetitions):
         t0 = time.perf_counter()
-        result = run_scenario(scenario, plant=plant, duration_s=duration_s, out_dir=None, plots=False)
+        result = _fly(scenario, plant=plant, duration_s=duration_s, out_dir=None, plots=False)
         totals.append(time.perf_counter() - t0)
         tm: dict[str, Any] = dict(result.timing)
         fused = fused or bool(tm.get("fused"))
@@ -329,7 +381,7 @@ def measure_variants(
 
 
 CONDITIONS = {"wind": {"turbulence": {"level": "light"}}, "sensor_preset": "rtk"}
-"""The real conditions the bench flies (issue 13's speed goal: turbulence and noise on)."""
+"""The real conditions the bench flies (the conditions' speed goal: turbulence and noise on)."""
 
 
 CONDITIONS_PAIR_S = 20.0
@@ -339,14 +391,13 @@ CONDITIONS_PAIR_S = 20.0
 def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | None = None) -> dict:
     """``scenario`` on JSBSim in still air and under :data:`CONDITIONS`, flown back to back ``pairs`` times
     (:data:`CONDITIONS_PAIR_S` each): the median of the pairs' loop ratios, and the medians of the loops.  This
-    machine's speed drifts by tens of per cent between seconds and minutes; a pair flown back to back sees one
+    machine's speed drifts between seconds and minutes; a pair flown back to back sees one
     speed, and the median of many pairs' ratios is robust to the pairs that do not.  The field's build time is
     outside the loop and reported."""
     import dataclasses
 
     from testbed.conditions.disturbances_block import DisturbancesSpec
     from testbed.conditions.flight_conditions import build_conditions
-    from testbed.flight.run import run_scenario
     from testbed.scenario.schema import build
 
     disturbed = dataclasses.replace(scenario, disturbances=build(DisturbancesSpec, CONDITIONS, "disturbances"))
@@ -359,7 +410,7 @@ def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | N
     flew = True
     for _ in range(pairs):
         for key, flight in (("still", scenario), ("conditions", disturbed)):
-            result = run_scenario(flight, plant="jsbsim", duration_s=CONDITIONS_PAIR_S, out_dir=None, plots=False)
+            result = _fly(flight, plant="jsbsim", duration_s=CONDITIONS_PAIR_S, out_dir=None, plots=False)
             loops[key].append(float(result.timing["loop_s"]))
             flew = flew and result.success
     t0 = time.perf_counter()
@@ -389,7 +440,7 @@ def measure_campaign(
     seeds 0 .. runs - 1, which in still air fly the same), in ``rounds`` rounds of: flown one after the other in
     this process, then as a sweep on a new LocalCluster of 2 and of 1 workers.  A sweep is timed from the first
     run handed out to the last row back (the cluster's start and the workers' warm-up are before).  The rounds
-    interleave the three because this machine's speed drifts by tens of percent over a minute; each figure is
+    interleave the three because this machine's speed drifts over a minute; each figure is
     the median over the rounds of that round's figure.  ``scheduling_fraction``: with 1 worker, the sweep's time
     per run beyond what the runs themselves took in the worker, over the serial time of one run."""
     import statistics
@@ -470,8 +521,10 @@ _MEMORY_CHILD = """\
 import json, resource, sys, time
 from testbed.studies.formation_generator import generate_formation
 from testbed.flight.run import run_scenario
+from testbed.studies.bench import without_preflight_lines
 t0 = time.perf_counter()
-r = run_scenario(generate_formation({n}), plant="jsbsim", duration_s={duration!r}, out_dir=None, plots=False)
+with without_preflight_lines():
+    r = run_scenario(generate_formation({n}), plant="jsbsim", duration_s={duration!r}, out_dir=None, plots=False)
 total = time.perf_counter() - t0
 print("BENCH-MEMORY " + json.dumps({{"timing": r.timing, "total_s": total, "success": r.success,
       "message": r.message, "self_maxrss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}}))
@@ -543,12 +596,10 @@ def measure_animation(
     import imageio_ffmpeg
     from PIL import Image
 
-    from testbed.flight.run import run_scenario
-
     out: dict = {"duration_s": float(duration_s), "speed": float(speed), "repetitions": int(repetitions)}
     with tempfile.TemporaryDirectory(prefix="bench-animate-") as tmp:
         _say(progress, f"bench: paper_diamond on simplified, {duration_s:g} s, for the animation's log")
-        flight = run_scenario(paper_scenario_path(), plant="simplified", duration_s=duration_s, out_dir=Path(tmp))
+        flight = _fly(paper_scenario_path(), plant="simplified", duration_s=duration_s, out_dir=Path(tmp))
         out["flew"] = bool(flight.success)
         for kind in ("mp4", "gif"):
             target = Path(tmp) / f"animation.{kind}"
@@ -648,7 +699,6 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     Returns the figures as a JSON-ready dict: machine, quick, plan, paper {jsbsim, simplified},
     scaling [rows], assignment {ray_scan, hungarian: {str(n): s}}, memory, bench_wall_s.
     """
-    from testbed.flight.run import run_scenario
     from testbed.scenario.loading import load_scenario
     from testbed.studies.formation_generator import generate_formation
 
@@ -659,7 +709,7 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     paper = load_scenario(paper_scenario_path())
     _say(progress, "bench: warm-up (one short flight on each plant, not counted)")
     for plant in ("jsbsim", "simplified"):
-        run_scenario(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
+        _fly(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
 
     results["paper"] = {}
     for plant in ("jsbsim", "simplified"):
@@ -867,9 +917,9 @@ def format_table(results: dict) -> str:
     if goals:
         lines += [
             "",
-            "goals (issues 6, 10, 13 and 14"
-            + (", judged on the full bench; these are --quick's short flights" if results["quick"] else "")
-            + "):",
+            "goals"
+            + (" (judged on the full bench; these are --quick's short flights)" if results["quick"] else "")
+            + ":",
         ]
         lines += [format_goal(g) for g in goals.values()]
     return "\n".join(lines)
@@ -896,7 +946,7 @@ def format_animation(results: dict) -> str:
         f"load average {m.get('load_average_start')}; code: {(m.get('code') or {}).get('commit') or 'unknown'}"
         + (" with uncommitted changes" if (m.get("code") or {}).get("dirty") else ""),
         "",
-        "goal (issue 15):" + ("" if a["flew"] else " (the flight did not reach its end)"),
+        "goal:" + ("" if a["flew"] else " (the flight did not reach its end)"),
         format_goal(a["goal"]),
     ]
     return "\n".join(lines)
