@@ -54,10 +54,9 @@ def compiled_entry(kernel: Callable[..., object], *example_args: object) -> Call
     """The compiled function of ``kernel`` for the types of ``example_args``, without the dispatcher.
 
     numba's dispatcher types every argument on every call; for the nested parameter records that
-    costs far more than the kernel itself (about 180 us against 11 us for the controller's tick on
-    four followers).  A loop that calls a kernel from Python many times with arguments of the same
-    types calls this entry instead: it compiles (or loads from the cache) once and then only
-    converts the arguments (about 7 us).  The caller must pass arguments of exactly those types.
+    costs far more than the kernel itself.  A loop that calls a kernel from Python many times with
+    arguments of the same types calls this entry instead: it compiles (or loads from the cache) once
+    and then only converts the arguments.  The caller must pass arguments of exactly those types.
     With the JIT disabled it is ``kernel`` itself.
     """
     if not JIT_ENABLED:
@@ -90,8 +89,8 @@ def record_array(record: tuple) -> np.ndarray:
     same nested field names: kernels read ``array[0].field.subfield`` exactly as they read the
     NamedTuple's attributes.
 
-    Why: numba converts a nested NamedTuple leaf by leaf on every call from Python (about 4 us for
-    the controller's ~200 parameters), a record array in one step (0.2 us).  A loop that crosses
+    Why: numba converts a nested NamedTuple leaf by leaf on every call from Python (the controller
+    has about 200 parameters), a record array in one step.  A loop that crosses
     from Python into compiled code every tick (JSBSim's) passes its constants this way.  The dtype
     depends only on the NamedTuple's type, so compiled code is cached once for all flights.
     """
