@@ -5,7 +5,8 @@ everything it writes (``out/notebook/...``) lands in the temporary folder.  The 
 ``formation`` process: PYTHONPATH puts this checkout first, so that process flies this code too.  What the
 blocks give is checked against what they stand for: the summaries against the logs, the doc's RMS against
 ``formation compare``'s, the in-memory flight against the one written to disk, the sweep's table against its
-rows on disk.  Both plants fly 20 s and the sweep two JSBSim runs of 3 s: about 10 s of CPU with the kernels
+rows on disk.  Both plants fly 20 s and the sweep two JSBSim runs of 3 s; README's example (both plants, 20 s,
+the figures) runs too.  The two tests took 9.3 s of CPU together (the sweep's process included), the kernels
 cached.
 """
 
@@ -22,6 +23,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from testbed.api import Status
 from testbed.studies.compare_plants import log_differences
 
 pytestmark = pytest.mark.slow
@@ -69,7 +71,7 @@ def test_the_notebook_path_runs_as_documented(tmp_path, monkeypatch, capsys):
     assert list(results) == ["simplified", "jsbsim"]
     assert results["simplified"].plan is results["jsbsim"].plan
     for plant, r in results.items():
-        assert r.status is ns["api"].Status.COMPLETED and r.exit_code == 0 and r.plant == plant
+        assert r.status is Status.COMPLETED and r.exit_code == 0 and r.plant == plant
         assert r.summary.plant == plant and r.summary.duration_s == pytest.approx(20.0, abs=1e-9)
         assert len(r.log) == 4 * 1001 and r.log.groupby("uav").size().tolist() == [1001] * 4
 
@@ -114,7 +116,7 @@ def test_the_notebook_path_runs_as_documented(tmp_path, monkeypatch, capsys):
     assert {k: v for k, v in on_disk.items() if k != "files"} == json.loads(flown.to_json())
     assert "['files']\nStatus.COMPLETED 0 None" in out
     stopped = ns["stopped"]
-    assert stopped.status is ns["api"].Status.DIVERGED and stopped.exit_code == 1
+    assert stopped.status is Status.DIVERGED and stopped.exit_code == 1
     assert stopped.divergence is not None and "airspeed above 32 m/s" in stopped.divergence.reason
     assert stopped.summary.divergence == stopped.divergence and stopped.summary.diverged
     assert 0.0 < stopped.log.t.max() <= stopped.divergence.time_s < 20.0
@@ -141,3 +143,21 @@ def test_the_notebook_path_runs_as_documented(tmp_path, monkeypatch, capsys):
             # base + draw, one double sum written to YAML by repr and read back: 1e-12 m covers a summation order
             assert flew.followers[i].position_m == pytest.approx(start + draw, abs=1e-12)
     assert "2 of 2 runs in the table (ok 2)" in out
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch, capsys):
+    """README's "From Python (notebooks)" block, from a temporary folder (its scenario path made absolute)."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## From Python (notebooks)\n", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"^```python\n(.*?)^```$", section, flags=re.S | re.M)
+    assert block.count('"scenarios/') == 1
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {"__name__": "readme"}
+    exec(compile(block.replace('"scenarios/', f'"{(ROOT / "scenarios").as_posix()}/'), "README.md", "exec"), ns)
+    results = ns["results"]
+    assert list(results) == ["simplified", "jsbsim"]
+    lines = capsys.readouterr().out.splitlines()
+    for line, (plant, r) in zip(lines, results.items(), strict=True):
+        assert r.status is Status.COMPLETED and line.startswith(f"{plant} Status.COMPLETED ")
+        assert line.endswith(f" {len(r.log)}") and len(r.log) == 4 * 1001
+    assert len(list((tmp_path / "out" / "notebook" / "plots").glob("*.png"))) == 6
