@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from fdm_bridge import RealismOptions, TrimError, load_airframe, trim_simplified
 from testbed.scenario.spec import FollowerSpec, GraphSpec, LeaderSpec, Scenario
 
 __all__ = ["formation_set", "formation_names", "random_formation", "MIXING", "FORMATION_DURATION_S"]
@@ -574,6 +575,60 @@ MIXING = {"light": (1000, 1.5, 0.02), "heavy": (5000, 3.0, 0.05)}
 airspeeds and the flight-path angles are each spread, or not, with even odds; heavy: both always."""
 
 
+RANDOM_ALTITUDE_M = 400.0
+"""The random formations' origin altitude [m above sea level]."""
+TRIM_THRUST_MARGIN_N = 1.0
+"""A random start is redrawn unless its straight-flight trim needs this much thrust above zero and below the
+maximum [N] (the two plants' trims agree far closer than this: the airframes are matched)."""
+TRIM_ALPHA_MARGIN_RAD = 0.02
+"""... and an angle of attack this far below the stall angle [rad]."""
+REDRAWS = 20
+"""Redraws of an untrimmable start before it takes the leader's own airspeed and flight-path angle."""
+
+
+def trimmable(speed_mps: float, gamma_rad: float, altitude_m: float) -> bool:
+    """The straight flight (V, gamma) at ``altitude_m`` trims on the simplified plant inside the margins
+    (:data:`TRIM_THRUST_MARGIN_N`, :data:`TRIM_ALPHA_MARGIN_RAD`), the realism of JSBSim's default (stall on)."""
+    realism = RealismOptions()
+    try:
+        t = trim_simplified(float(speed_mps), float(gamma_rad), altitude_m, realism=realism)
+    except TrimError:
+        return False
+    thrust_max = load_airframe().thrust_max_n
+    return (
+        TRIM_THRUST_MARGIN_N <= t.thrust_n <= thrust_max - TRIM_THRUST_MARGIN_N
+        and abs(t.alpha_rad) <= realism.stall_alpha0_rad - TRIM_ALPHA_MARGIN_RAD
+    )
+
+
+def trimmable_starts(
+    speeds: np.ndarray,
+    gammas: np.ndarray,
+    leader_speed_mps: float,
+    leader_gamma_rad: float,
+    altitude_m: float,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``speeds`` [m/s] and ``gammas`` [rad] (n,) with every start that cannot be trimmed (:func:`trimmable`)
+    drawn again, from ``rng`` (its own stream, so that the formations whose starts all trim are the ones drawn
+    before this rule), uniformly between the leader's state and the drawn one; after :data:`REDRAWS` tries it
+    takes the leader's state."""
+    speeds, gammas = np.array(speeds, dtype=float), np.array(gammas, dtype=float)
+    for i in range(speeds.size):
+        v, g = speeds[i], gammas[i]
+        tries = 0
+        while not trimmable(v, g, altitude_m):
+            tries += 1
+            if tries > REDRAWS:
+                v, g = leader_speed_mps, leader_gamma_rad
+                break
+            f = float(rng.uniform(0.0, 1.0))
+            v = leader_speed_mps + f * (speeds[i] - leader_speed_mps)
+            g = leader_gamma_rad + f * (gammas[i] - leader_gamma_rad)
+        speeds[i], gammas[i] = v, g
+    return speeds, gammas
+
+
 def random_formation(k: int, mixing: str = "light") -> Scenario:
     """The ``k``-th random formation (seeded by k and ``mixing``, the same on every call): kind V, column,
     grid, ring, echelon or the diamond (by k mod 6); 3-9 followers 2.5-6 m apart; starts shifted, stacked or
@@ -618,8 +673,17 @@ def random_formation(k: int, mixing: str = "light") -> Scenario:
         on = rng.choice([0.0, 1.0]) if mixing == "light" else 1.0
         return on * rng.uniform(-width, width, n)
 
+    redraw = np.random.default_rng((base + k, 1))  # its own stream: formations that trim are drawn as before
+    tries = 0
+    while not trimmable(math.hypot(V, vz), math.atan2(vz, V), RANDOM_ALTITUDE_M):  # the leader's climb or descent
+        tries += 1
+        if tries > REDRAWS:
+            vz = 0.0  # level flight at 21-42 m/s trims (tests/unit/testbed/studies/test_formation_set.py)
+            break
+        vz *= float(redraw.uniform(0.0, 1.0))
     speeds = V * math.hypot(1, vz / V) + spread(speed_spread)
     gammas = math.atan2(vz, V) + spread(gamma_spread)
+    speeds, gammas = trimmable_starts(speeds, gammas, math.hypot(V, vz), math.atan2(vz, V), RANDOM_ALTITUDE_M, redraw)
     graph = [
         None,
         GraphSpec(pinned=(1,), edges=tuple((i, i + 1) for i in range(1, n))),
@@ -635,7 +699,7 @@ def random_formation(k: int, mixing: str = "light") -> Scenario:
         leader_velocity=(V, vz),
         sine=sine,
         graph=graph if graph is not None else _tree(n),
-        origin_altitude_m=400.0,
+        origin_altitude_m=RANDOM_ALTITUDE_M,
     )
 
 

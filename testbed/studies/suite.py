@@ -46,18 +46,41 @@ def keeps_promises(summary: Mapping[str, Any], limits: tuple[float, float, float
     return broken
 
 
+def refused_row(scenario, plant: str, reason: str) -> dict[str, Any]:
+    """The table row of a formation refused before it flew (a field out of range, a start the plant cannot
+    trim): its promises are not kept, and the row says why."""
+    return {
+        "formation": scenario.name,
+        "n": scenario.n,
+        "plant": plant,
+        "timing": "-",
+        "min_separation_m": None,
+        "collisions": 0,
+        "convergence_time_s": None,
+        "final_error_m": None,
+        "ppc_margin": None,
+        "region_excess_m": None,
+        "verdict": "refused: " + " ".join(reason.split()),
+    }
+
+
 def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
-    """Fly the formation ``scenario`` (a Scenario) on ``plant`` (a process-pool job); one table row as a dict."""
+    """Fly the formation ``scenario`` (a Scenario) on ``plant`` (a process-pool job); one table row as a dict.
+    A formation refused before it flies (ConfigError) is a row saying why, not the end of the suite."""
     scenario, plant = job
+    from controller.errors import ConfigError
     from testbed.flight.run import fly_plan
     from testbed.plan.flight_plan import plan_flight
     from testbed.scenario.validation import validate
 
     name = scenario.name
-    validate(scenario, name)
-    plan = plan_flight(scenario, name)
+    try:
+        validate(scenario, name)
+        plan = plan_flight(scenario, name)
+        result = fly_plan(plan, plant)
+    except ConfigError as exc:
+        return refused_row(scenario, plant, str(exc))
     scenario = plan.scenario
-    result = fly_plan(plan, plant)
     s = result.summary
     lim = scenario.limits
     broken = keeps_promises(s, (lim.thrust_min_n, lim.thrust_max_n, lim.elevator_max_rad))
