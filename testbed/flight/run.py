@@ -42,6 +42,7 @@ from testbed.files.writing import (
     write_json_atomic,
 )
 from testbed.flight.closed_loop import EnvelopeRecord, run_closed_loop, static_records
+from testbed.flight.interrupts import signal_of
 from testbed.flight.progress import FlightProgress
 from testbed.flight.result import Divergence, FlightResult, FlightSummary, LoopTiming, Status
 from testbed.plan.flight_plan import FlightPlan, plan_flight, replan
@@ -394,20 +395,27 @@ def _write_outputs(flight: _Flight, result: FlightResult, *, plots: bool, acmi: 
     out, log, plan = flight.out, result.log, flight.plan
     summary = result.summary.as_dict()
     errors: dict[str, Exception] = {}
-    if plots and len(log) and flight.log_error is None:
-        try:
-            result.plot(out / "plots")
-        except OSError as exc:
-            errors["plots_error"] = output_error(exc, out / "plots", "write the plots")
-    if acmi and len(log) and flight.log_error is None:
-        from testbed.replay.acmi import ACMI_FILE, write_acmi
-        from testbed.replay.meta import ReplayMeta
+    stopped: KeyboardInterrupt | None = None
+    try:
+        if plots and len(log) and flight.log_error is None:
+            try:
+                result.plot(out / "plots")
+            except OSError as exc:
+                errors["plots_error"] = output_error(exc, out / "plots", "write the plots")
+        if acmi and len(log) and flight.log_error is None:
+            from testbed.replay.acmi import ACMI_FILE, write_acmi
+            from testbed.replay.meta import ReplayMeta
 
-        try:
-            meta = ReplayMeta.from_scenario(plan.scenario, str(out / "scenario.resolved.yaml"))
-            write_acmi(log, meta, out / ACMI_FILE)
-        except (OutputError, ConfigError) as exc:  # reported as the plots' are: in the summary, then raised
-            errors["acmi_error"] = exc
+            try:
+                meta = ReplayMeta.from_scenario(plan.scenario, str(out / "scenario.resolved.yaml"))
+                write_acmi(log, meta, out / ACMI_FILE)
+            except (OutputError, ConfigError) as exc:  # reported as the plots' are: in the summary, then raised
+                errors["acmi_error"] = exc
+    except KeyboardInterrupt as exc:  # a signal while drawing: the summary still goes out, then the stop
+        stopped = exc
+        summary["interrupted"] = True
+        summary["signal"] = signal.Signals(signal_of(exc)).name
+        summary["outputs_interrupted"] = "the plots or the replay were being written; they may be incomplete"
     summary.update({key: str(exc) for key, exc in errors.items()})
     preflight = [f.as_dict() for f in plan.findings]
     files = sorted({*run_files(out), "summary.json"})  # summary.json lists the files of this run, itself too
@@ -433,3 +441,5 @@ def _write_outputs(flight: _Flight, result: FlightResult, *, plots: bool, acmi: 
     if failure is not None:
         raise failure
     result.summary = FlightSummary.from_dict(summary)
+    if stopped is not None:
+        raise stopped
