@@ -114,6 +114,11 @@ def _floor2(x: float) -> float:
     return math.floor(100.0 * x) / 100.0
 
 
+def _followers(indices) -> str:
+    """``follower 3`` or ``followers 1-3, 5`` (:func:`_who`)."""
+    return ("follower " if len(set(indices)) == 1 else "followers ") + _who(indices)
+
+
 def _who(indices) -> str:
     """0-based follower indices as the messages name them, 1-based and in order, a run of three or more as a
     range: ``[0, 1, 2, 4, 6, 7, 8]`` -> ``"1-3, 5, 7-9"``, ``[0, 1]`` -> ``"1, 2"``, 256 followers ``"1-256"``."""
@@ -247,12 +252,12 @@ def _check_start_drift(scenario, paths: _Paths) -> list[Finding]:
     if bad.size == 0:
         return []
     w = int(bad[np.argmax(drift[bad] / room[bad])])
-    who = _who(bad)
+    who = _followers(bad)
     return [
         Finding(
             "risky",
             "start",
-            f"followers {who}: velocity across the path at t = 0 up to {across[w]:.3g} m/s (follower {w + 1}) drifts "
+            f"{who}: velocity across the path at t = 0 up to {across[w]:.3g} m/s (follower {w + 1}) drifts "
             f"~{drift[w]:.3g} m (first-order estimate) before the inner loops (rate {rate:g} 1/s) arrest it, beyond "
             "the PPC envelope "
             f"c varpi_0 = {room[w]:.3g} m; remedy: start them at the leader's velocity "
@@ -363,7 +368,7 @@ def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_m
         ratio = float(np.min(avail / np.where(cos_along > 0.0, cos_along, 1.0)))
         cap_ok = ratio / k if k > 0.0 else math.inf
         gain_ok = ratio / float(np.max(v_rel))
-        who = _who(bad)
+        who = _followers(bad)
         if avail.min() <= 0.0:
             remedy = f"no gain helps: the airframe has no {code} authority on this path (change the leader's path)"
         else:
@@ -375,7 +380,7 @@ def _check_authority(scenario, paths: _Paths, nominal: NominalAirframe, thrust_m
             Finding(
                 "risky",
                 code,
-                f"followers {who}: the position law asks up to {demand[w]:.3g} m/s^2 along track ({gain_name} = "
+                f"{who}: the position law asks up to {demand[w]:.3g} m/s^2 along track ({gain_name} = "
                 f"{k:g} 1/s x relative speed {v_rel[w]:.3g} m/s), {what} = {avail[w]:.3g} m/s^2 only (follower "
                 f"{w + 1}, V = {airspeeds[w]:g} m/s, gamma = {gam:.3g} rad); remedy: {remedy}",
             )
@@ -410,12 +415,12 @@ def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
     longest = f"transit ~{tw:.3g} s (follower {w + 1}, {length[w]:.3g} m, {how})"
     arrival: list[Finding] = []
     if tw > scenario.duration_s:
-        late = _who(np.flatnonzero(transit > scenario.duration_s))
+        late = _followers(np.flatnonzero(transit > scenario.duration_s))
         arrival.append(
             Finding(
                 "risky",
                 "transit",
-                f"followers {late}: {longest} outlasts the flight, duration_s = {scenario.duration_s:g} s: they "
+                f"{late}: {longest} outlasts the flight, duration_s = {scenario.duration_s:g} s: they "
                 f"cannot reach {scenario.convergence_threshold_m:g} m of their slots; remedy: duration_s >= "
                 f"{math.ceil(1.2 * tw):g} s, or starts nearer their slots, or more authority on the leader's path "
                 "(the relative-speed cap follows from it)",
@@ -432,13 +437,13 @@ def _check_envelope(scenario, paths: _Paths) -> list[Finding]:
                 f"1/s); there varpi is {100 * above:.0f} % above its floor{c_text}",
             ),
         ]
-    who = _who(bad)
+    who = _followers(bad)
     return [
         *arrival,
         Finding(
             "risky",
             "envelope",
-            f"followers {who}: {longest} outlasts {ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s: the PPC envelope "
+            f"{who}: {longest} outlasts {ENVELOPE_E_FOLDINGS:g} / kappa = {horizon:.3g} s: the PPC envelope "
             f"is {100 * above:.0f} % above its floor while the follower is still on its way{c_text}; remedy: "
             f"controller.performance.kappa <= {_floor2(ENVELOPE_E_FOLDINGS / tw):g} 1/s",
         ),
@@ -478,7 +483,7 @@ def _check_observer(scenario, paths: _Paths) -> list[Finding]:
             )
         ]
     v = int(bad[np.argmax(need[bad])])
-    who = _who(bad)
+    who = _followers(bad)
     remedy = (
         f"controller.performance.varpi_inf >= {math.ceil(100.0 * float(need[v])) / 100.0:g}"
         if need[v] < perf.varpi_0
@@ -488,7 +493,7 @@ def _check_observer(scenario, paths: _Paths) -> list[Finding]:
         Finding(
             "risky",
             "observer",
-            f"followers {who}: {head}; with the manoeuvre lag it needs varpi_inf >= {need[v]:.3g} (follower {v + 1}, "
+            f"{who}: {head}; with the manoeuvre lag it needs varpi_inf >= {need[v]:.3g} (follower {v + 1}, "
             f"c = {paths.c[v]:.3g} m) against {perf.varpi_inf:g}; remedy: {remedy}",
         )
     ]
