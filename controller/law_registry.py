@@ -189,7 +189,10 @@ def position_law(name: str) -> PositionLawSpec:
     if name not in _LAWS:
         _load_entry_points()
     if name not in _LAWS:
-        raise ConfigError(f"position_law = {name!r}: must be one of {', '.join(position_law_names())}")
+        raise ConfigError(
+            f"position_law = {name!r}: must be one of {', '.join(position_law_names())} (a law of your own "
+            f"registers itself, or is named in {LAWS_VARIABLE}: docs/extending.md)"
+        )
     return _LAWS[name]
 
 
