@@ -63,6 +63,8 @@ __all__ = [
     "DerivativeBounds",
     "build_leader_path",
     "minimum_turn_radius",
+    "to_ned",
+    "ned_course",
     "SEGMENT_KINDS",
 ]
 
@@ -180,6 +182,28 @@ def minimum_turn_radius(speed_mps: float, limits: PathLimits, climb_rate_mps: fl
     """
     v_h = math.sqrt(speed_mps**2 - climb_rate_mps**2)
     return speed_mps * v_h / (G * math.tan(_bank_limit(speed_mps, climb_rate_mps, limits)))
+
+
+def to_ned(vectors: np.ndarray, heading_deg: float = 0.0) -> np.ndarray:
+    """Paper-frame vectors [x, y, z] (x forward, y left, z up) as [north, east, down], (..., 3) -> (..., 3).
+
+    ``heading_deg`` is the true heading of the x axis (clockwise from north, the replay's
+    :attr:`testbed.scenario.geodesy.GeoOrigin.heading_deg`); y, to its left, points at heading_deg - 90:
+
+        N = x cos(psi_0) + y sin(psi_0),   E = x sin(psi_0) - y cos(psi_0),   D = -z.
+    """
+    v = np.asarray(vectors, dtype=float)
+    psi0 = math.radians(heading_deg)
+    c, s = math.cos(psi0), math.sin(psi0)
+    return np.stack([c * v[..., 0] + s * v[..., 1], s * v[..., 0] - c * v[..., 1], -v[..., 2]], axis=-1)
+
+
+def ned_course(chi: np.ndarray, heading_deg: float = 0.0) -> np.ndarray:
+    """The NED course (clockwise from north) [rad, in [0, 2 pi)] of the paper-frame course chi: heading_deg - chi.
+
+    The bank keeps its sign (right wing down is positive in both), so NED's chi_ned' = g tan(phi) / V = -chi'.
+    """
+    return np.mod(math.radians(heading_deg) - np.asarray(chi, dtype=float), 2.0 * math.pi)
 
 
 def _bank_limit(speed: float, climb: float, limits: PathLimits) -> float:

@@ -22,6 +22,8 @@ from testbed.scenario.leader_path import (
     PathLimits,
     build_leader_path,
     minimum_turn_radius,
+    ned_course,
+    to_ned,
 )
 from testbed.scenario.schema import build, to_plain
 
@@ -95,6 +97,26 @@ def test_the_signs_a_right_turn_banks_right_wing_down_and_decreases_the_course()
     assert right.position(t)[1, 1] < 0.0  # to the right of +x is -y
     left = _path({"kind": "turn", "bank_rad": 0.3, "angle_rad": 1.0, "direction": "left"})
     assert left.bank(0.0) == pytest.approx(-0.3, rel=1e-12) and left.position(left.duration_s)[1] > 0.0
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, 237.0])
+def test_in_ned_a_right_turn_at_positive_bank_increases_the_course(heading_deg):
+    # the closed form of the notes: NED has z down and chi clockwise from north, chi_ned' = g tan(phi) / V
+    path = _path({"kind": "orbit", "bank_rad": 0.3, "direction": "right", "duration_s": 20.0}, course=0.4)
+    t = np.linspace(0.0, 20.0, 41)
+    v_ned = to_ned(path.velocity(t), heading_deg)
+    course_ned = np.mod(np.arctan2(v_ned[:, 1], v_ned[:, 0]), 2.0 * math.pi)
+    assert np.allclose(np.unwrap(course_ned), np.unwrap(ned_course(path.course(t), heading_deg)), atol=1e-12)
+    rate = np.diff(np.unwrap(course_ned)) / np.diff(t)
+    assert np.all(path.bank(t) > 0.0)
+    assert np.allclose(rate, G * np.tan(0.3) / 30.0, rtol=1e-9)
+    # the x axis points at heading_deg, y (left) at heading_deg - 90, z up is -down
+    axes = to_ned(np.eye(3), heading_deg)
+    psi = math.radians(heading_deg)
+    assert np.allclose(axes[0], [math.cos(psi), math.sin(psi), 0.0], atol=1e-15)
+    assert np.allclose(axes[1], [math.cos(psi - math.pi / 2), math.sin(psi - math.pi / 2), 0.0], atol=1e-15)
+    assert np.allclose(axes[2], [0.0, 0.0, -1.0])
+    assert np.linalg.det(axes) == pytest.approx(1.0)  # both frames right-handed
 
 
 def test_a_helix_climbs_at_its_rate_on_a_circle_of_its_radius():
