@@ -12,7 +12,8 @@ positive right wing down.  A right turn (phi > 0) therefore DEcreases chi:
 
 The model.  The path is three piecewise-linear, continuous functions of time: the airspeed V(t), the climb rate
 h'(t) and the course rate chi'(t); the course and the height are their exact integrals and x, y are integrated by
-Gauss-Legendre quadrature (8 nodes on sub-intervals of at most 1 s and 0.05 rad of course, error below 1e-9 m).
+Gauss-Legendre quadrature (8 nodes on sub-intervals of at most 1 s and 0.05 rad of course: exact to rounding,
+1e-13 m over a whole orbit).
 Each segment flies a constant course rate (0 on a straight, V_h / R in a turn) and a constant climb rate; a straight
 may change the speed linearly.  Where two segments meet, the steps of chi' and h' are replaced by linear ramps
 *centred on the join*:
@@ -757,10 +758,12 @@ def _corner_shift(rate: float, angle: float, speed: float, v_h: float, limits: P
     # course relative to the bisector: chi(-half) = -(angle / 2 + |rate| half_roll / 2) ... integrated exactly below
     knots_t = np.array([-half, -0.5 * core + half_roll, 0.5 * core - half_roll, half])
     knots_r = np.array([0.0, abs(rate), abs(rate), 0.0])
-    n = 400
-    edges = np.linspace(-half, half, n + 1)
+    # sub-intervals with the ramps' ends on their edges (the course's second derivative has corners there)
+    cuts = [-half, -knots_t[2], knots_t[2], half]
+    edges = np.unique(np.concatenate([np.linspace(a, b, 101) for a, b in itertools.pairwise(cuts)]))
     mid = 0.5 * (edges[:-1] + edges[1:])
-    nodes = mid[:, None] + 0.5 * (edges[1] - edges[0]) * _GL_X[None, :]
+    width = np.diff(edges)
+    nodes = mid[:, None] + 0.5 * width[:, None] * _GL_X[None, :]
 
     def course(t: np.ndarray) -> np.ndarray:
         # chi(t) - chi(0) for the smoothed profile: the integral of the piecewise-linear rate from 0 (odd in t)
@@ -772,7 +775,7 @@ def _corner_shift(rate: float, angle: float, speed: float, v_h: float, limits: P
         outer = r * ramp - 0.5 * r * ramp**2 / (t2 - t1) if t2 > t1 else 0.0 * a
         return np.sign(t) * (inner + outer)
 
-    smoothed = np.sum(_GL_W * np.cos(course(nodes)), axis=1).sum() * 0.5 * (edges[1] - edges[0]) * v_h
+    smoothed = float(np.sum(0.5 * width * np.sum(_GL_W * np.cos(course(nodes)), axis=1))) * v_h
     nominal = v_h * (2.0 * half_roll * math.cos(angle / 2.0)) + 2.0 * (v_h / abs(rate)) * math.sin(angle / 2.0)
     return float(smoothed - nominal)
 

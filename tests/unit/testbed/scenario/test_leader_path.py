@@ -72,9 +72,10 @@ def test_a_level_orbit_has_its_radius_period_bank_and_load_factor(speed, radius,
     t = np.linspace(0.0, path.duration_s, 601)
     p = path.position(t)
     centre = np.array([0.0, sign * radius])  # to the left (+y) of a left turn heading +x
-    # 1e-8 m: the quadrature's error (< 1e-9 m per sub-interval, accumulated over about 50 of them)
-    assert np.max(np.abs(np.hypot(*(p[:, :2] - centre).T) - radius)) < 1e-8
-    assert np.allclose(p[-1], p[0], atol=1e-8)
+    # 1e-9 m: the quadrature is exact to rounding on sub-intervals of 0.05 rad, and the sum of about 130 of them
+    # rounds to about 130 eps 250 m = 7e-12 m (measured: 9e-14 m); a margin of 100
+    assert np.max(np.abs(np.hypot(*(p[:, :2] - centre).T) - radius)) < 1e-9
+    assert np.allclose(p[-1], p[0], atol=1e-9)
     assert np.max(np.abs(p[:, 2])) == 0.0
     phi = math.atan(speed**2 / (G * radius))
     assert np.allclose(path.bank(t), sign * -phi, rtol=1e-12)  # right turn: phi > 0 (right wing down)
@@ -84,8 +85,8 @@ def test_a_level_orbit_has_its_radius_period_bank_and_load_factor(speed, radius,
     assert np.allclose(np.linalg.norm(path.acceleration(t), axis=1), speed**2 / radius, rtol=1e-12)
     # closed form of the arc: x = R sin(chi), y = sign R (1 - cos(chi))
     chi = speed * t / radius
-    assert np.allclose(p[:, 0], radius * np.sin(chi), atol=1e-8)
-    assert np.allclose(p[:, 1], sign * radius * (1.0 - np.cos(chi)), atol=1e-8)
+    assert np.allclose(p[:, 0], radius * np.sin(chi), atol=1e-9)
+    assert np.allclose(p[:, 1], sign * radius * (1.0 - np.cos(chi)), atol=1e-9)
 
 
 def test_the_signs_a_right_turn_banks_right_wing_down_and_decreases_the_course():
@@ -127,7 +128,7 @@ def test_a_helix_climbs_at_its_rate_on_a_circle_of_its_radius():
     t = np.linspace(0.0, path.duration_s, 801)
     p = path.position(t)
     assert np.allclose(p[:, 2], climb * t, rtol=1e-12, atol=1e-12)
-    assert np.max(np.abs(np.hypot(p[:, 0], p[:, 1] - radius) - radius)) < 1e-8
+    assert np.max(np.abs(np.hypot(p[:, 0], p[:, 1] - radius) - radius)) < 1e-9  # as for the level orbit
     assert np.allclose(np.linalg.norm(path.velocity(t), axis=1), speed, rtol=1e-12)
     # gamma constant: L cos(phi) = m g cos(gamma), chi' = g tan(phi) / V, so tan(phi) = V V_h / (g R)
     phi = math.atan(speed * v_h / (G * radius))
@@ -253,13 +254,14 @@ def test_a_waypoint_rectangle_returns_to_its_start_on_the_lines_through_its_wayp
     corners = [[600.0, 0.0], [600.0, 400.0], [0.0, 400.0], [0.0, 0.0]]
     path = _path({"kind": "waypoints", "radius_m": 150.0, "waypoints_m": corners})
     end = path.position(path.duration_s)
-    # the legs are lengthened by each corner's shift (docs/three-d.md); what is left is the quadrature's error
-    assert np.linalg.norm(end) < 1e-6
+    # the legs are lengthened by each corner's shift (docs/three-d.md); what is left is rounding (measured 3e-13 m;
+    # the corner's shift is itself integrated to rounding), 1e-9 m a wide margin
+    assert np.linalg.norm(end) < 1e-9
     assert path.course(path.duration_s) == pytest.approx(1.5 * math.pi, abs=1e-12)
     t = np.linspace(0.0, path.duration_s, 4001)
     p = path.position(t)[path.segment_kind(t) == "straight"]
     off_lines = np.min(np.abs(np.stack([p[:, 0], p[:, 0] - 600.0, p[:, 1], p[:, 1] - 400.0])), axis=0)
-    assert off_lines.max() < 1e-6
+    assert off_lines.max() < 1e-9
     # without the legs lengthened it would miss its start by 1.8 m (each corner shifts the path 1.84 m along its
     # bisector at 30 m/s, 150 m and 15 deg/s), so the first assertion can fail
     assert path.derivative_bounds().acceleration_mps2 == pytest.approx(30.0**2 / 150.0, rel=1e-12)
@@ -270,7 +272,7 @@ def test_a_waypoint_list_after_a_turn_starts_on_its_course():
         {"kind": "turn", "radius_m": 200.0, "angle_rad": math.pi / 2, "direction": "left"},
         {"kind": "waypoints", "radius_m": 150.0, "waypoints_m": [[200.0, 800.0], [-400.0, 800.0]]},
     )
-    assert np.allclose(path.position(path.duration_s)[:2], [-400.0, 800.0], atol=1e-6)
+    assert np.allclose(path.position(path.duration_s)[:2], [-400.0, 800.0], atol=1e-9)  # rounding only
     assert path.course(path.duration_s) == pytest.approx(math.pi, abs=1e-12)
 
 
