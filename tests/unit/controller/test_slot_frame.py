@@ -91,6 +91,14 @@ def test_the_feed_forward_matches_finite_differences_along_a_3d_leader_path():
     h = 1e-4
     fd = (slots_at(t + h).velocity - slots_at(t - h).velocity) / (2.0 * h)
     assert np.max(np.abs(fd - now.acceleration)) <= 1e-6
+    # slot acceleration against the second difference of slot position: Taylor's remainder gives h j_i / 3 with the
+    # slot's jerk j_i <= j_bar + |d_h| (3 |chi'| |chi''| + |chi'|^3) (chi is quadratic on each piece), rounding
+    # 4 eps |p| / h^2
+    h = 1e-3
+    fd2 = (slots_at(t + h).position - 2.0 * now.position + slots_at(t - h).position) / h**2
+    rate, rate2 = np.abs(path.course_rate(t)).max(), np.abs(path.course_acceleration(t)).max()
+    jerk = path.derivative_bounds().jerk_mps3 + np.hypot(SLOTS[:, 0], SLOTS[:, 1]).max() * (3 * rate * rate2 + rate**3)
+    assert np.max(np.abs(fd2 - now.acceleration)) <= h * jerk / 3.0 + 4.0 * EPS * p_max / h**2
     # the omega' term matters in a roll: without it the acceleration is off by |chi''| |d| there, far above 1e-6
     in_roll = path.segment_kind(t) == "roll"
     assert in_roll.any()

@@ -196,6 +196,12 @@ def test_velocity_and_acceleration_match_central_differences_of_position_and_vel
     h = 1e-4
     fd = (path.velocity(t + h) - path.velocity(t - h)) / (2.0 * h)
     assert np.max(np.abs(fd - path.acceleration(t))) <= 1e-6
+    # and against the second difference of position: Taylor's remainder bounds its error by h j_bar / 3 (rigorous
+    # from the jerk bound), rounding by 4 eps |p| / h^2
+    h = 1e-3
+    fd2 = (path.position(t + h) - 2.0 * path.position(t) + path.position(t - h)) / h**2
+    assert np.max(np.abs(fd2 - path.acceleration(t))) <= h * bounds.jerk_mps3 / 3.0 + 4.0 * EPS * p_max / h**2
+    h = 1e-4
     fd = (path.course(t + h) - path.course(t - h)) / (2.0 * h)
     assert np.max(np.abs(fd - path.course_rate(t))) <= 1e-9  # chi is a quadratic on each piece: rounding only
     assert np.max(np.abs(np.linalg.norm(path.velocity(t), axis=1) - path.speed(t))) < 1e-12
