@@ -125,7 +125,8 @@ class SegmentSpec:
       ends on the last waypoint.
 
     Every kind takes ``climb_rate_mps`` (h', default level: a turn with a climb rate is a helix).  Turns, orbits
-    and waypoint lists fly at constant speed.  ``bank_rad`` sets the course rate chi' = g tan(phi) / V.
+    and waypoint lists fly at constant speed.  ``bank_rad`` (> 0) sets the course rate |chi'| = g tan(phi) / V,
+    ``radius_m`` sets |chi'| = V_h / R; ``direction`` gives the sign (left: chi' > 0, phi < 0).
     """
 
     kind: Literal["straight", "turn", "orbit", "waypoints"]

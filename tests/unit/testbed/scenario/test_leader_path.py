@@ -13,6 +13,8 @@ import math
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from controller.errors import ConfigError
 from testbed.scenario.leader_path import (
@@ -385,7 +387,8 @@ segments:
     assert spec.segments[1].direction == "right" and spec.limits == PathLimits()
     assert np.allclose(path.position(0.0), [10.0, 0.0, 100.0])
     assert path.segment_index(np.array([0.0, 12.0, path.duration_s])).tolist() == [0, 1, 2]
-    assert isinstance(LeaderPath(spec), LeaderPath)
+    t = np.linspace(0.0, path.duration_s, 51)
+    assert np.array_equal(LeaderPath(spec).position(t), path.position(t))  # the spec alone makes the same path
 
 
 def test_times_outside_the_path_and_its_hold_are_refused():
@@ -394,3 +397,59 @@ def test_times_outside_the_path_and_its_hold_are_refused():
     for bad in (-1.0, 10.0 + 3600.0 + 1.0, math.nan):
         with pytest.raises(ValueError, match="t must lie in"):
             path.position(np.array([bad]))
+
+
+# --------------------------------------------------------------------------------------------------------------
+# any path: either refused in one line, or continuous with its bank rate bounded and its course exact
+# --------------------------------------------------------------------------------------------------------------
+
+_SEGMENTS = st.one_of(
+    st.fixed_dictionaries(
+        {"kind": st.just("straight"), "duration_s": st.floats(0.5, 30.0)},
+        optional={"speed_mps": st.floats(20.0, 44.0), "climb_rate_mps": st.floats(-4.0, 4.0)},
+    ),
+    st.fixed_dictionaries(
+        {
+            "kind": st.just("turn"),
+            "radius_m": st.floats(100.0, 800.0),
+            "angle_rad": st.floats(0.05, 7.0),
+            "direction": st.sampled_from(["left", "right"]),
+        },
+        optional={"climb_rate_mps": st.floats(-4.0, 4.0)},
+    ),
+    st.fixed_dictionaries(
+        {
+            "kind": st.just("orbit"),
+            "bank_rad": st.floats(0.05, 0.7),
+            "circles": st.integers(1, 2),
+            "direction": st.sampled_from(["left", "right"]),
+        }
+    ),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(_SEGMENTS, min_size=1, max_size=5))
+def test_any_path_is_refused_in_one_line_or_flies_continuously_within_its_bank_rate(segments):
+    try:
+        path = _path(*segments)
+    except ConfigError as exc:
+        assert str(exc).startswith("leader.path.") and "\n" not in str(exc)
+        return
+    limits = PathLimits()
+    nominal = sum(
+        (1.0 if s["direction"] == "left" else -1.0) * (s.get("angle_rad") or 2.0 * math.pi * s.get("circles", 0))
+        for s in segments
+        if s["kind"] != "straight"
+    )
+    assert path.course(path.duration_s) == pytest.approx(nominal, abs=1e-9)
+    grid = np.arange(0.0, path.duration_s, 2e-3)
+    assert np.max(np.abs(np.diff(path.bank(grid)))) <= limits.max_bank_rate_rad_s * 2e-3 * (1.0 + 1e-9)
+    assert np.max(np.abs(path.bank(grid))) <= limits.max_bank_rad * (1.0 + 1e-12)
+    assert np.max(path.load_factor(grid)) <= limits.max_load_factor * (1.0 + 1e-12)
+    instants = np.concatenate([path.knots(), path.joins()])
+    instants = instants[instants > 1e-6]
+    bounds = path.derivative_bounds()
+    jump = np.linalg.norm(path.velocity(instants + 1e-6) - path.velocity(instants - 1e-6), axis=1)
+    assert np.all(jump <= bounds.acceleration_mps2 * 2e-6 * (1.0 + 1e-6) + 1e-12)
+    assert np.max(np.linalg.norm(path.acceleration(grid), axis=1)) <= bounds.acceleration_mps2 * (1.0 + 1e-12)
