@@ -756,25 +756,20 @@ def _corner_shift(rate: float, angle: float, speed: float, v_h: float, limits: P
     half_roll = speed * abs(rate) / (2.0 * G * limits.max_bank_rate_rad_s)
     core = angle / abs(rate)
     half = 0.5 * core + half_roll
-    # course relative to the bisector: chi(-half) = -(angle / 2 + |rate| half_roll / 2) ... integrated exactly below
-    knots_t = np.array([-half, -0.5 * core + half_roll, 0.5 * core - half_roll, half])
-    knots_r = np.array([0.0, abs(rate), abs(rate), 0.0])
+    # the smoothed course rate, measured from the corner's middle: |rate| up to t1, down to 0 at t2 (and mirrored)
+    t1, t2, r = 0.5 * core - half_roll, half, abs(rate)
     # sub-intervals with the ramps' ends on their edges (the course's second derivative has corners there)
-    cuts = [-half, -knots_t[2], knots_t[2], half]
+    cuts = [-t2, -t1, t1, t2]
     edges = np.unique(np.concatenate([np.linspace(a, b, 101) for a, b in itertools.pairwise(cuts)]))
     mid = 0.5 * (edges[:-1] + edges[1:])
     width = np.diff(edges)
     nodes = mid[:, None] + 0.5 * width[:, None] * _GL_X[None, :]
 
     def course(t: np.ndarray) -> np.ndarray:
-        # chi(t) - chi(0) for the smoothed profile: the integral of the piecewise-linear rate from 0 (odd in t)
+        """chi(t) - chi(0), the exact integral of that rate (odd in t, angle / 2 at t2)."""
         a = np.abs(t)
-        t1, t2 = knots_t[2], knots_t[3]
-        r = knots_r[1]
-        inner = r * np.minimum(a, t1)
         ramp = np.clip(a - t1, 0.0, t2 - t1)
-        outer = r * ramp - 0.5 * r * ramp**2 / (t2 - t1) if t2 > t1 else 0.0 * a
-        return np.sign(t) * (inner + outer)
+        return np.sign(t) * (r * np.minimum(a, t1) + r * ramp - 0.5 * r * ramp**2 / (t2 - t1))
 
     smoothed = float(np.sum(0.5 * width * np.sum(_GL_W * np.cos(course(nodes)), axis=1))) * v_h
     nominal = v_h * (2.0 * half_roll * math.cos(angle / 2.0)) + 2.0 * (v_h / abs(rate)) * math.sin(angle / 2.0)
