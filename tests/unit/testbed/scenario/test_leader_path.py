@@ -9,6 +9,7 @@ has chi' = -g tan(phi) / V < 0.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -453,3 +454,11 @@ def test_any_path_is_refused_in_one_line_or_flies_continuously_within_its_bank_r
     jump = np.linalg.norm(path.velocity(instants + 1e-6) - path.velocity(instants - 1e-6), axis=1)
     assert np.all(jump <= bounds.acceleration_mps2 * 2e-6 * (1.0 + 1e-6) + 1e-12)
     assert np.max(np.linalg.norm(path.acceleration(grid), axis=1)) <= bounds.acceleration_mps2 * (1.0 + 1e-12)
+
+
+def test_the_example_of_docs_three_d_loads_and_ends_on_its_last_waypoint():
+    text = (Path(__file__).resolve().parents[4] / "docs" / "three-d.md").read_text(encoding="utf-8")
+    block = yaml.safe_load(text.split("```yaml\n", 1)[1].split("```", 1)[0])["path"]
+    path = build_leader_path(block)
+    last = block["segments"][-1]["waypoints_m"][-1]
+    assert np.allclose(path.position(path.duration_s)[:2], last, atol=1e-9)
