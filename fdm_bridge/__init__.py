@@ -1,56 +1,26 @@
 """The bridge between the testbed and its flight models.
 
-Two plants behind one interface (:class:`~fdm_bridge.plant.Plant`):
-:class:`~fdm_bridge.jsbsim_plant.JSBSimPlant` (one JSBSim instance per follower)
-and :class:`~fdm_bridge.simplified.SimplifiedPlant` (the paper's eqs. (2)-(7)).
-Only this package knows feet, slugs and JSBSim property names.
+Two plants behind one interface (:class:`~fdm_bridge.plant.Plant`), registered by name
+(:mod:`fdm_bridge.registry`: :func:`plant_names`, :func:`make_plant`, :func:`trim`):
+:class:`~fdm_bridge.simplified.SimplifiedPlant` ("simplified", the paper's eqs. (2)-(7)) and
+:class:`~fdm_bridge.jsbsim_plant.JSBSimPlant` ("jsbsim", one JSBSim instance per follower; over
+processes :class:`~fdm_bridge.jsbsim_workers.ParallelJSBSimPlant`).  Importing this package imports
+every plant module, and each registers itself.  Only this package knows feet, slugs and JSBSim
+property names.
 """
 
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN
 from fdm_bridge.errors import AircraftLoadError, BridgeError, PropertyError, RateError, TrimError
-from fdm_bridge.jsbsim_plant import JSBSimPlant
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import InitialConditions, Plant, PlantState, TrimmedStart
-from fdm_bridge.simplified import SimplifiedPlant
-from fdm_bridge.trim import TrimResult, trim, trim_jsbsim, trim_simplified
+from fdm_bridge.registry import make_plant, plant_entry, plant_names, register_plant, trim
 
-
-def make_plant(
-    kind: str,
-    n: int,
-    origin_altitude_m: float = 300.0,
-    rates: PlantRates | None = None,
-    realism: RealismOptions | None = None,
-    workers: int | None = None,
-    native_turbulence: NativeTurbulence | None = None,
-) -> Plant:
-    """Build ``kind`` = "jsbsim" or "simplified" with that plant's default realism.
-
-    ``workers``: processes stepping the JSBSim followers (:mod:`fdm_bridge.jsbsim_workers`);
-    None = :func:`~fdm_bridge.jsbsim_workers.default_workers`; ignored by the simplified plant.
-    ``native_turbulence``: JSBSim's own turbulence (JSBSim only; the simplified plant refuses it)."""
-    from controller.errors import ConfigError
-
-    rates = rates or PlantRates()
-    if kind == "jsbsim":
-        from fdm_bridge.jsbsim_workers import ParallelJSBSimPlant, default_workers
-
-        workers = default_workers(n) if workers is None else int(workers)
-        if workers > 1:
-            return ParallelJSBSimPlant(
-                n, origin_altitude_m, rates, realism or RealismOptions(), workers=workers,
-                native_turbulence=native_turbulence,
-            )  # fmt: skip
-        return JSBSimPlant(
-            n, origin_altitude_m, rates, realism or RealismOptions(), native_turbulence=native_turbulence
-        )
-    if native_turbulence is not None:
-        raise ConfigError("native_turbulence: JSBSim's own turbulence exists on the JSBSim plant only")
-    if kind == "simplified":
-        return SimplifiedPlant(n, origin_altitude_m, rates, realism or RealismOptions.off())
-    raise ConfigError(f"plant = {kind!r}: must be 'jsbsim' or 'simplified'")
-
+# The plants, each registering itself on import (in this order: plant_names()).
+from fdm_bridge.simplified import SimplifiedPlant  # isort: skip
+from fdm_bridge.jsbsim_plant import JSBSimPlant  # isort: skip
+from fdm_bridge.jsbsim_workers import ParallelJSBSimPlant  # isort: skip
+from fdm_bridge.trim import TrimResult, trim_jsbsim, trim_simplified  # isort: skip
 
 __all__ = [
     "AircraftLoadError",
@@ -60,6 +30,7 @@ __all__ = [
     "InitialConditions",
     "JSBSimPlant",
     "NativeTurbulence",
+    "ParallelJSBSimPlant",
     "NOSE_UP_ELEVATOR_SIGN",
     "Plant",
     "PlantRates",
@@ -74,6 +45,9 @@ __all__ = [
     "environment_at",
     "load_airframe",
     "make_plant",
+    "plant_entry",
+    "plant_names",
+    "register_plant",
     "trim",
     "trim_jsbsim",
     "trim_simplified",

@@ -34,8 +34,10 @@ from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_plant import JSBSimPlant
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_FIELDS, WIND_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
+from fdm_bridge.registry import register_plant
+from fdm_bridge.trim import trim_jsbsim
 
-__all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus"]
+__all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus", "make_jsbsim_plant"]
 
 #: Fewest followers for which :func:`default_workers` uses more than one process.
 MIN_FOLLOWERS_FOR_WORKERS = 64
@@ -352,3 +354,33 @@ class ParallelJSBSimPlant(Plant):
         self.timing["workers"] = self.workers
         if peaks:
             self.timing["worker_peak_rss_mib"] = float(sum(peaks))
+
+
+def make_jsbsim_plant(
+    n: int,
+    origin_altitude_m: float,
+    rates: PlantRates,
+    realism: RealismOptions,
+    *,
+    workers: int | None = None,
+    native_turbulence: NativeTurbulence | None = None,
+) -> Plant:
+    """The registry's factory of the JSBSim plant (:func:`fdm_bridge.registry.make_plant`): a
+    :class:`~fdm_bridge.jsbsim_plant.JSBSimPlant` in this process, or a :class:`ParallelJSBSimPlant` over
+    ``workers`` processes (None = :func:`default_workers`).  Registered here, not in :mod:`fdm_bridge.jsbsim_plant`,
+    because this module builds on that one and the factory needs both."""
+    workers = default_workers(n) if workers is None else int(workers)
+    if workers > 1:
+        return ParallelJSBSimPlant(
+            n, origin_altitude_m, rates, realism, workers=workers, native_turbulence=native_turbulence
+        )
+    return JSBSimPlant(n, origin_altitude_m, rates, realism, native_turbulence=native_turbulence)
+
+
+register_plant(
+    JSBSimPlant.kind,
+    make_jsbsim_plant,
+    trim=trim_jsbsim,
+    realism=RealismOptions(),
+    summary="JSBSim flying the aircraft XML, one FGFDMExec per follower (realism on)",
+)

@@ -30,10 +30,12 @@ from time import perf_counter
 import numpy as np
 
 from aircraft import DEFAULT_AIRCRAFT
+from controller.errors import ConfigError
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.errors import TrimError
-from fdm_bridge.options import PlantRates, RealismOptions
+from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
+from fdm_bridge.registry import register_plant
 from fdm_bridge.simplified_kernel import (
     ALPHA_ROW,
     ELEVATOR_ROW,
@@ -49,6 +51,7 @@ from fdm_bridge.simplified_kernel import (
     read_state,
     simplified_record,
 )
+from fdm_bridge.trim import trim_simplified
 
 
 class SimplifiedPlant(Plant):
@@ -101,8 +104,6 @@ class SimplifiedPlant(Plant):
         self._step = self._step._replace(params=self.params)
 
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
-        from fdm_bridge.trim import trim_simplified
-
         trims = []
         for i, (V, g, z) in enumerate(zip(initial.V, initial.gamma, initial.z)):
             try:
@@ -163,3 +164,28 @@ class SimplifiedPlant(Plant):
         rows = np.empty((len(STATE_FIELDS), self.n))
         self.read_state(rows)
         return PlantState(t_s=self.t_s, **dict(zip(STATE_FIELDS, rows)))
+
+
+def make_simplified_plant(
+    n: int,
+    origin_altitude_m: float,
+    rates: PlantRates,
+    realism: RealismOptions,
+    *,
+    workers: int | None = None,
+    native_turbulence: NativeTurbulence | None = None,
+) -> SimplifiedPlant:
+    """The registry's factory (:func:`fdm_bridge.registry.make_plant`): ``workers`` is ignored (one process
+    integrates every follower); JSBSim's own turbulence is refused (the simplified plant has none)."""
+    if native_turbulence is not None:
+        raise ConfigError("native_turbulence: JSBSim's own turbulence exists on the JSBSim plant only")
+    return SimplifiedPlant(n, origin_altitude_m, rates, realism)
+
+
+register_plant(
+    SimplifiedPlant.kind,
+    make_simplified_plant,
+    trim=trim_simplified,
+    realism=RealismOptions.off(),
+    summary="the paper's longitudinal model, eqs. (2)-(7), RK4 (compiled into the closed loop)",
+)

@@ -213,19 +213,3 @@ def trim_jsbsim(
         residual_gamma_dot_rad_s=float(gamma_dot),
         residual_q_dot_rad_s2=float(q_dot),
     )
-
-
-def trim(
-    plant: str,
-    V: float,
-    gamma: float = 0.0,
-    altitude_m: float = 300.0,
-    realism: RealismOptions | None = None,
-    aircraft: str = DEFAULT_AIRCRAFT,
-) -> TrimResult:
-    """Trim on ``plant`` = "jsbsim" or "simplified" (default realism: the plant's default)."""
-    if plant == "jsbsim":
-        return trim_jsbsim(V, gamma, altitude_m, realism=realism or RealismOptions(), aircraft=aircraft)
-    if plant == "simplified":
-        return trim_simplified(V, gamma, altitude_m, realism=realism or RealismOptions.off(), aircraft=aircraft)
-    raise ConfigError(f"plant = {plant!r}: must be 'jsbsim' or 'simplified'")

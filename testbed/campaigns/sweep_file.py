@@ -31,9 +31,10 @@ import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from controller.errors import ConfigError
+from fdm_bridge.registry import plant_entry, plant_names
 from testbed.scenario.field_paths import FieldPath, concrete_paths, get_value, parse_path, with_value
 from testbed.scenario.schema import build, config_error
 
@@ -44,7 +45,6 @@ MAX_RUNS = 100_000
 MAX_SWEEP_BYTES = 1_000_000
 PLANT_AXIS = "plant"
 """The one grid axis that is not a scenario field: the plant each run flies on."""
-PLANTS = ("jsbsim", "simplified")
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ class SweepSpec:
     name: str
     base: str
     description: str = ""
-    plant: Literal["jsbsim", "simplified"] = "jsbsim"
+    plant: str = "jsbsim"  #: a registered plant (fdm_bridge.registry.plant_names)
     seeds: int = 1
     first_seed: int = 0
     set: Any = None
@@ -105,6 +105,7 @@ class SweepSpec:
     def __post_init__(self) -> None:
         if not self.name.strip():
             raise ConfigError(f"name = {self.name!r}: must not be empty")
+        plant_entry(self.plant)
         if not 1 <= self.seeds <= MAX_RUNS:
             raise ConfigError(f"seeds = {self.seeds!r}: must be an integer in 1 .. {MAX_RUNS}")
         if not 0 <= self.first_seed <= 2**62:
@@ -228,8 +229,8 @@ def _axes(data: Any, source: str) -> list[Axis]:
             raise config_error(source, f"grid.{key}", values, "must name one field (no [*])")
         if key == PLANT_AXIS:
             for v in values:
-                if v not in PLANTS:
-                    raise config_error(source, "grid.plant", v, f"must be one of {', '.join(PLANTS)}")
+                if v not in plant_names():
+                    raise config_error(source, "grid.plant", v, f"must be one of {', '.join(plant_names())}")
         elif p.head == PLANT_AXIS:
             raise config_error(source, f"grid.{key}", values, "plant takes no sub-fields")
         if len({repr(v) for v in values}) != len(values):

@@ -75,6 +75,47 @@ def _workers(text: str) -> int:
     return value
 
 
+EVERY_PLANT = "both"
+"""``--plant both``: every registered plant, in the registry's order."""
+
+
+class _PlantChoices:
+    """The ``--plant`` choices: the registered plants (:func:`fdm_bridge.registry.plant_names`), with ``every`` also
+    :data:`EVERY_PLANT`.  Asked for only when argparse needs them (a ``--plant`` given, the help, a usage line):
+    the registry comes with every plant module (numba, JSBSim, scipy), which a bad scenario file is refused
+    without."""
+
+    def __init__(self, every: bool) -> None:
+        self.every = every
+
+    def _names(self) -> tuple[str, ...]:
+        from fdm_bridge.registry import plant_names  # lazily, as above (not a cycle)
+
+        return (*plant_names(), EVERY_PLANT) if self.every else plant_names()
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+
+# A metavar, so that argparse does not list the choices (and import every plant) while the parser is built; the
+# help lists them when it is shown.
+_PLANT_HELP = "a registered plant: %(choices)s (default %(default)s)"
+_PLANTS_HELP = f"a registered plant, or {EVERY_PLANT} for every one: %(choices)s (default %(default)s)"
+
+
+def _plants(choice: str) -> tuple[str, ...]:
+    """The plants a ``--plant`` choice stands for (:data:`EVERY_PLANT`: every registered plant)."""
+    from fdm_bridge.registry import plant_names
+
+    return plant_names() if choice == EVERY_PLANT else (choice,)
+
+
 def _load(path: str):
     """The scenario file ``path``, its size and YAML limits checked before the heavy modules load."""
     from collections.abc import Mapping
@@ -130,7 +171,7 @@ def _cmd_response(args: argparse.Namespace) -> int:
         gamma_rad=math.radians(args.gamma_deg),
         duration_s=args.duration,
     )
-    plants = ("jsbsim", "simplified") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     summary = run_response(spec, plants, Path(args.out), realism=args.realism)
     print(f"wrote {args.out}/response.csv, response.png, summary.json")
     if "difference" in summary:
@@ -187,7 +228,7 @@ def _cmd_suite(args: argparse.Namespace) -> int:
     from testbed.files.reading import read_input_text
     from testbed.files.writing import prepare_output_file, write_text_atomic
 
-    plants = ("simplified", "jsbsim") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     text = ""
     if args.out:  # checked before the flights, written whole after
         out = prepare_output_file(Path(args.out), "--out")
@@ -223,7 +264,7 @@ def _cmd_conditions(args: argparse.Namespace) -> int:
 
     paths = [Path(p) for p in args.scenario] or default_scenario_paths()
     scenarios = [_load(str(p)) for p in paths]  # every file refused before any flight
-    plants = ("simplified", "jsbsim") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     text = ""
     if args.out:  # checked before the flights, written whole after
         out = prepare_output_file(Path(args.out), "--out")
@@ -460,7 +501,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from testbed.studies.paper_report import run_report
 
     prepare_output_dir(Path(args.out))
-    plants = ("simplified", "jsbsim") if args.plant == "both" else (args.plant,)
+    plants = _plants(args.plant)
     path = run_report(Path(args.out), plants)
     print(f"wrote {path} and its figures in {Path(args.out) / 'reproduction'}")
     return EXIT_OK
@@ -474,7 +515,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--airspeed", type=_finite("airspeed"), default=30.0, help="airspeed [m/s]")
     p.add_argument("--altitude", type=_finite("altitude"), default=300.0, help="altitude [m]")
     p.add_argument("--gamma-deg", type=_finite("gamma-deg"), default=0.0, help="flight-path angle [deg]")
-    p.add_argument("--plant", choices=("jsbsim", "simplified"), default="jsbsim")
+    p.add_argument("--plant", choices=_PlantChoices(every=False), default="jsbsim", metavar="PLANT", help=_PLANT_HELP)
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("response", help="open-loop response from trim, JSBSim against simplified")
@@ -486,7 +527,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--altitude", type=_finite("altitude"), default=300.0, help="altitude [m]")
     p.add_argument("--gamma-deg", type=_finite("gamma-deg"), default=0.0, help="flight-path angle [deg]")
     p.add_argument("--duration", type=_finite("duration"), default=10.0, help="duration [s]")
-    p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
+    p.add_argument(
+        "--plant", choices=_PlantChoices(every=True), default=EVERY_PLANT, metavar="PLANT", help=_PLANTS_HELP
+    )
     p.add_argument(
         "--realism",
         choices=("default", "on", "off"),
@@ -498,7 +541,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="fly a scenario: log.csv, summary.json, scenario.resolved.yaml, plots/")
     p.add_argument("scenario", help="scenario YAML file")
-    p.add_argument("--plant", choices=("jsbsim", "simplified"), default="jsbsim")
+    p.add_argument("--plant", choices=_PlantChoices(every=False), default="jsbsim", metavar="PLANT", help=_PLANT_HELP)
     p.add_argument("--out", type=_path("out"), default=None, help="output folder (default out/<scenario>/<plant>)")
     p.add_argument("--duration", type=_finite("duration"), default=None, help="override duration [s]")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
@@ -523,7 +566,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "suite", help="fly the formation set (testbed/studies/formation_set.py) and tabulate its promises"
     )
-    p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
+    p.add_argument(
+        "--plant", choices=_PlantChoices(every=True), default=EVERY_PLANT, metavar="PLANT", help=_PLANTS_HELP
+    )
     p.add_argument("--workers", type=_workers, default=2, help="processes flying the formations (default 2)")
     p.add_argument(
         "--out", type=_path("out"), help="markdown file whose table (after '<!-- suite table -->') is replaced"
@@ -553,7 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="*",
         help="scenario YAML files (default: scenarios/paper_diamond.yaml, then scenarios/conditions/*.yaml)",
     )
-    p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
+    p.add_argument(
+        "--plant", choices=_PlantChoices(every=True), default=EVERY_PLANT, metavar="PLANT", help=_PLANTS_HELP
+    )
     p.add_argument("--workers", type=_workers, default=2, help="processes flying the scenarios (default 2)")
     p.add_argument(
         "--out", type=_path("out"), help="markdown file whose table (after '<!-- conditions table -->') is replaced"
@@ -634,7 +681,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="fly the paper's comparisons and write reproduction.md")
     p.add_argument("--out", type=_path("out"), default="docs", help="output folder (default docs/)")
-    p.add_argument("--plant", choices=("jsbsim", "simplified", "both"), default="both")
+    p.add_argument(
+        "--plant", choices=_PlantChoices(every=True), default=EVERY_PLANT, metavar="PLANT", help=_PLANTS_HELP
+    )
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser(

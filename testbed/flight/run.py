@@ -28,7 +28,7 @@ from controller.errors import ConfigError
 from controller.formation_controller import FormationController, LeaderBroadcast
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
-from fdm_bridge import InitialConditions, NativeTurbulence, TrimError, load_airframe, make_plant
+from fdm_bridge import InitialConditions, NativeTurbulence, TrimError, load_airframe, make_plant, plant_entry
 from testbed.analysis.metrics import conditions_metrics, summarize
 from testbed.conditions.flight_conditions import build_conditions
 from testbed.conditions.seeds import stream
@@ -48,7 +48,6 @@ from testbed.plan.flight_plan import FlightPlan, plan_flight, replan
 from testbed.scenario.loading import dump_scenario, load_scenario
 from testbed.scenario.spec import Scenario
 
-PLANTS = ("jsbsim", "simplified")
 LOG_BLOCK_ROWS = 2048
 """The fewest log rows the runner hands to the CSV writer at a time (but the last block)."""
 
@@ -155,8 +154,7 @@ def fly_plan(
     of the log.  ``log_file`` False (only without ``out_dir``): the log is kept in memory, not written
     (:class:`testbed.files.log_csv.MemoryLog`); the summary is the same.
     """
-    if plant not in PLANTS:
-        raise ConfigError(f"plant = {plant!r}: must be one of {', '.join(PLANTS)}")
+    plant_entry(plant)  # a plant that is not registered is refused here, before any work
     if workers is not None and not (isinstance(workers, int) and 1 <= workers <= 64):
         raise ConfigError(f"workers = {workers!r}: must be an integer in 1 .. 64")
     if not log_file and (out_dir is not None or plots or acmi):

@@ -47,6 +47,8 @@ from typing import Any
 
 import numpy as np
 
+from fdm_bridge.registry import plant_names
+
 __all__ = [
     "BenchPlan",
     "QUICK",
@@ -658,11 +660,11 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
 
     paper = load_scenario(paper_scenario_path())
     _say(progress, "bench: warm-up (one short flight on each plant, not counted)")
-    for plant in ("jsbsim", "simplified"):
+    for plant in plant_names():
         run_scenario(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
 
     results["paper"] = {}
-    for plant in ("jsbsim", "simplified"):
+    for plant in plant_names():
         results["paper"][plant] = measure_full_and_floor(
             paper, plant, plan.paper_s, plan.repetitions, progress, label=f"{paper.name} (n = {paper.n})"
         )
@@ -673,7 +675,7 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     scaling = []
     for n, duration, reps in plan.scaling:
         scenario = generate_formation(n, seed=0, duration_s=duration)
-        for plant in ("jsbsim", "simplified"):
+        for plant in plant_names():
             scaling.append(
                 measure_full_and_floor(scenario, plant, duration, reps, progress, label=f"generated n = {n}")
             )

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from controller.errors import ConfigError
+from fdm_bridge.registry import plant_names
 from testbed.files.writing import clear_previous_run, output_error, prepare_output_dir, run_files, write_json_atomic
 
 COMPARED = ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad", "e_x", "e_z", "l")
@@ -27,10 +28,12 @@ def log_differences(a: pd.DataFrame, b: pd.DataFrame, columns=COMPARED) -> dict:
 
 
 def compare_scenario(scenario, out_dir: Path, duration_s=None, seed=None, plants=("jsbsim", "simplified")) -> dict:
-    from testbed.flight.run import PLANTS, run_scenario
+    """Fly ``scenario`` on the two registered ``plants`` (:func:`fdm_bridge.registry.plant_names`; the same one
+    twice is allowed) into ``out_dir`` and compare their logs."""
+    from testbed.flight.run import run_scenario
 
-    if len(plants) != 2 or any(p not in PLANTS for p in plants):
-        raise ConfigError(f"plants = {','.join(plants)!r}: must be two of {', '.join(PLANTS)}")
+    if len(plants) != 2 or any(p not in plant_names() for p in plants):
+        raise ConfigError(f"plants = {','.join(plants)!r}: must be two of {', '.join(plant_names())}")
     out_dir = prepare_output_dir(out_dir, "out")
     keys = [p if plants[0] != plants[1] else f"{p}_{i + 1}" for i, p in enumerate(plants)]
     names = ("summary.json", "compare.csv", "plots", *keys)

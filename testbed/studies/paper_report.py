@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fdm_bridge.registry import plant_names
 from testbed.flight.run import run_scenario
 from testbed.plan.flight_plan import plan_flight
 from testbed.scenario.loading import load_scenario
@@ -535,8 +536,7 @@ def write_report(results: dict, out_dir: Path) -> Path:
     return path
 
 
-def run_report(
-    out_dir: Path, plants: tuple[str, ...] = ("simplified", "jsbsim"), durations: dict | None = None
-) -> Path:
-    results = {p: measure(p, durations) for p in plants}
+def run_report(out_dir: Path, plants: tuple[str, ...] | None = None, durations: dict | None = None) -> Path:
+    """Fly every comparison on ``plants`` (default: every registered plant) and write the report into ``out_dir``."""
+    results = {p: measure(p, durations) for p in (plant_names() if plants is None else plants)}
     return write_report(results, out_dir)

@@ -16,6 +16,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from fdm_bridge.registry import plant_names
+
 __all__ = ["FINAL_ERROR_M", "keeps_promises", "fly_formation", "run_suite", "suite_table", "export_formations"]
 
 FINAL_ERROR_M = 0.2
@@ -76,9 +78,10 @@ def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
     }
 
 
-def run_suite(plants: tuple[str, ...] = ("simplified", "jsbsim"), workers: int = 2, scenarios: list | None = None):
-    """Every formation (default :func:`testbed.studies.formation_set.formation_set`) on every plant, in order; a list
-    of rows (:func:`fly_formation`)."""
+def run_suite(plants: tuple[str, ...] | None = None, workers: int = 2, scenarios: list | None = None):
+    """Every formation (default :func:`testbed.studies.formation_set.formation_set`) on every plant (default: every
+    registered plant, :func:`fdm_bridge.registry.plant_names`), in order; a list of rows (:func:`fly_formation`)."""
+    plants = plant_names() if plants is None else plants
     from testbed.studies.formation_set import formation_set
 
     jobs = [(scenario, plant) for scenario in (scenarios or formation_set()) for plant in plants]
