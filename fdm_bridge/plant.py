@@ -9,9 +9,12 @@ in N; elevator in the standard convention (see :mod:`fdm_bridge.conventions`).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from controller.errors import ConfigError
 from controller.jit import jit
@@ -72,6 +75,44 @@ def state_rows(state: np.ndarray) -> np.ndarray:
     """The (8, n) float view of an (n,) :data:`STATE_DTYPE` array, rows in :data:`STATE_FIELDS`
     order: what :meth:`Plant.read_state` fills (no copy)."""
     return state.view(np.float64).reshape(state.shape[0], len(STATE_FIELDS)).T
+
+
+#: The compiled advance of each registered step record type (:func:`register_compiled_advance`).
+_COMPILED_ADVANCES: dict[type, Callable[..., None]] = {}
+
+
+def advance_period(step: tuple, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, out: np.ndarray) -> None:
+    """Advance the plant of ``step`` (the record its :meth:`Plant.compiled_step` returned) by one control period
+    under the commands (n,) [N], [rad], then write its state into ``out`` (8, n) (rows :data:`STATE_FIELDS`).
+
+    The one advance a compiled loop calls, whatever the plant: in compiled code the record's type chooses the
+    plant's own kernel when the caller is compiled (:func:`register_compiled_advance`, an ``overload`` per record
+    type), so the loop is compiled for that plant and imports none, and a loop that calls it stays cacheable (no
+    kernel is passed as an argument, see :func:`controller.jit.jit_uncached`).  As Python (``NUMBA_DISABLE_JIT=1``)
+    the same choice is made here, per call."""
+    advance = _COMPILED_ADVANCES.get(type(step))
+    if advance is None:
+        raise TypeError(f"advance_period: no compiled advance is registered for a {type(step).__name__}")
+    advance(step, thrust_cmd, elevator_cmd, out)
+
+
+def register_compiled_advance(record_type: type, advance: Callable[..., None]) -> None:
+    """Let :func:`advance_period` advance a plant whose step record is a ``record_type`` (a NamedTuple class)
+    with ``advance(step, thrust_cmd, elevator_cmd, out)``, a compiled kernel (:func:`controller.jit.jit`) of the
+    plant's own module.  Called once, by that module, when it is imported."""
+    if record_type in _COMPILED_ADVANCES:
+        raise ValueError(f"{record_type.__name__}: a compiled advance is registered already")
+    _COMPILED_ADVANCES[record_type] = advance
+
+    @overload(advance_period, jit_options={"error_model": "numpy"})
+    def _advance_this_record(step, thrust_cmd, elevator_cmd, out):
+        if isinstance(step, types.BaseNamedTuple) and getattr(step, "instance_class", None) is record_type:
+
+            def impl(step, thrust_cmd, elevator_cmd, out):
+                advance(step, thrust_cmd, elevator_cmd, out)
+
+            return impl
+        return None  # another plant's record: that plant's overload answers
 
 
 @dataclass(frozen=True)
@@ -234,10 +275,11 @@ class Plant(ABC):
         for row, a in enumerate((s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust_n, s.elevator_rad)):
             out[row] = a
 
-    def compiled_step(self):
-        """A record for :func:`fdm_bridge.simplified_kernel.advance_period` if this plant can be
-        advanced inside a compiled loop, else None (the default: the loop calls :meth:`advance`).
-        A loop that advances the plant this way reports it with :meth:`advanced_externally`."""
+    def compiled_step(self) -> tuple | None:
+        """A record for :func:`advance_period` if this plant can be advanced inside a compiled loop (its type
+        registered with :func:`register_compiled_advance` by the plant's module), else None (the default: the loop
+        calls :meth:`advance`).  A loop that advances the plant this way reports it with
+        :meth:`advanced_externally`."""
         return None
 
     def advanced_externally(self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:

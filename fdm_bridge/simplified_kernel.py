@@ -41,7 +41,8 @@ next period's W unless the caller writes another.
 Everything here is ``@jit`` (:func:`controller.jit.jit`; ``NUMBA_DISABLE_JIT=1`` runs the same
 source as Python): :class:`fdm_bridge.simplified.SimplifiedPlant` advances and reads its state
 through these functions, and the compiled closed loop (:mod:`testbed.flight.closed_loop`) calls
-:func:`advance_period` on the plant's :class:`SimplifiedStep`, so both fly the same code.
+:func:`fdm_bridge.plant.advance_period` on the plant's :class:`SimplifiedStep`, which this module registers to be
+:func:`advance_period` here, so both fly the same code.
 
 State layout: ``y`` (8, n), one column per follower, rows in
 :data:`fdm_bridge.plant.STATE_FIELDS` order (x, z, V, gamma, alpha, q, thrust_n, elevator_rad);
@@ -61,7 +62,15 @@ from controller.saturation_none import clip_to_interval
 from fdm_bridge.aero import AirframeRecord, StallRecord, airframe_record, longitudinal_forces, stall_record
 from fdm_bridge.airframe import Airframe, Environment
 from fdm_bridge.options import RealismOptions
-from fdm_bridge.plant import Q_GUST_ROW, STATE_FIELDS, WX_RATE_ROW, WZ_RATE_ROW, held_wind, hold_wind
+from fdm_bridge.plant import (
+    Q_GUST_ROW,
+    STATE_FIELDS,
+    WX_RATE_ROW,
+    WZ_RATE_ROW,
+    held_wind,
+    hold_wind,
+    register_compiled_advance,
+)
 
 __all__ = [
     "FollowerState",
@@ -374,3 +383,7 @@ def advance_period(step: SimplifiedStep, thrust_cmd: np.ndarray, elevator_cmd: n
     else:
         integrate_period(step.y, thrust_cmd, elevator_cmd, step.params, step.h, step.substeps)
     read_state(step.y, thrust_cmd, elevator_cmd, step.params, out)
+
+
+# The compiled closed loop advances a simplified plant through the generic fdm_bridge.plant.advance_period.
+register_compiled_advance(SimplifiedStep, advance_period)

@@ -13,8 +13,10 @@ the
 6. **hold**: the plant holds the commands (in the wind) for one control period.
 
 Steps 1-5 are compiled.  Step 6 is compiled too for a plant that can advance in compiled code
-(it says so by returning a step record from ``compiled_step()``: the simplified plant); then one
-call flies until the log block is full.  Any other plant (JSBSim) is advanced in Python between
+(it says so by returning a step record from ``compiled_step()``: the simplified plant); the loop calls the
+generic :func:`fdm_bridge.plant.advance_period`, whose implementation the record's type chooses when the loop is
+compiled (the plant's module registered it), so this module names no plant; then one call flies until the log
+block is full.  Any other plant (JSBSim) is advanced in Python between
 two calls, one tick per call.  The order and the arithmetic are the same either way, so the log
 does not depend on it.
 
@@ -35,8 +37,7 @@ import numpy as np
 
 from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, controller_tick
 from controller.jit import compiled_entry, jit, record_array
-from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, state_rows
-from fdm_bridge.simplified_kernel import advance_period
+from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, advance_period, state_rows
 from testbed.conditions.flight_conditions import (
     FaultsRecord,
     FlightConditions,
