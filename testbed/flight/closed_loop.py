@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -39,6 +40,7 @@ from controller.formation_controller import ControllerBuffers, ControllerConstan
 from controller.jit import compiled_entry, jit, record_array
 from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, advance_period, state_rows
 from testbed.conditions.flight_conditions import (
+    ConditionsParts,
     FaultsRecord,
     FlightConditions,
     LinksRecord,
@@ -56,7 +58,11 @@ from testbed.flight.result import Divergence
 
 __all__ = [
     "EnvelopeRecord",
+    "Breach",
+    "LogSource",
+    "TickStatus",
     "LogLayout",
+    "Flight",
     "FlightOutcome",
     "inside_envelope",
     "envelope_breach",
@@ -78,12 +84,26 @@ class EnvelopeRecord(NamedTuple):
     altitude_min_m: float
 
 
-# Why a follower is outside the envelope (:func:`follower_breach`), and the words for it.
-INSIDE, NOT_FINITE, SLOW, FAST, STALL, STEEP, LOW = range(7)
+# The status codes of the compiled code below are IntEnum classes: numba compiles their members in as
+# constants (an IntEnumMember compares with and is stored into int64 like the int it is), and Python sees the
+# same names.
+
+
+class Breach(IntEnum):
+    """Why a follower is outside the envelope (:func:`follower_breach`; :func:`envelope_breach` words it); the
+    first limit broken in this order."""
+
+    INSIDE = 0
+    NOT_FINITE = 1
+    SLOW = 2
+    FAST = 3
+    STALL = 4
+    STEEP = 5
+    LOW = 6
 
 
 @jit
-def follower_breach(s, env: EnvelopeRecord) -> int:
+def follower_breach(s, env: EnvelopeRecord) -> Breach:
     """INSIDE, or the first envelope limit follower state ``s`` (a plant-state record) breaks."""
     if not (
         math.isfinite(s["x"])
@@ -93,25 +113,25 @@ def follower_breach(s, env: EnvelopeRecord) -> int:
         and math.isfinite(s["alpha"])
         and math.isfinite(s["q"])
     ):
-        return NOT_FINITE
+        return Breach.NOT_FINITE
     if s["V"] < env.airspeed_min_mps:
-        return SLOW
+        return Breach.SLOW
     if s["V"] > env.airspeed_max_mps:
-        return FAST
+        return Breach.FAST
     if abs(s["alpha"]) > env.alpha_max_rad:
-        return STALL
+        return Breach.STALL
     if abs(s["gamma"]) > env.gamma_max_rad:
-        return STEEP
+        return Breach.STEEP
     if env.origin_altitude_m + s["z"] < env.altitude_min_m:
-        return LOW
-    return INSIDE
+        return Breach.LOW
+    return Breach.INSIDE
 
 
 @jit
 def inside_envelope(state: np.ndarray, env: EnvelopeRecord) -> bool:
     """Every follower of ``state`` ((n,) plant-state array) inside the envelope."""
     for i in range(state.shape[0]):
-        if follower_breach(state[i], env) != INSIDE:
+        if follower_breach(state[i], env) != Breach.INSIDE:
             return False
     return True
 
@@ -119,17 +139,17 @@ def inside_envelope(state: np.ndarray, env: EnvelopeRecord) -> bool:
 def envelope_breach(state: np.ndarray, env: EnvelopeRecord) -> str | None:
     """None inside the envelope, else which followers break which limit (the first limit broken)."""
     codes = np.array([follower_breach(state[i], env) for i in range(state.shape[0])])
-    if not np.any(codes != INSIDE):
+    if not np.any(codes != Breach.INSIDE):
         return None
     words = {
-        NOT_FINITE: "the state is not finite (NaN or inf)",
-        SLOW: f"airspeed below {env.airspeed_min_mps:g} m/s",
-        FAST: f"airspeed above {env.airspeed_max_mps:g} m/s",
-        STALL: f"angle of attack beyond +-{env.alpha_max_rad:g} rad (stall)",
-        STEEP: f"flight-path angle beyond +-{env.gamma_max_rad:g} rad",
-        LOW: f"height below {env.altitude_min_m:g} m (ground contact)",
+        Breach.NOT_FINITE: "the state is not finite (NaN or inf)",
+        Breach.SLOW: f"airspeed below {env.airspeed_min_mps:g} m/s",
+        Breach.FAST: f"airspeed above {env.airspeed_max_mps:g} m/s",
+        Breach.STALL: f"angle of attack beyond +-{env.alpha_max_rad:g} rad (stall)",
+        Breach.STEEP: f"flight-path angle beyond +-{env.gamma_max_rad:g} rad",
+        Breach.LOW: f"height below {env.altitude_min_m:g} m (ground contact)",
     }
-    code = int(codes[codes != INSIDE].min())
+    code = Breach(codes[codes != Breach.INSIDE].min())
     who = ", ".join(str(i + 1) for i in np.flatnonzero(codes == code))
     return f"follower {who}: {words[code]}"
 
@@ -143,14 +163,23 @@ STATIC_FIELDS = ("uav", "slot", "slot_x", "slot_z", "b_x", "b_z", "c")
 STATIC_DTYPE = np.dtype([(name, np.float64) for name in STATIC_FIELDS])
 _SLOT_X = STATIC_FIELDS.index("slot_x")  # slot_z follows it
 
-# Sources of a log column (LogLayout.source).
-FROM_TIME, FROM_STATIC, FROM_STATE, FROM_DIAGNOSTICS, FROM_LEADER, FROM_ERROR, FROM_CONDITIONS = range(7)
+
+class LogSource(IntEnum):
+    """Where a log column comes from (:attr:`LogLayout.source`)."""
+
+    TIME = 0  #: t
+    STATIC = 1  #: the flight's per-follower constants (:data:`STATIC_FIELDS`)
+    STATE = 2  #: the plant state (:data:`fdm_bridge.plant.STATE_FIELDS`)
+    DIAGNOSTICS = 3  #: the controller's diagnostics
+    LEADER = 4  #: the leader's broadcast (leader_x, leader_z)
+    ERROR = 5  #: p_i - (p_l + slot) (e_x, e_z)
+    CONDITIONS = 6  #: the conditions' columns (:mod:`testbed.conditions.flight_conditions`)
 
 
 class LogLayout(NamedTuple):
     """Where each column of :data:`testbed.files.log_csv.COLUMNS` comes from, found by name once."""
 
-    source: np.ndarray  #: (columns,) int64, FROM_*
+    source: np.ndarray  #: (columns,) int64, a :class:`LogSource` each
     field: np.ndarray  #: (columns,) int64, the field's position in its source's record
 
 
@@ -166,19 +195,19 @@ def log_layout(diagnostic_names: tuple[str, ...], extra: tuple[str, ...] = ()) -
     index = np.empty(len(columns), np.int64)
     for c, name in enumerate(columns):
         if c >= len(COLUMNS):
-            source[c], index[c] = FROM_CONDITIONS, c - len(COLUMNS)
+            source[c], index[c] = LogSource.CONDITIONS, c - len(COLUMNS)
         elif name == "t":
-            source[c], index[c] = FROM_TIME, 0
+            source[c], index[c] = LogSource.TIME, 0
         elif name in STATIC_FIELDS:
-            source[c], index[c] = FROM_STATIC, STATIC_FIELDS.index(name)
+            source[c], index[c] = LogSource.STATIC, STATIC_FIELDS.index(name)
         elif name in STATE_FIELDS:
-            source[c], index[c] = FROM_STATE, STATE_FIELDS.index(name)
+            source[c], index[c] = LogSource.STATE, STATE_FIELDS.index(name)
         elif name in ("leader_x", "leader_z"):
-            source[c], index[c] = FROM_LEADER, ("leader_x", "leader_z").index(name)
+            source[c], index[c] = LogSource.LEADER, ("leader_x", "leader_z").index(name)
         elif name in ("e_x", "e_z"):
-            source[c], index[c] = FROM_ERROR, ("e_x", "e_z").index(name)
+            source[c], index[c] = LogSource.ERROR, ("e_x", "e_z").index(name)
         elif name in diagnostic_names:
-            source[c], index[c] = FROM_DIAGNOSTICS, diagnostic_names.index(name)
+            source[c], index[c] = LogSource.DIAGNOSTICS, diagnostic_names.index(name)
         else:
             raise ValueError(f"log column {name!r} has no source in testbed.flight.closed_loop")
     return LogLayout(source, index)
@@ -189,47 +218,19 @@ def _floats(records: np.ndarray) -> np.ndarray:
     return records.view(np.float64).reshape(records.shape[0], -1)
 
 
-@jit
-def write_log_rows(
-    t: float,
-    static: np.ndarray,
-    state: np.ndarray,
-    diagnostics: np.ndarray,
-    extras: np.ndarray,
-    leader_x: float,
-    leader_z: float,
-    layout: LogLayout,
-    block: np.ndarray,
-    r0: int,
-) -> None:
-    """One logged tick, a row per follower, into block[r0:r0 + n] (float views of the records)."""
-    for i in range(state.shape[0]):
-        for c in range(layout.source.shape[0]):
-            s = layout.source[c]
-            j = layout.field[c]
-            if s == FROM_TIME:
-                v = t
-            elif s == FROM_STATIC:
-                v = static[i, j]
-            elif s == FROM_STATE:
-                v = state[i, j]
-            elif s == FROM_DIAGNOSTICS:
-                v = diagnostics[i, j]
-            elif s == FROM_LEADER:
-                v = leader_x if j == 0 else leader_z
-            elif s == FROM_CONDITIONS:
-                v = extras[i, j]
-            else:  # FROM_ERROR: x - (leader_x + slot_x), z - (leader_z + slot_z)
-                v = state[i, j] - ((leader_x if j == 0 else leader_z) + static[i, _SLOT_X + j])
-            block[r0 + i, c] = v
-
-
 # ------------------------------------------------------------------------------------------------
 # The ticks
 # ------------------------------------------------------------------------------------------------
 
-# What fly_ticks stopped for (FlightOutcome.status).
-HOLD, BLOCK_FULL, OUTSIDE, DONE, REFILL = range(5)
+
+class TickStatus(IntEnum):
+    """What :func:`fly_ticks` stopped for (``Flight.progress[2]``)."""
+
+    HOLD = 0  #: the plant must be advanced in Python (it has no compiled step)
+    BLOCK_FULL = 1  #: the log block cannot take another tick's rows
+    OUTSIDE = 2  #: a follower left the envelope
+    DONE = 3  #: the last tick was flown and logged
+    REFILL = 4  #: the conditions' random draws must be refilled (:meth:`FlightConditions.refill`)
 
 
 class Flight(NamedTuple):
@@ -253,91 +254,162 @@ class Flight(NamedTuple):
     inner_commands: (
         np.ndarray
     )  #: (n_ticks + 1, 2, n) V_bar, gamma_bar for the inner loops alone; (0, 2, n) = the full law
-    progress: np.ndarray  #: (3,) int64: next tick, rows in the block, status
+    progress: np.ndarray  #: (3,) int64: next tick, rows in the block, status (a :class:`TickStatus`)
     extras: (
         np.ndarray
     )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
 
 
 @jit
-def fly_ticks(F: Flight, K: ControllerConstants, B: ControllerBuffers, plant_step, W, S, L, X) -> None:
-    """Ticks from ``F.progress[0]`` on, in the order of the module docstring, until the plant must be
-    advanced in Python (``plant_step`` None), the log block is full, the envelope is left, the random
-    draws of the conditions must be refilled or the flight ends; ``F.progress`` says where and why (status
-    HOLD, BLOCK_FULL, OUTSIDE, REFILL, DONE).  ``W, S, L, X``: the wind, sensors, links and faults records
-    of :class:`testbed.conditions.flight_conditions.ConditionsParts`, each None when off (its code is then compiled
-    out)."""
-    n = F.state.shape[0]
-    k = F.progress[0]
-    rows = F.progress[1]
-    full = F.inner_commands.shape[0] == 0
+def write_log_rows(flight: Flight, t: float, r0: int) -> None:
+    """One logged tick at time t, a row per follower, into ``flight.block[r0:r0 + n]``: the columns of
+    ``flight.layout`` from the float views of the flight's records (static, state, diagnostics, the conditions'
+    extras) and the leader's broadcast ``flight.leader``."""
+    layout, block = flight.layout, flight.block
+    static, state, diagnostics, extras = (
+        flight.static_floats,
+        flight.state_floats,
+        flight.diagnostics_floats,
+        flight.extras,
+    )
+    leader_x, leader_z = flight.leader[0, 0], flight.leader[0, 1]
+    for i in range(state.shape[0]):
+        for c in range(layout.source.shape[0]):
+            s = layout.source[c]
+            j = layout.field[c]
+            if s == LogSource.TIME:
+                v = t
+            elif s == LogSource.STATIC:
+                v = static[i, j]
+            elif s == LogSource.STATE:
+                v = state[i, j]
+            elif s == LogSource.DIAGNOSTICS:
+                v = diagnostics[i, j]
+            elif s == LogSource.LEADER:
+                v = leader_x if j == 0 else leader_z
+            elif s == LogSource.CONDITIONS:
+                v = extras[i, j]
+            else:  # LogSource.ERROR: x - (leader_x + slot_x), z - (leader_z + slot_z)
+                v = state[i, j] - ((leader_x if j == 0 else leader_z) + static[i, _SLOT_X + j])
+            block[r0 + i, c] = v
+
+
+# Each part of the conditions in a tick, nothing when the part is off: numba compiles these for a None part with
+# the code under ``if part is not None`` pruned (it prunes on a function's None arguments, not on a record's None
+# fields), so fly_ticks takes the parts as one record and an absent part still costs nothing.
+
+
+@jit
+def measure(k: int, flight: Flight, sensors: SensorsRecord | None) -> None:
+    """3. The sensors' measurement of tick k (:func:`sensors_tick`), when they are on."""
+    if sensors is not None:
+        sensors_tick(k, flight.state_floats, sensors)
+
+
+@jit
+def blow(k: int, flight: Flight, wind: WindRecord | None) -> None:
+    """3. The wind of the coming period (:func:`wind_tick`), when it blows."""
+    if wind is not None:
+        wind_tick(k, flight.dt, flight.state, wind)
+
+
+@jit
+def hear(k: int, t_rel: float, flight: Flight, buffers: ControllerBuffers, links: LinksRecord | None) -> None:
+    """4. What each follower heard at tick k over the links (:func:`links_tick`), when they are modelled."""
+    if links is not None:
+        links_tick(k, t_rel, flight.leader, buffers, links)
+
+
+@jit
+def measured_state(flight: Flight, sensors: SensorsRecord | None) -> np.ndarray:
+    """4. What the controller reads: the sensors' measurement, or the true state without sensors."""
+    if sensors is not None:
+        return sensors.measured
+    return flight.state
+
+
+@jit
+def actuate(k: int, flight: Flight, buffers: ControllerBuffers, faults: FaultsRecord | None) -> None:
+    """4. The actuator faults turn the controller's commands into the plant's (:func:`fault_tick`), when any."""
+    if faults is not None:
+        diagnostics = buffers.diagnostics
+        fault_tick(k, flight.dt, flight.state, diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"], faults)
+
+
+@jit
+def plant_commands(buffers: ControllerBuffers, faults: FaultsRecord | None) -> tuple[np.ndarray, np.ndarray]:
+    """6. The commands the plant holds, thrust [N] and elevator [rad] (n,): the faults' output, or the
+    controller's commands without faults."""
+    if faults is not None:
+        return faults.commands[0], faults.commands[1]
+    return buffers.diagnostics["thrust_cmd_n"], buffers.diagnostics["elevator_cmd_rad"]
+
+
+@jit
+def fly_ticks(
+    flight: Flight,
+    constants: ControllerConstants,
+    buffers: ControllerBuffers,
+    plant_step,
+    conditions: ConditionsParts,
+) -> None:
+    """Ticks from ``flight.progress[0]`` on, in the order of the module docstring, until the plant must be
+    advanced in Python (``plant_step`` None: its :meth:`~fdm_bridge.plant.Plant.compiled_step`), the log block is
+    full, the envelope is left, the random draws of the conditions must be refilled or the flight ends;
+    ``flight.progress`` says where and why (a :class:`TickStatus`).  ``conditions``: the wind, sensors, links and
+    faults records (:class:`testbed.conditions.flight_conditions.ConditionsParts`), each None when off (its code is
+    then compiled out)."""
+    wind, sensors, links, faults = conditions
+    progress = flight.progress
+    n = flight.state.shape[0]
+    k = progress[0]
+    rows = progress[1]
+    full = flight.inner_commands.shape[0] == 0
     while True:
-        # 1. read: F.state holds the plant at t = k dt.  2. envelope.
-        if not inside_envelope(F.state, F.envelope[0]):
-            F.progress[2] = OUTSIDE
+        # 1. read: flight.state holds the plant at t = k dt.  2. envelope.
+        if not inside_envelope(flight.state, flight.envelope[0]):
+            progress[2] = TickStatus.OUTSIDE
             break
         # 3. conditions
-        if not draws_ready(k, S, L):
-            F.progress[2] = REFILL
+        if not draws_ready(k, sensors, links):
+            progress[2] = TickStatus.REFILL
             break
-        t = k * F.dt
-        if S is not None:
-            sensors_tick(k, F.state_floats, S)
-        if W is not None:
-            wind_tick(k, F.dt, F.state, W)
+        t = k * flight.dt
+        measure(k, flight, sensors)
+        blow(k, flight, wind)
         # 4. control
-        F.leader[0, 0] = F.leader_positions[k, 0]
-        F.leader[0, 1] = F.leader_positions[k, 1]
-        F.leader[1, 0] = F.leader_velocities[k, 0]
-        F.leader[1, 1] = F.leader_velocities[k, 1]
+        flight.leader[0, 0] = flight.leader_positions[k, 0]
+        flight.leader[0, 1] = flight.leader_positions[k, 1]
+        flight.leader[1, 0] = flight.leader_velocities[k, 0]
+        flight.leader[1, 1] = flight.leader_velocities[k, 1]
         if not full:
             for i in range(n):
-                B.diagnostics[i]["V_cmd"] = F.inner_commands[k, 0, i]
-                B.diagnostics[i]["gamma_cmd"] = F.inner_commands[k, 1, i]
-        if L is not None:
-            if full:
-                links_tick(k, t - F.t0, F.leader, B, L)
-        if S is not None:
-            controller_tick(t - F.t0, full, S.measured, F.leader, K, B)
-        else:
-            controller_tick(t - F.t0, full, F.state, F.leader, K, B)
-        if X is not None:
-            fault_tick(k, F.dt, F.state, B.diagnostics["thrust_cmd_n"], B.diagnostics["elevator_cmd_rad"], X)
+                buffers.diagnostics[i]["V_cmd"] = flight.inner_commands[k, 0, i]
+                buffers.diagnostics[i]["gamma_cmd"] = flight.inner_commands[k, 1, i]
+        if full:
+            hear(k, t - flight.t0, flight, buffers, links)
+        controller_tick(t - flight.t0, full, measured_state(flight, sensors), flight.leader, constants, buffers)
+        actuate(k, flight, buffers, faults)
         # 5. log
-        if k % F.log_every == 0 or k == F.n_ticks:
-            write_log_rows(
-                t,
-                F.static_floats,
-                F.state_floats,
-                F.diagnostics_floats,
-                F.extras,
-                F.leader[0, 0],
-                F.leader[0, 1],
-                F.layout,
-                F.block,
-                rows,
-            )
+        if k % flight.log_every == 0 or k == flight.n_ticks:
+            write_log_rows(flight, t, rows)
             rows += n
-        if k == F.n_ticks:
-            F.progress[2] = DONE
+        if k == flight.n_ticks:
+            progress[2] = TickStatus.DONE
             break
         # 6. hold
         k += 1
         if plant_step is None:
-            F.progress[2] = HOLD
+            progress[2] = TickStatus.HOLD
             break
         else:
-            if X is not None:
-                advance_period(plant_step, X.commands[0], X.commands[1], F.state_rows)
-            else:
-                advance_period(
-                    plant_step, B.diagnostics["thrust_cmd_n"], B.diagnostics["elevator_cmd_rad"], F.state_rows
-                )
-            if rows + n > F.block.shape[0]:
-                F.progress[2] = BLOCK_FULL
+            thrust_cmd, elevator_cmd = plant_commands(buffers, faults)
+            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.state_rows)
+            if rows + n > flight.block.shape[0]:
+                progress[2] = TickStatus.BLOCK_FULL
                 break
-    F.progress[0] = k
-    F.progress[1] = rows
+    progress[0] = k
+    progress[1] = rows
 
 
 @dataclass
@@ -393,18 +465,14 @@ def run_closed_loop(
     diagnostics = controller.buffers.diagnostics
     plant_step = plant.compiled_step()
     columns: tuple[str, ...] = ()
-    W: WindRecord | None = None
-    S: SensorsRecord | None = None
-    L: LinksRecord | None = None
-    X: FaultsRecord | None = None
+    parts = ConditionsParts(wind=None, sensors=None, links=None, faults=None)
     extras = np.zeros((n, 1))
     if conditions is not None:
-        columns, extras = conditions.columns, conditions.extras
-        W, S, L, X = conditions.parts
-        if W is not None:
-            W = W._replace(wind=plant.wind_input)  # the plant reads the wind the compiled ticks write
+        columns, extras, parts = conditions.columns, conditions.extras, conditions.parts
+        if parts.wind is not None:  # the plant reads the wind the compiled ticks write
+            parts = parts._replace(wind=parts.wind._replace(wind=plant.wind_input))
     block = np.empty((max(1, block_ticks) * n, len(COLUMNS) + len(columns)))
-    F = Flight(
+    flight = Flight(
         dt=dt,
         t0=controller.t0,
         n_ticks=int(n_ticks),
@@ -428,15 +496,15 @@ def run_closed_loop(
     )
     if plant_step is not None:
         timing["fused"] = True
-    K, B = controller.constants, controller.buffers
+    constants, buffers = controller.constants, controller.buffers
     clock = time.perf_counter
     divergence: Divergence | None = None
     interrupted: int | None = None
-    ticks = compiled_entry(fly_ticks, F, K, B, plant_step, W, S, L, X)
+    ticks = compiled_entry(fly_ticks, flight, constants, buffers, plant_step, parts)
 
     def flush() -> None:
-        rows = int(F.progress[1])
-        F.progress[1] = 0  # an interrupt from here on loses these rows rather than writing them twice
+        rows = int(flight.progress[1])
+        flight.progress[1] = 0  # an interrupt from here on loses these rows rather than writing them twice
         if rows:
             c0 = clock()
             write_block(block[:rows])
@@ -448,8 +516,8 @@ def run_closed_loop(
     gc.freeze()
     try:
         next_report = 0
-        if X is not None:
-            thrust_cmd, elevator_cmd = X.commands[0], X.commands[1]
+        if parts.faults is not None:
+            thrust_cmd, elevator_cmd = parts.faults.commands[0], parts.faults.commands[1]
         else:
             thrust_cmd, elevator_cmd = diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"]
         capacity = block.shape[0] - n  # a block with more rows than this cannot take another tick
@@ -458,26 +526,26 @@ def run_closed_loop(
             k0 = k
             c0 = clock()
             try:
-                ticks(F, K, B, plant_step, W, S, L, X)
+                ticks(flight, constants, buffers, plant_step, parts)
             finally:
                 timing["controller_s"] += clock() - c0
-                k, rows, status = F.progress.tolist()
+                k, rows, status = flight.progress.tolist()
                 advanced = k - k0
                 if plant_step is not None and advanced:
                     plant.advanced_externally(advanced, thrust_cmd, elevator_cmd)
-            timing["ticks"] += advanced + (status == DONE)
-            if status == OUTSIDE:
+            timing["ticks"] += advanced + (status == TickStatus.DONE)
+            if status == TickStatus.OUTSIDE:
                 divergence = Divergence(time_s=k * dt, reason=str(envelope_breach(state, envelope)))
                 break
-            if status == DONE:
+            if status == TickStatus.DONE:
                 break
-            if status == REFILL:
+            if status == TickStatus.REFILL:
                 assert conditions is not None
                 conditions.refill(k)
                 continue
             if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
                 flush()
-            if status == HOLD:
+            if status == TickStatus.HOLD:
                 plant.advance(thrust_cmd.copy(), elevator_cmd.copy())
                 plant.read_state(rows_view)
             if progress is not None and k >= next_report:
