@@ -17,10 +17,10 @@ from fdm_bridge.plant import InitialConditions, Plant, PlantState, TrimmedStart
 from fdm_bridge.registry import make_plant, plant_entry, plant_names, register_plant, trim
 
 # The plants, each registering itself on import (in this order: plant_names()).
-from fdm_bridge.simplified import SimplifiedPlant  # isort: skip
-from fdm_bridge.jsbsim_plant import JSBSimPlant  # isort: skip
+from fdm_bridge.simplified import SimplifiedPlant, trim_simplified  # isort: skip
+from fdm_bridge.jsbsim_plant import JSBSimPlant, trim_jsbsim  # isort: skip
 from fdm_bridge.jsbsim_workers import ParallelJSBSimPlant  # isort: skip
-from fdm_bridge.trim import TrimResult, trim_jsbsim, trim_simplified  # isort: skip
+from fdm_bridge.trim import TrimResult  # isort: skip
 
 __all__ = [
     "AircraftLoadError",

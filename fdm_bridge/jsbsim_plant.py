@@ -40,9 +40,10 @@ from time import perf_counter
 import numpy as np
 
 from aircraft import DEFAULT_AIRCRAFT
+from controller.errors import ConfigError
 from controller.jit import jit
 from fdm_bridge import properties as P
-from fdm_bridge.airframe import EARTH_ROTATION_RAD_S, Environment
+from fdm_bridge.airframe import EARTH_ROTATION_RAD_S, Environment, load_airframe
 from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_session import JSBSimSession
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
@@ -55,6 +56,8 @@ from fdm_bridge.plant import (
     TrimmedStart,
     held_wind,
 )
+from fdm_bridge.simplified import trim_simplified
+from fdm_bridge.trim import DEFAULT_GUESS, TrimResult, check_trim_request, solve_trim
 from fdm_bridge.units import FT_TO_M, M_TO_FT, SLUG_FT3_TO_KG_M3
 
 _GAMMA_GETTER = 3  # gamma's place among JSBSimFollower._state_nodes
@@ -244,6 +247,59 @@ class JSBSimFollower:
         return (x, h_ft * FT_TO_M - origin_altitude_m, vt_fps * FT_TO_M, gamma, alpha, q, thrust, elevator)
 
 
+def trim_jsbsim(
+    V: float,
+    gamma: float = 0.0,
+    altitude_m: float = 300.0,
+    *,
+    realism: RealismOptions = RealismOptions(),
+    aircraft: str = DEFAULT_AIRCRAFT,
+    session=None,
+) -> TrimResult:
+    """Trim the JSBSim aircraft on its own accelerations (:mod:`fdm_bridge.trim`) at airspeed V [m/s], flight-path
+    angle gamma [rad], altitude [m], on ``session`` (a :class:`JSBSimFollower`) or a fresh instance."""
+    V, gamma, altitude_m = float(V), float(gamma), float(altitude_m)
+    check_trim_request(V, gamma, altitude_m)
+    airframe = load_airframe(aircraft)
+    follower = session if session is not None else JSBSimFollower(aircraft, realism=realism)
+
+    def accelerations(u):
+        follower.set_initial_state(
+            x0=0.0, altitude_m=altitude_m, V=V, gamma=gamma, alpha=u[0], elevator=u[1], thrust=u[2]
+        )
+        return follower.wind_axis_accelerations()
+
+    def residual(u):
+        V_dot, gamma_dot, q_dot = accelerations(u)
+        return np.array([V_dot, V * gamma_dot, q_dot])
+
+    # Start from the simplified plant's trim (the two agree to ~1e-9): from a generic guess the
+    # solver can wander past the stall angle, where lift falls and it loses its way.
+    try:
+        s = trim_simplified(V, gamma, altitude_m, airframe=airframe, realism=realism, aircraft=aircraft)
+        guess = np.array([s.alpha_rad, s.elevator_rad, s.thrust_n])
+    except TrimError:
+        guess = DEFAULT_GUESS
+    alpha, elevator, thrust = solve_trim(residual, V, airframe, realism, "jsbsim", guess)
+    V_dot, gamma_dot, q_dot = accelerations((alpha, elevator, thrust))
+    env = follower.environment()
+    return TrimResult(
+        plant="jsbsim",
+        airspeed_mps=V,
+        altitude_m=altitude_m,
+        gamma_rad=gamma,
+        density_kg_m3=env.density_kg_m3,
+        gravity_mps2=env.gravity_mps2,
+        alpha_rad=float(alpha),
+        elevator_rad=float(elevator),
+        thrust_n=float(thrust),
+        theta_rad=float(follower.theta_rad()),
+        residual_V_dot_mps2=float(V_dot),
+        residual_gamma_dot_rad_s=float(gamma_dot),
+        residual_q_dot_rad_s2=float(q_dot),
+    )
+
+
 class JSBSimPlant(Plant):
     """n followers, each its own JSBSim instance; realism on by default.
 
@@ -272,8 +328,6 @@ class JSBSimPlant(Plant):
     ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
         if native_turbulence is not None and len(native_turbulence.seeds) != self.n:
-            from controller.errors import ConfigError
-
             raise ConfigError(
                 f"native turbulence: {len(native_turbulence.seeds)} seeds for {self.n} followers (one each)"
             )
@@ -312,8 +366,6 @@ class JSBSimPlant(Plant):
         self._gusts = np.zeros((self.n, self.rates.substeps, 2))  # the period's gusts [ft/s] (gusts_fps)
 
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
-        from fdm_bridge.trim import trim_jsbsim
-
         if self.native_turbulence is not None and self._turbulence_flown:
             # FGWinds keeps its Dryden filter states through run_ic (only InitModel, i.e. a full
             # reset_to_initial_conditions, clears them): fresh instances replay the seeds' gusts.

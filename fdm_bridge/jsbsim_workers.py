@@ -30,12 +30,12 @@ from time import perf_counter
 import numpy as np
 
 from aircraft import DEFAULT_AIRCRAFT
+from controller.errors import ConfigError
 from fdm_bridge.errors import TrimError
-from fdm_bridge.jsbsim_plant import JSBSimPlant
+from fdm_bridge.jsbsim_plant import JSBSimPlant, trim_jsbsim
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_FIELDS, WIND_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
 from fdm_bridge.registry import register_plant
-from fdm_bridge.trim import trim_jsbsim
 
 __all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus", "make_jsbsim_plant"]
 
@@ -156,7 +156,6 @@ class ParallelJSBSimPlant(Plant):
         native_turbulence: NativeTurbulence | None = None,
     ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
-        from controller.errors import ConfigError
 
         workers = int(workers)
         if not 1 <= workers <= self.n:

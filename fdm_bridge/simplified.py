@@ -45,13 +45,83 @@ from fdm_bridge.simplified_kernel import (
     V_ROW,
     X_ROW,
     Z_ROW,
+    FollowerState,
+    SimplifiedPlantRecord,
     SimplifiedStep,
+    derivatives,
     integrate_period,
     integrate_period_in_wind,
     read_state,
     simplified_record,
 )
-from fdm_bridge.trim import trim_simplified
+from fdm_bridge.trim import TrimResult, check_trim_request, solve_trim
+
+# -- trim ---------------------------------------------------------------------------------------------
+
+
+def trim_record(airframe: Airframe, environment: Environment, realism: RealismOptions) -> SimplifiedPlantRecord:
+    """The record the trim evaluates eqs. (3), (5), (7) with: the plant's, with servo and thrust lag on, so that
+    the kernel reads the thrust and elevator acting from the state as given, not clipped to the limits (the trim
+    judges the limits itself)."""
+    return simplified_record(airframe, environment, realism)._replace(servo=True, thrust_lag=True)
+
+
+def simplified_accelerations(s: FollowerState, record: SimplifiedPlantRecord) -> tuple[float, float, float]:
+    """(V_dot, gamma_dot, q_dot) of eqs. (3), (5), (7) at the state ``s`` (its ``thrust`` [N] and ``elevator``
+    [rad] the values acting), [m/s^2], [rad/s], [rad/s^2]: the simplified plant's own derivatives
+    (:func:`fdm_bridge.simplified_kernel.derivatives`) under a :func:`trim_record`."""
+    rates = derivatives(s, s.thrust, s.elevator, record)
+    return rates.V, rates.gamma, rates.q
+
+
+def _trim_state(u, V: float, gamma: float) -> FollowerState:
+    """The straight-flight state (q = 0) of a trim candidate u = (alpha, elevator, thrust) at V, gamma."""
+    return FollowerState(
+        x=0.0, z=0.0, V=V, gamma=gamma, alpha=float(u[0]), q=0.0, thrust=float(u[2]), elevator=float(u[1])
+    )
+
+
+def trim_simplified(
+    V: float,
+    gamma: float = 0.0,
+    altitude_m: float = 300.0,
+    *,
+    airframe: Airframe | None = None,
+    environment: Environment | None = None,
+    realism: RealismOptions = RealismOptions.off(),
+    aircraft: str = DEFAULT_AIRCRAFT,
+) -> TrimResult:
+    """Trim eqs. (2)-(7) at airspeed V [m/s], flight-path angle gamma [rad], altitude [m]."""
+    V, gamma, altitude_m = float(V), float(gamma), float(altitude_m)
+    check_trim_request(V, gamma, altitude_m)
+    airframe = airframe if airframe is not None else load_airframe(aircraft)
+    environment = environment if environment is not None else environment_at(altitude_m, aircraft)
+    record = trim_record(airframe, environment, realism)
+
+    def residual(u):
+        V_dot, gamma_dot, q_dot = simplified_accelerations(_trim_state(u, V, gamma), record)
+        return np.array([V_dot, V * gamma_dot, q_dot])
+
+    alpha, elevator, thrust = solve_trim(residual, V, airframe, realism, "simplified")
+    V_dot, gamma_dot, q_dot = simplified_accelerations(_trim_state((alpha, elevator, thrust), V, gamma), record)
+    return TrimResult(
+        plant="simplified",
+        airspeed_mps=V,
+        altitude_m=altitude_m,
+        gamma_rad=gamma,
+        density_kg_m3=environment.density_kg_m3,
+        gravity_mps2=environment.gravity_mps2,
+        alpha_rad=float(alpha),
+        elevator_rad=float(elevator),
+        thrust_n=float(thrust),
+        theta_rad=float(alpha + gamma),
+        residual_V_dot_mps2=float(V_dot),
+        residual_gamma_dot_rad_s=float(gamma_dot),
+        residual_q_dot_rad_s2=float(q_dot),
+    )
+
+
+# -- the plant --------------------------------------------------------------------------------------
 
 
 class SimplifiedPlant(Plant):

@@ -183,9 +183,8 @@ def measure_floor(
     ``us_per_fdm_step`` (median floor per follower per FDM step [us]).  ``realism`` None = the JSBSim
     plant's default (servo, thrust lag and stall on).
     """
-    from fdm_bridge.jsbsim_plant import JSBSimFollower
+    from fdm_bridge.jsbsim_plant import JSBSimFollower, trim_jsbsim
     from fdm_bridge.options import RealismOptions
-    from fdm_bridge.trim import trim_jsbsim
 
     realism = realism if realism is not None else RealismOptions()
     followers = [JSBSimFollower(realism=realism, dt_s=fdm_dt_s) for _ in range(n)]

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from fdm_bridge import properties as P
+from fdm_bridge import trim_jsbsim, trim_simplified
 from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_plant import JSBSimFollower
 from fdm_bridge.options import RealismOptions
-from fdm_bridge.trim import trim_jsbsim, trim_simplified
 from fdm_bridge.units import FT_TO_M
 
 

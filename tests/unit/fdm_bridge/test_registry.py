@@ -7,12 +7,20 @@ from pathlib import Path
 import pytest
 
 from controller.errors import ConfigError
-from fdm_bridge import SimplifiedPlant, make_plant, plant_entry, plant_names, register_plant, trim
+from fdm_bridge import (
+    SimplifiedPlant,
+    make_plant,
+    plant_entry,
+    plant_names,
+    register_plant,
+    trim,
+    trim_jsbsim,
+    trim_simplified,
+)
 from fdm_bridge.jsbsim_workers import make_jsbsim_plant
 from fdm_bridge.options import RealismOptions
 from fdm_bridge.registry import unregister_plant
 from fdm_bridge.simplified import make_simplified_plant
-from fdm_bridge.trim import trim_jsbsim, trim_simplified
 from testbed.campaigns.sweep_file import load_sweep
 from testbed.cli.main import build_parser
 from testbed.flight.run import run_scenario

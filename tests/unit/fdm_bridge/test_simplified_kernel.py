@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fdm_bridge import trim_simplified
 from fdm_bridge.aero import longitudinal_forces
 from fdm_bridge.options import PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, InitialConditions, state_rows
 from fdm_bridge.simplified import SimplifiedPlant
 from fdm_bridge.simplified_kernel import FollowerState, advance_period, derivatives, integrate_period, simplified_record
-from fdm_bridge.trim import trim_simplified
 
 RATES = PlantRates(100.0, 200.0)
 STARTS = InitialConditions(

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from fdm_bridge import trim_simplified
 from fdm_bridge.aero import LINEAR_LIFT, airframe_record, longitudinal_forces
 from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN
 from fdm_bridge.options import PlantRates, RealismOptions
 from fdm_bridge.plant import InitialConditions
 from fdm_bridge.simplified import SimplifiedPlant
-from fdm_bridge.trim import trim_simplified
 
 RATES = PlantRates(100.0, 200.0)
 
