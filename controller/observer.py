@@ -367,25 +367,6 @@ def _level_update(own: float, c: float, d: float, h: float, gains: ObserverLevel
 
 
 @jit
-def _follower_update(
-    i: int,
-    axis: int,
-    c_position: float,
-    c_velocity: float,
-    estimate: np.ndarray,
-    h: float,
-    d: float,
-    rec: ObserverRecord,
-    out: np.ndarray,
-) -> None:
-    """Both levels of follower i on one axis from the neighbour sums c (module docstring) into ``out``."""
-    own_position = estimate[POSITION, axis, i] + h * estimate[VELOCITY, axis, i]
-    own_velocity = estimate[VELOCITY, axis, i]
-    out[POSITION, axis, i] = _level_update(own_position, c_position, d, h, rec.position)
-    out[VELOCITY, axis, i] = _level_update(own_velocity, c_velocity, d, h, rec.velocity)
-
-
-@jit
 def observer_follower_step_heard(
     i: int,
     estimate: np.ndarray,
@@ -437,7 +418,11 @@ def observer_follower_step_heard(
             span = (t - heard_leader_sent[i]) + h
             c_position += b * (heard_leader[POSITION, axis, i] + span * heard_leader[VELOCITY, axis, i])
             c_velocity += b * heard_leader[VELOCITY, axis, i]
-        _follower_update(i, axis, c_position, c_velocity, estimate, h, d, rec, out)
+        # both levels of follower i on this axis from the neighbour sums c (module docstring)
+        own_position = estimate[POSITION, axis, i] + h * estimate[VELOCITY, axis, i]
+        own_velocity = estimate[VELOCITY, axis, i]
+        out[POSITION, axis, i] = _level_update(own_position, c_position, d, h, rec.position)
+        out[VELOCITY, axis, i] = _level_update(own_velocity, c_velocity, d, h, rec.velocity)
 
 
 @jit

@@ -26,6 +26,7 @@ import resource
 import signal
 from multiprocessing import shared_memory
 from time import perf_counter
+from typing import NamedTuple
 
 import numpy as np
 
@@ -68,21 +69,25 @@ def _blocks(n: int, workers: int) -> list[tuple[int, int]]:
     return [(edges[k], edges[k + 1]) for k in range(workers)]
 
 
-def _worker_main(
-    conn,
-    shm_name: str,
-    n: int,
-    lo: int,
-    hi: int,
-    origin_altitude_m: float,
-    rates: PlantRates,
-    realism: RealismOptions,
-    aircraft: str,
-    native_turbulence: NativeTurbulence | None = None,
-) -> None:
+class _WorkerBlock(NamedTuple):
+    """What a worker process builds its block of followers from (pickled to it)."""
+
+    shm_name: str  #: the shared array (_ROWS, n)
+    n: int  #: followers of the whole formation
+    lo: int  #: the block's first follower
+    hi: int  #: one past its last
+    origin_altitude_m: float
+    rates: PlantRates
+    realism: RealismOptions
+    aircraft: str
+    native_turbulence: NativeTurbulence | None  #: the block's seeds only
+
+
+def _worker_main(conn, block: _WorkerBlock) -> None:
     """A worker: its block's JSBSimPlant, driven by one-byte messages ("s" step, "q" quit) and
     pickled ("reset", InitialConditions) / ("enable_wind",) / ("timing",) requests; with wind it
     takes the period's wind from the shared array and writes its total wind back there."""
+    shm_name, n, lo, hi = block.shm_name, block.n, block.lo, block.hi
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C and SIGTERM are the parent's to handle: it stops
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the flight at a tick boundary and closes the workers
     shm = shared_memory.SharedMemory(name=shm_name)
@@ -91,7 +96,9 @@ def _worker_main(
         commands, state = shared[_COMMANDS, lo:hi], shared[_STATE, lo:hi]
         wind, wind_read = shared[_WIND, lo:hi], shared[_WIND_READ, lo:hi]
         try:
-            plant = JSBSimPlant(hi - lo, origin_altitude_m, rates, realism, aircraft, native_turbulence)
+            plant = JSBSimPlant(
+                hi - lo, block.origin_altitude_m, block.rates, block.realism, block.aircraft, block.native_turbulence
+            )
         except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
             conn.send(("error", exc))
             return
@@ -187,15 +194,17 @@ class ParallelJSBSimPlant(Plant):
                     daemon=True,
                     args=(
                         child,
-                        self._shm.name,
-                        self.n,
-                        lo_k,
-                        hi_k,
-                        origin_altitude_m,
-                        rates,
-                        realism,
-                        aircraft,
-                        turbulence(lo_k, hi_k),
+                        _WorkerBlock(
+                            self._shm.name,
+                            self.n,
+                            lo_k,
+                            hi_k,
+                            origin_altitude_m,
+                            rates,
+                            realism,
+                            aircraft,
+                            turbulence(lo_k, hi_k),
+                        ),
                     ),
                 )
                 proc.start()

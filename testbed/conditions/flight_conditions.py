@@ -174,8 +174,7 @@ def draws_ready(k: int, S: SensorsRecord | None, L: LinksRecord | None) -> bool:
 def links_tick(k: int, t_rel: float, leader: np.ndarray, B: ControllerBuffers, L: LinksRecord) -> None:
     """What each follower heard at tick k (time ``t_rel`` on the controller's clock) into the controller's
     buffers, and the log's link columns."""
-    transmit(k, t_rel, B.estimate, leader, L.record, L.draws, L.state, B.heard, B.heard_sent, B.heard_leader,
-             B.heard_leader_sent)  # fmt: skip
+    transmit(k, t_rel, leader, L, B)  # L has the record, draws and state; B the estimate and what was heard
     log = L.state.log
     for i in range(log.shape[0]):
         L.extras[i, L.column] = log[i]["link_delivered"]
@@ -274,9 +273,20 @@ class FlightConditions:
         span_m: the wingspan (the rotational gust's span filter) [m].
     """
 
-    def __init__(self, d: DisturbancesSpec, n: int, n_ticks: int, dt: float, seed: int, graph: CommunicationGraph,
-                 altitude_m: float, x_range_m: tuple[float, float], z_range_m: tuple[float, float],
-                 span_m: float) -> None:  # fmt: skip
+    def __init__(
+        self,
+        d: DisturbancesSpec,
+        *,
+        n: int,
+        n_ticks: int,
+        dt: float,
+        seed: int,
+        graph: CommunicationGraph,
+        altitude_m: float,
+        x_range_m: tuple[float, float],
+        z_range_m: tuple[float, float],
+        span_m: float,
+    ) -> None:
         self.spec = d
         self.n = n
         self.columns = extra_columns(d)
@@ -412,5 +422,15 @@ def build_conditions(scenario, n_ticks: int, dt: float, span_m: float) -> Flight
     xs = np.concatenate([starts[:, 0], (path[:, None, 0] + slots[None, :, 0]).ravel()])
     zs = np.concatenate([starts[:, 1], (path[:, None, 1] + slots[None, :, 1]).ravel()])
     altitude = scenario.origin_altitude_m + float(scenario.leader.initial_position_m[1])
-    return FlightConditions(d, scenario.n, n_ticks, dt, scenario.seed, scenario.communication_graph(), altitude,
-                            (float(xs.min()), float(xs.max())), (float(zs.min()), float(zs.max())), span_m)  # fmt: skip
+    return FlightConditions(
+        d,
+        n=scenario.n,
+        n_ticks=n_ticks,
+        dt=dt,
+        seed=scenario.seed,
+        graph=scenario.communication_graph(),
+        altitude_m=altitude,
+        x_range_m=(float(xs.min()), float(xs.max())),
+        z_range_m=(float(zs.min()), float(zs.max())),
+        span_m=span_m,
+    )

@@ -56,7 +56,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -80,6 +80,8 @@ __all__ = [
     "LinkParams",
     "LinkRecord",
     "LinkState",
+    "LinkArrays",
+    "Messages",
     "LinkModel",
     "transmit",
     "draws_cover",
@@ -328,6 +330,53 @@ def _chain_step(c: int, k: int, u: float, record: LinkRecord, state: LinkState) 
     return bad
 
 
+class LinkArrays(NamedTuple):
+    """What :func:`transmit` reads and writes of a :class:`LinkModel`: the channels, their draws, the state.  Any
+    record with these three fields will do (the compiled loop's is
+    :class:`testbed.conditions.flight_conditions.LinksRecord`)."""
+
+    record: LinkRecord
+    draws: np.ndarray  #: float64 (ticks, C, N_DRAWS), the draws of ticks ``state.draws_first[0]`` on
+    state: LinkState
+
+
+class Messages(NamedTuple):
+    """The messages :func:`transmit` reads (the estimates broadcast) and writes (what each follower heard).  Any
+    record with these fields will do: :class:`controller.formation_controller.ControllerBuffers` is one."""
+
+    estimate: np.ndarray  #: float64 (2, 2, n) [level, axis, follower], the estimates broadcast at t
+    heard: np.ndarray  #: float64 (2, 2, E), the in-edge messages
+    heard_sent: np.ndarray  #: float64 (E,), their send times [s]
+    heard_leader: np.ndarray  #: float64 (2, 2, n), the leader messages
+    heard_leader_sent: np.ndarray  #: float64 (n,), their send times [s]
+
+
+class HasLinkArrays(Protocol):
+    """A record with the fields of :class:`LinkArrays` (what :func:`transmit` takes; numba compiles it per type)."""
+
+    @property
+    def record(self) -> LinkRecord: ...
+    @property
+    def draws(self) -> np.ndarray: ...
+    @property
+    def state(self) -> LinkState: ...
+
+
+class HasMessages(Protocol):
+    """A record with the fields of :class:`Messages` (what :func:`transmit` takes)."""
+
+    @property
+    def estimate(self) -> np.ndarray: ...
+    @property
+    def heard(self) -> np.ndarray: ...
+    @property
+    def heard_sent(self) -> np.ndarray: ...
+    @property
+    def heard_leader(self) -> np.ndarray: ...
+    @property
+    def heard_leader_sent(self) -> np.ndarray: ...
+
+
 @jit
 def _send(
     c: int, k: int, t: float, message: np.ndarray, draws_row: np.ndarray, record: LinkRecord, state: LinkState
@@ -396,19 +445,7 @@ def _receive(
 
 
 @jit
-def transmit(
-    k: int,
-    t: float,
-    estimate: np.ndarray,
-    leader: np.ndarray,
-    record: LinkRecord,
-    draws: np.ndarray,
-    state: LinkState,
-    heard: np.ndarray,
-    heard_sent: np.ndarray,
-    heard_leader: np.ndarray,
-    heard_leader_sent: np.ndarray,
-) -> None:
+def transmit(k: int, t: float, leader: np.ndarray, links: HasLinkArrays, messages: HasMessages) -> None:
     """Tick k of every channel (module docstring): send, deliver, and fill what each follower heard.
 
     Args:
@@ -416,12 +453,14 @@ def transmit(
             (:func:`draws_cover`).
         t: its time [s] on the controller's clock (``controller_tick``'s t_rel): the send time stamped
             on this tick's messages.
-        estimate: float64 (2, 2, n) [level, axis, follower], the estimates broadcast at t.
         leader: float64 (2, 2) [level, axis], the leader's broadcast at t.
-        record, draws, state: :class:`LinkModel`'s ``record``, ``draws`` (ticks, C, N_DRAWS), ``state``.
-        heard, heard_sent: float64 (2, 2, E), (E,): the in-edge messages (``ControllerBuffers``).
-        heard_leader, heard_leader_sent: float64 (2, 2, n), (n,): the leader messages.
+        links: the channels, their draws and state (:class:`LinkArrays`: a :class:`LinkModel`'s).
+        messages: the estimates broadcast at t, and where what was heard goes (:class:`Messages`: the
+            controller's buffers).
     """
+    record, draws, state = links.record, links.draws, links.state
+    estimate, heard, heard_sent = messages.estimate, messages.heard, messages.heard_sent
+    heard_leader, heard_leader_sent = messages.heard_leader, messages.heard_leader_sent
     if k != state.next_tick[0]:
         raise ValueError("links: transmit must be called for ticks 0, 1, 2, ... in order, each once")
     row = k - state.draws_first[0]
@@ -580,6 +619,11 @@ class LinkModel:
         self.refill(0)
 
     @property
+    def arrays(self) -> LinkArrays:
+        """The record, draws and state, as :func:`transmit` takes them (the same arrays, no copy)."""
+        return LinkArrays(self.record, self.draws, self.state)
+
+    @property
     def n_channels(self) -> int:
         return int(self.record.receiver.shape[0])
 
@@ -602,19 +646,10 @@ class LinkModel:
         """Tick k from Python (refills when the draws run out): :func:`transmit` into the controller's buffers."""
         if not draws_cover(k, self.state, self.draws):
             self.refill(k)
-        transmit(
-            k,
-            float(t),
-            estimate,
-            leader,
-            self.record,
-            self.draws,
-            self.state,
-            buffers.heard,
-            buffers.heard_sent,
-            buffers.heard_leader,
-            buffers.heard_leader_sent,
+        messages = Messages(
+            estimate, buffers.heard, buffers.heard_sent, buffers.heard_leader, buffers.heard_leader_sent
         )
+        transmit(k, float(t), leader, self.arrays, messages)
 
     def statistics(self) -> dict:
         """Packet statistics per channel and in total.

@@ -33,6 +33,7 @@ from testbed.conditions.links import (
     LinkModel,
     LinkParams,
     LinkSpec,
+    Messages,
     draws_cover,
     transmit,
 )
@@ -68,19 +69,8 @@ class Bench:
         m = self.model
         if not draws_cover(self.k, m.state, m.draws):
             m.refill(self.k)
-        transmit(
-            self.k,
-            self.k * DT,
-            estimate,
-            leader,
-            m.record,
-            m.draws,
-            m.state,
-            self.heard,
-            self.heard_sent,
-            self.heard_leader,
-            self.heard_leader_sent,
-        )
+        messages = Messages(estimate, self.heard, self.heard_sent, self.heard_leader, self.heard_leader_sent)
+        transmit(self.k, self.k * DT, leader, m.arrays, messages)
         self.k += 1
 
     def run(self, ticks: int) -> None:
@@ -348,4 +338,4 @@ def test_refusals_are_one_line() -> None:
         model.refill(20)
     heard = [np.zeros((2, 2, 2)), np.zeros(2), np.zeros((2, 2, 3)), np.zeros(3)]
     with pytest.raises(ValueError, match="in order"):
-        transmit(5, 0.05, np.zeros((2, 2, 3)), np.zeros((2, 2)), model.record, model.draws, model.state, *heard)
+        transmit(5, 0.05, np.zeros((2, 2)), model.arrays, Messages(np.zeros((2, 2, 3)), *heard))
