@@ -12,6 +12,7 @@ import pytest
 from scipy.stats import norm
 
 from controller.errors import ConfigError
+from fdm_bridge.registry import plant_names
 from testbed.campaigns.sweep_file import _scenario_mapping, expand, load_sweep
 from testbed.cli.main import EXIT_BAD_INPUT, main
 from testbed.scenario.field_paths import concrete_paths, get_value, parse_path, with_value
@@ -136,7 +137,7 @@ def test_the_draws_follow_their_distributions(tmp_path):
         ("grid:\n  disturbances.wind.turbulence.level: [light, extreme]\n", "disturbances.wind.turbulence.level"),
         ("grid:\n  controller.position_lwa: [paper]\n", "position_lwa"),
         ("grid:\n  controller.position_law: []\n", "grid.controller.position_law = []: must be a list of at least"),
-        ("grid:\n  plant: [jsbsim, xplane]\n", "grid.plant = 'xplane': must be one of simplified, jsbsim"),
+        ("grid:\n  plant: [jsbsim, xplane]\n", f"grid.plant = 'xplane': must be one of {', '.join(plant_names())}"),
         ("grid:\n  seed: [1, 2]\n", "seeds are their own axis"),
         ("grid:\n  a..b: [1]\n", "must be a field path"),
         ("set: {duration_s: 5.0}\ngrid:\n  duration_s: [10.0, 20.0]\n", "overlaps set field 'duration_s'"),
