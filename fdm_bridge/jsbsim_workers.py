@@ -25,16 +25,19 @@ import resource
 import signal
 from multiprocessing import shared_memory
 from time import perf_counter
+from typing import NamedTuple
 
 import numpy as np
 
 from aircraft import DEFAULT_AIRCRAFT
+from controller.errors import ConfigError
 from fdm_bridge.errors import TrimError
-from fdm_bridge.jsbsim_plant import JSBSimPlant
+from fdm_bridge.jsbsim_plant import JSBSimPlant, trim_jsbsim
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import STATE_FIELDS, WIND_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
+from fdm_bridge.registry import register_plant
 
-__all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus"]
+__all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus", "make_jsbsim_plant"]
 
 #: Fewest followers for which :func:`default_workers` uses more than one process.
 MIN_FOLLOWERS_FOR_WORKERS = 64
@@ -65,21 +68,25 @@ def _blocks(n: int, workers: int) -> list[tuple[int, int]]:
     return [(edges[k], edges[k + 1]) for k in range(workers)]
 
 
-def _worker_main(
-    conn,
-    shm_name: str,
-    n: int,
-    lo: int,
-    hi: int,
-    origin_altitude_m: float,
-    rates: PlantRates,
-    realism: RealismOptions,
-    aircraft: str,
-    native_turbulence: NativeTurbulence | None = None,
-) -> None:
+class _WorkerBlock(NamedTuple):
+    """What a worker process builds its block of followers from (pickled to it)."""
+
+    shm_name: str  #: the shared array (_ROWS, n)
+    n: int  #: followers of the whole formation
+    lo: int  #: the block's first follower
+    hi: int  #: one past its last
+    origin_altitude_m: float
+    rates: PlantRates
+    realism: RealismOptions
+    aircraft: str
+    native_turbulence: NativeTurbulence | None  #: the block's seeds only
+
+
+def _worker_main(conn, block: _WorkerBlock) -> None:
     """A worker: its block's JSBSimPlant, driven by one-byte messages ("s" step, "q" quit) and
     pickled ("reset", InitialConditions) / ("enable_wind",) / ("timing",) requests; with wind it
     takes the period's wind from the shared array and writes its total wind back there."""
+    shm_name, n, lo, hi = block.shm_name, block.n, block.lo, block.hi
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C and SIGTERM are the parent's to handle: it stops
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # the flight at a tick boundary and closes the workers
     shm = shared_memory.SharedMemory(name=shm_name)
@@ -88,7 +95,9 @@ def _worker_main(
         commands, state = shared[_COMMANDS, lo:hi], shared[_STATE, lo:hi]
         wind, wind_read = shared[_WIND, lo:hi], shared[_WIND_READ, lo:hi]
         try:
-            plant = JSBSimPlant(hi - lo, origin_altitude_m, rates, realism, aircraft, native_turbulence)
+            plant = JSBSimPlant(
+                hi - lo, block.origin_altitude_m, block.rates, block.realism, block.aircraft, block.native_turbulence
+            )
         except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
             conn.send(("error", exc))
             return
@@ -153,7 +162,6 @@ class ParallelJSBSimPlant(Plant):
         native_turbulence: NativeTurbulence | None = None,
     ) -> None:
         super().__init__(n, origin_altitude_m, rates, realism)
-        from controller.errors import ConfigError
 
         workers = int(workers)
         if not 1 <= workers <= self.n:
@@ -185,15 +193,17 @@ class ParallelJSBSimPlant(Plant):
                     daemon=True,
                     args=(
                         child,
-                        self._shm.name,
-                        self.n,
-                        lo_k,
-                        hi_k,
-                        origin_altitude_m,
-                        rates,
-                        realism,
-                        aircraft,
-                        turbulence(lo_k, hi_k),
+                        _WorkerBlock(
+                            self._shm.name,
+                            self.n,
+                            lo_k,
+                            hi_k,
+                            origin_altitude_m,
+                            rates,
+                            realism,
+                            aircraft,
+                            turbulence(lo_k, hi_k),
+                        ),
                     ),
                 )
                 proc.start()
@@ -351,3 +361,33 @@ class ParallelJSBSimPlant(Plant):
         self.timing["workers"] = self.workers
         if peaks:
             self.timing["worker_peak_rss_mib"] = float(sum(peaks))
+
+
+def make_jsbsim_plant(
+    n: int,
+    origin_altitude_m: float,
+    rates: PlantRates,
+    realism: RealismOptions,
+    *,
+    workers: int | None = None,
+    native_turbulence: NativeTurbulence | None = None,
+) -> Plant:
+    """The registry's factory of the JSBSim plant (:func:`fdm_bridge.registry.make_plant`): a
+    :class:`~fdm_bridge.jsbsim_plant.JSBSimPlant` in this process, or a :class:`ParallelJSBSimPlant` over
+    ``workers`` processes (None = :func:`default_workers`).  Registered here, not in :mod:`fdm_bridge.jsbsim_plant`,
+    because this module builds on that one and the factory needs both."""
+    workers = default_workers(n) if workers is None else int(workers)
+    if workers > 1:
+        return ParallelJSBSimPlant(
+            n, origin_altitude_m, rates, realism, workers=workers, native_turbulence=native_turbulence
+        )
+    return JSBSimPlant(n, origin_altitude_m, rates, realism, native_turbulence=native_turbulence)
+
+
+register_plant(
+    JSBSimPlant.kind,
+    make_jsbsim_plant,
+    trim=trim_jsbsim,
+    realism=RealismOptions(),
+    summary="JSBSim flying the aircraft XML, one FGFDMExec per follower (realism on)",
+)

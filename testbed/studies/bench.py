@@ -49,6 +49,8 @@ from typing import Any
 
 import numpy as np
 
+from fdm_bridge.registry import plant_names
+
 __all__ = [
     "BenchPlan",
     "QUICK",
@@ -235,9 +237,8 @@ def measure_floor(
     ``us_per_fdm_step`` (median floor per follower per FDM step [us]).  ``realism`` None = the JSBSim
     plant's default (servo, thrust lag and stall on).
     """
-    from fdm_bridge.jsbsim_plant import JSBSimFollower
+    from fdm_bridge.jsbsim_plant import JSBSimFollower, trim_jsbsim
     from fdm_bridge.options import RealismOptions
-    from fdm_bridge.trim import trim_jsbsim
 
     realism = realism if realism is not None else RealismOptions()
     followers = [JSBSimFollower(realism=realism, dt_s=fdm_dt_s) for _ in range(n)]
@@ -708,11 +709,11 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
 
     paper = load_scenario(paper_scenario_path())
     _say(progress, "bench: warm-up (one short flight on each plant, not counted)")
-    for plant in ("jsbsim", "simplified"):
+    for plant in plant_names():
         _fly(paper, plant=plant, duration_s=0.1, out_dir=None, plots=False)
 
     results["paper"] = {}
-    for plant in ("jsbsim", "simplified"):
+    for plant in plant_names():
         results["paper"][plant] = measure_full_and_floor(
             paper, plant, plan.paper_s, plan.repetitions, progress, label=f"{paper.name} (n = {paper.n})"
         )
@@ -723,7 +724,7 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
     scaling = []
     for n, duration, reps in plan.scaling:
         scenario = generate_formation(n, seed=0, duration_s=duration)
-        for plant in ("jsbsim", "simplified"):
+        for plant in plant_names():
             scaling.append(
                 measure_full_and_floor(scenario, plant, duration, reps, progress, label=f"generated n = {n}")
             )
