@@ -28,8 +28,9 @@ from pathlib import Path
 import pandas as pd
 
 from controller.errors import ConfigError
+from fdm_bridge.registry import plant_names
 from testbed.flight.result import Divergence, FlightResult, FlightSummary, Status
-from testbed.flight.run import PLANTS, fly, fly_plan
+from testbed.flight.run import fly, fly_plan
 from testbed.plan.flight_plan import FlightPlan, plan_flight, replan
 from testbed.scenario.loading import load_scenario
 from testbed.scenario.spec import Scenario
@@ -50,7 +51,7 @@ __all__ = [
     "Status",
     "Divergence",
     "ConfigError",
-    "PLANTS",
+    "plant_names",
 ]
 
 RESULTS_FILE = "results.parquet"
@@ -72,7 +73,7 @@ def compare(
 
     Args:
         scenario: the scenario, or the path of its YAML file.
-        plants: distinct names out of :data:`PLANTS` (``"jsbsim"``, ``"simplified"``), flown in this order.
+        plants: distinct registered plant names (:func:`plant_names`), flown in this order.
         duration_s: the flights' duration [s], or None for the scenario's.
 
     Returns:
@@ -86,8 +87,9 @@ def compare(
             start cannot be trimmed on a plant.
     """
     plants = tuple(plants)
-    if not plants or len(set(plants)) != len(plants) or any(p not in PLANTS for p in plants):
-        raise ConfigError(f"plants = {','.join(map(str, plants))!r}: must be distinct names out of {', '.join(PLANTS)}")
+    known = plant_names()
+    if not plants or len(set(plants)) != len(plants) or any(p not in known for p in plants):
+        raise ConfigError(f"plants = {','.join(map(str, plants))!r}: must be distinct names out of {', '.join(known)}")
     if isinstance(scenario, Scenario):
         source = ""
     else:
