@@ -10,7 +10,7 @@ Per control tick, for each follower i, in the order of the paper's Fig. 4
    and the messages it heard from its in-neighbours (and from the leader if it hears the leader):
    with perfect links (the default) the tick itself fills them with this tick's broadcasts; with a
    link model (``FormationController(..., external_links=True)``) the caller fills
-   ``ControllerBuffers.heard*`` before the tick (controller/observer.py, "What follower i heard");
+   ``ControllerBuffers.inbox`` before the tick (controller/observer.py, "What follower i heard");
 3. velocity loop (25) and its input channel (IDSBC (26)-(28), or a comparison variant);
 4. flight-path-angle loop (31)-(33) and its input channel (IDSBC (34)-(36), or a variant);
 5. differentiators, Butterworth filters and adaptive laws advance one step.
@@ -88,8 +88,10 @@ from controller.nominal_model import (
 from controller.observer import (
     CommunicationGraph,
     GraphRecord,
+    Inbox,
     ObserverParams,
     ObserverRecord,
+    empty_inbox,
     hear_broadcasts,
     observer_follower_step_heard,
 )
@@ -342,7 +344,7 @@ class ControllerConstants(NamedTuple):
     graph: GraphRecord
     slot_offsets: np.ndarray  #: p_bar_id (n, 2) [m], LFRF
     external_links: bool
-    """False: perfect links, :func:`controller_tick` fills ``ControllerBuffers.heard*`` itself from this tick's
+    """False: perfect links, `controller_tick` fills ``ControllerBuffers.inbox`` itself from this tick's
     broadcasts; True: a link model fills them before each tick (testbed/conditions/links.py)."""
 
 
@@ -434,10 +436,7 @@ class ControllerBuffers(NamedTuple):
     elevator_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
     estimate: np.ndarray  #: (2, 2, n) leader estimates [level (position, velocity), axis (x, z), follower]
     estimate_next: np.ndarray  #: (2, 2, n) the estimates for the next tick
-    heard: np.ndarray  #: (2, 2, E) the newest message heard on each in-edge (CSR order) [level, axis, edge]
-    heard_sent: np.ndarray  #: (E,) its send time [s] (the clock of controller_tick's t_rel)
-    heard_leader: np.ndarray  #: (2, 2, n) the newest leader message each follower heard (read if pinned)
-    heard_leader_sent: np.ndarray  #: (n,) its send time [s]
+    inbox: Inbox  #: what each follower heard, send times on the clock of controller_tick's t_rel
     wind: np.ndarray  #: (n,) WIND_ESTIMATE_DTYPE, each follower's wind estimate (controller/wind_estimate.py)
     ticks: np.ndarray  #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
     diagnostics: np.ndarray  #: (n,) DIAGNOSTICS_DTYPE
@@ -452,10 +451,7 @@ def _new_buffers(n: int, n_edges: int) -> ControllerBuffers:
         elevator_channel=np.zeros(n, CHANNEL_DTYPE),
         estimate=np.zeros((2, 2, n)),
         estimate_next=np.zeros((2, 2, n)),
-        heard=np.zeros((2, 2, n_edges)),
-        heard_sent=np.zeros(n_edges),
-        heard_leader=np.zeros((2, 2, n)),
-        heard_leader_sent=np.zeros(n),
+        inbox=empty_inbox(n, n_edges),
         wind=np.zeros(n, WIND_ESTIMATE_DTYPE),
         ticks=np.zeros(1, np.int64),
         diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE),
@@ -779,14 +775,14 @@ def controller_tick(
         meas: (n,) structured array with the :data:`MEASUREMENT_FIELDS`.
         leader: (2, 2) the leader's broadcast [level (position, velocity), axis (x, z)], read only
             by the followers that hear the leader, and only with perfect links (``K.external_links``
-            False); with a link model the observer reads ``B.heard*`` as the caller filled them.
+            False); with a link model the observer reads ``B.inbox`` as the caller filled it.
     """
     n = meas.shape[0]
     primed = B.ticks[0] > 0
     est = B.estimate
     dt = K.params[0].dt
     if full and not K.external_links:
-        hear_broadcasts(t_rel, est, leader, K.graph, B.heard, B.heard_sent, B.heard_leader, B.heard_leader_sent)
+        hear_broadcasts(t_rel, est, leader, K.graph, B.inbox)
     for i in range(n):
         d = B.diagnostics[i]
         d["leader_x_est"] = est[0, 0, i]
@@ -803,19 +799,7 @@ def controller_tick(
                     m["x"], m["z"], m["V"], m["gamma"], P.dt, P.wind_estimate, B.wind[i]
                 )
             speed_cmd, gamma_cmd = position_command(i, t_rel, meas, K, d)
-            observer_follower_step_heard(
-                i,
-                est,
-                B.heard,
-                B.heard_sent,
-                B.heard_leader,
-                B.heard_leader_sent,
-                t_rel,
-                dt,
-                K.graph,
-                K.params[0].observer,
-                B.estimate_next,
-            )
+            observer_follower_step_heard(i, est, B.inbox, t_rel, dt, K.graph, K.params[0].observer, B.estimate_next)
         else:
             speed_cmd, gamma_cmd = d["V_cmd"], d["gamma_cmd"]
         inner_loops(i, primed, speed_cmd, gamma_cmd, meas[i], K, B, d)
@@ -872,8 +856,8 @@ class FormationController:
         graph: directed communication graph (leader heard by some followers only).
         dt: control period [s].
         external_links: False (default): perfect links, every tick hears this tick's broadcasts;
-            True: the caller fills ``buffers.heard``, ``.heard_sent``, ``.heard_leader`` and
-            ``.heard_leader_sent`` before every :meth:`update` (a link model, testbed/conditions/links.py).
+            True: the caller fills ``buffers.inbox`` before every :meth:`update` (a link model,
+            testbed/conditions/links.py).
 
     :meth:`update` returns the diagnostics as the controller's own (n,) structured array
     (:data:`DIAGNOSTICS_DTYPE`), overwritten by the next tick: copy what you keep.
@@ -928,9 +912,7 @@ class FormationController:
         broadcast = leader.as_array()
         B.estimate[:, :, :] = broadcast[:, :, None]
         B.estimate_next[:, :, :] = B.estimate
-        hear_broadcasts(
-            0.0, B.estimate, broadcast, self.constants.graph, B.heard, B.heard_sent, B.heard_leader, B.heard_leader_sent
-        )
+        hear_broadcasts(0.0, B.estimate, broadcast, self.constants.graph, B.inbox)
         P = self.record
         if P.position_law == EXTERNAL_LAW:  # what only the compiled laws compute is not a per-tick law's
             for name in COMPILED_LAW_FIELDS:

@@ -45,8 +45,8 @@ b_i > 0 (a non-neighbour's value, even NaN, cannot enter).
 Code (one source for the compiled kernel and the readable reference, :mod:`controller.jit`):
 
     graph_rec, gains_rec = graph.record(), params.record()          # once, at set-up
-    each tick: hear_broadcasts(t, estimate, leader, graph_rec, heard, ...) (what each follower hears), then
-    observer_follower_step_heard(i, estimate, heard, ..., t, dt, graph_rec, gains_rec, out) per follower
+    each tick: hear_broadcasts(t, estimate, leader, graph_rec, inbox) (what each follower hears), then
+    observer_follower_step_heard(i, estimate, inbox, t, dt, graph_rec, gains_rec, out) per follower
                for every follower i, then estimate, out = out, estimate
 
 with the broadcast arrays laid out as
@@ -62,13 +62,14 @@ Follower indices are 0-based in arrays and in :meth:`CommunicationGraph.reachabl
 
 What follower i heard (late and lossy links).  The controller steps the observer with
 :func:`observer_follower_step_heard`, which reads the messages follower i *heard*, not its neighbours'
-memory: one per in-edge e of the CSR (:class:`GraphRecord`), and one from the leader per follower,
+memory: one per in-edge e of the CSR (:class:`GraphRecord`), and one from the leader per follower, one
+record (:class:`Inbox`):
 
-    heard[level, axis, e]         float64 (2, 2, E): the newest message that arrived on in-edge e;
-    heard_sent[e]                 float64 (E,): the time it was sent [s] (the controller's clock);
-    heard_leader[level, axis, i]  float64 (2, 2, n): the newest leader message follower i heard
-                                  (read only if b_i > 0);
-    heard_leader_sent[i]          float64 (n,): its send time [s].
+    inbox.messages[level, axis, e]  float64 (2, 2, E): the newest message that arrived on in-edge e;
+    inbox.sent[e]                   float64 (E,): the time it was sent [s] (the controller's clock);
+    inbox.leader[level, axis, i]    float64 (2, 2, n): the newest leader message follower i heard
+                                    (read only if b_i > 0);
+    inbox.leader_sent[i]            float64 (n,): its send time [s].
 
 A message sent at t_s and used at t is carried forward by its own velocity, position
 p + v (t - t_s), velocity v as is: what a receiver of timestamped messages does.  It is exact for a
@@ -111,6 +112,8 @@ __all__ = [
     "ObserverParams",
     "ObserverRecord",
     "ObserverEstimate",
+    "Inbox",
+    "empty_inbox",
     "observer_follower_step_heard",
     "hear_broadcasts",
     "observer_tracking_error",
@@ -366,14 +369,26 @@ def _level_update(own: float, c: float, d: float, h: float, gains: ObserverLevel
     return (xi + c) / d
 
 
+class Inbox(NamedTuple):
+    """What the followers heard (module docstring, "What follower i heard"): the newest message that arrived on
+    each in-edge and from the leader, with its send time."""
+
+    messages: np.ndarray  #: float64 (2, 2, E) [level, axis, in-edge], CSR order of the graph
+    sent: np.ndarray  #: float64 (E,), each message's send time [s] (the controller's clock)
+    leader: np.ndarray  #: float64 (2, 2, n) [level, axis, follower], the newest leader message each heard
+    leader_sent: np.ndarray  #: float64 (n,), its send time [s]
+
+
+def empty_inbox(n: int, n_edges: int) -> Inbox:
+    """An :class:`Inbox` of zeros for n followers and ``n_edges`` in-edges."""
+    return Inbox(np.zeros((N_LEVELS, N_AXES, n_edges)), np.zeros(n_edges), np.zeros((N_LEVELS, N_AXES, n)), np.zeros(n))
+
+
 @jit
 def observer_follower_step_heard(
     i: int,
     estimate: np.ndarray,
-    heard: np.ndarray,
-    heard_sent: np.ndarray,
-    heard_leader: np.ndarray,
-    heard_leader_sent: np.ndarray,
+    inbox: Inbox,
     t: float,
     dt: float,
     graph: GraphRecord,
@@ -383,18 +398,14 @@ def observer_follower_step_heard(
     """Advance follower i's estimate of the leader by dt [s] from the messages it heard by time t.
 
     Each message is carried from its send time to t + dt by its own velocity (module docstring,
-    "What follower i heard").  Reads ``estimate[:, :, i]`` (its own estimate), ``heard[:, :, e]`` and
-    ``heard_sent[e]`` for its in-edges e only, and ``heard_leader[:, :, i]``, ``heard_leader_sent[i]``
+    "What follower i heard").  Reads ``estimate[:, :, i]`` (its own estimate), ``inbox.messages[:, :, e]`` and
+    ``inbox.sent[e]`` for its in-edges e only, and ``inbox.leader[:, :, i]``, ``inbox.leader_sent[i]``
     only if b_i > 0; writes ``out[:, :, i]`` only.
 
     Args:
         i: the follower, 0-based.
         estimate: float64 (2, 2, n) [level, axis, follower], the estimates at t ([m], [m/s]).
-        heard: float64 (2, 2, E) [level, axis, in-edge], the newest message heard on each in-edge
-            (CSR order of ``graph``).
-        heard_sent: float64 (E,), the time each was sent [s], on the clock of ``t``.
-        heard_leader: float64 (2, 2, n) [level, axis, follower], the newest leader message each heard.
-        heard_leader_sent: float64 (n,), its send time [s].
+        inbox: what the followers heard (:class:`Inbox`), send times on the clock of ``t``.
         t: now [s].
         dt: step h [s] > 0.
         graph: :meth:`CommunicationGraph.record`.
@@ -411,13 +422,13 @@ def observer_follower_step_heard(
         c_velocity = 0.0
         for edge in range(first, stop):
             a_ij = graph.weights[edge]
-            span = (t - heard_sent[edge]) + h
-            c_position += a_ij * (heard[POSITION, axis, edge] + span * heard[VELOCITY, axis, edge])
-            c_velocity += a_ij * heard[VELOCITY, axis, edge]
+            span = (t - inbox.sent[edge]) + h
+            c_position += a_ij * (inbox.messages[POSITION, axis, edge] + span * inbox.messages[VELOCITY, axis, edge])
+            c_velocity += a_ij * inbox.messages[VELOCITY, axis, edge]
         if b > 0.0:
-            span = (t - heard_leader_sent[i]) + h
-            c_position += b * (heard_leader[POSITION, axis, i] + span * heard_leader[VELOCITY, axis, i])
-            c_velocity += b * heard_leader[VELOCITY, axis, i]
+            span = (t - inbox.leader_sent[i]) + h
+            c_position += b * (inbox.leader[POSITION, axis, i] + span * inbox.leader[VELOCITY, axis, i])
+            c_velocity += b * inbox.leader[VELOCITY, axis, i]
         # both levels of follower i on this axis from the neighbour sums c (module docstring)
         own_position = estimate[POSITION, axis, i] + h * estimate[VELOCITY, axis, i]
         own_velocity = estimate[VELOCITY, axis, i]
@@ -431,16 +442,13 @@ def hear_broadcasts(
     estimate: np.ndarray,
     leader: np.ndarray,
     graph: GraphRecord,
-    heard: np.ndarray,
-    heard_sent: np.ndarray,
-    heard_leader: np.ndarray,
-    heard_leader_sent: np.ndarray,
+    inbox: Inbox,
 ) -> None:
     """Perfect links: every follower hears at t what its in-neighbours and, if pinned, the leader broadcast at t.
 
-    Fills ``heard[:, :, e] = estimate[:, :, indices[e]]`` and ``heard_sent[e] = t`` for every in-edge e,
-    and ``heard_leader[:, :, i] = leader``, ``heard_leader_sent[i] = t`` for every pinned follower i (shapes
-    as in :func:`observer_follower_step_heard`; the other followers' leader slots are left as they are).
+    Fills ``inbox.messages[:, :, e] = estimate[:, :, indices[e]]`` and ``inbox.sent[e] = t`` for every in-edge
+    e, and ``inbox.leader[:, :, i] = leader``, ``inbox.leader_sent[i] = t`` for every pinned follower i (the
+    other followers' leader slots are left as they are).
     """
     n = graph.degree.shape[0]
     for i in range(n):
@@ -448,13 +456,13 @@ def hear_broadcasts(
             j = graph.indices[edge]
             for level in range(N_LEVELS):
                 for axis in range(N_AXES):
-                    heard[level, axis, edge] = estimate[level, axis, j]
-            heard_sent[edge] = t
+                    inbox.messages[level, axis, edge] = estimate[level, axis, j]
+            inbox.sent[edge] = t
         if graph.pinning[i] > 0.0:
             for level in range(N_LEVELS):
                 for axis in range(N_AXES):
-                    heard_leader[level, axis, i] = leader[level, axis]
-            heard_leader_sent[i] = t
+                    inbox.leader[level, axis, i] = leader[level, axis]
+            inbox.leader_sent[i] = t
 
 
 @jit
@@ -478,17 +486,13 @@ def observer_tracking_error(leader: np.ndarray, dt: float, graph: GraphRecord, r
     for i in range(n):
         estimate[:, :, i] = leader[0]
     out = np.empty_like(estimate)
-    heard = np.zeros((N_LEVELS, N_AXES, graph.indices.shape[0]))
-    heard_sent = np.zeros(graph.indices.shape[0])
-    heard_leader = np.zeros((N_LEVELS, N_AXES, n))
-    heard_leader_sent = np.zeros(n)
+    edges = graph.indices.shape[0]
+    inbox = Inbox(np.zeros((N_LEVELS, N_AXES, edges)), np.zeros(edges), np.zeros((N_LEVELS, N_AXES, n)), np.zeros(n))
     worst = np.zeros(n)
     for k in range(leader.shape[0] - 1):
-        hear_broadcasts(0.0, estimate, leader[k], graph, heard, heard_sent, heard_leader, heard_leader_sent)
+        hear_broadcasts(0.0, estimate, leader[k], graph, inbox)
         for i in range(n):
-            observer_follower_step_heard(
-                i, estimate, heard, heard_sent, heard_leader, heard_leader_sent, 0.0, dt, graph, rec, out
-            )
+            observer_follower_step_heard(i, estimate, inbox, 0.0, dt, graph, rec, out)
         estimate, out = out, estimate
         for i in range(n):
             ex = estimate[POSITION, AXIS_X, i] - leader[k + 1, POSITION, AXIS_X]
@@ -522,8 +526,7 @@ class DistributedLeaderObserver:
         self._next = np.zeros_like(self._estimate)
         self._leader = np.zeros((N_LEVELS, N_AXES))
         edges = self._graph_record.indices.shape[0]
-        self._heard = (np.zeros((N_LEVELS, N_AXES, edges)), np.zeros(edges), np.zeros((N_LEVELS, N_AXES, graph.n)),
-                       np.zeros(graph.n))  # fmt: skip
+        self._inbox = empty_inbox(graph.n, edges)
         if initial is not None:
             self.set_estimates(initial)
 
@@ -555,10 +558,10 @@ class DistributedLeaderObserver:
             raise ConfigError(f"observer step dt must be > 0, got {dt}")
         self._leader[POSITION] = leader_position
         self._leader[VELOCITY] = leader_velocity
-        hear_broadcasts(0.0, self._estimate, self._leader, self._graph_record, *self._heard)
+        hear_broadcasts(0.0, self._estimate, self._leader, self._graph_record, self._inbox)
         for i in range(self.graph.n):
             observer_follower_step_heard(
-                i, self._estimate, *self._heard, 0.0, float(dt), self._graph_record, self._record, self._next
+                i, self._estimate, self._inbox, 0.0, float(dt), self._graph_record, self._record, self._next
             )
         self._estimate, self._next = self._next, self._estimate
         return self.estimate

@@ -11,8 +11,8 @@ at the start of the tick, ``estimate[:, :, j]``; the leader its broadcast), and 
   delivers in the tick it was sent, as perfect links do).
 
 The receiver keeps the newest delivered message (by send time) and its send time, in the
-controller's ``ControllerBuffers.heard``, ``.heard_sent`` (in-edge channels) and ``.heard_leader``,
-``.heard_leader_sent`` (leader channels); the observer carries each by its own velocity to the time
+controller's ``ControllerBuffers.inbox`` (:class:`controller.observer.Inbox`: the in-edge channels'
+messages and the leader channels'); the observer carries each by its own velocity to the time
 it uses it (controller/observer.py, "What follower i heard").  Until a channel has delivered
 anything, the receiver's own estimate stands in for its message (sent now), so the edge contributes
 nothing new.
@@ -44,8 +44,7 @@ the generators, the record, the state and the draws); the compiled :func:`transm
 Per tick, before ``controller_tick`` (built with ``external_links=True``):
 
     if not draws_cover(k, state, draws): model.refill(k)     # back in Python
-    transmit(k, t, B.estimate, leader, record, draws, state,
-             B.heard, B.heard_sent, B.heard_leader, B.heard_leader_sent)
+    transmit(k, t, leader, model.arrays, B)      # B: the estimates broadcast and the inbox
 
 with ``t`` the time ``controller_tick`` receives (its t_rel).  ``state.log`` then holds this tick's
 per-follower numbers, :data:`LINK_LOG_FIELDS`.
@@ -63,7 +62,7 @@ import numpy as np
 from controller.errors import ConfigError
 from controller.formation_controller import ControllerBuffers
 from controller.jit import jit
-from controller.observer import N_AXES, N_LEVELS, CommunicationGraph, GraphRecord
+from controller.observer import N_AXES, N_LEVELS, CommunicationGraph, GraphRecord, Inbox
 from testbed.conditions.seeds import stream
 
 __all__ = [
@@ -249,8 +248,8 @@ class LinkRecord(NamedTuple):
     Attributes:
         receiver: int64 (C,), the receiving follower (0-based).
         sender: int64 (C,), the sending follower (0-based) or :data:`LEADER_SENDER`.
-        slot: int64 (C,), where the message is kept: the in-edge e of ``heard[:, :, e]``, or the
-            receiver i of ``heard_leader[:, :, i]`` for a leader channel.
+        slot: int64 (C,), where the message is kept: the in-edge e of ``inbox.messages[:, :, e]``, or
+            the receiver i of ``inbox.leader[:, :, i]`` for a leader channel.
         delay_ticks: int64 (C,), the delay D [ticks] >= 0.
         fail_tick: int64 (C,), the first tick at which nothing arrives (:data:`NEVER`: never).
         p_good_to_bad, p_bad_to_good, loss_good, loss_bad: float64 (C,), the chain.
@@ -345,10 +344,7 @@ class Messages(NamedTuple):
     record with these fields will do: :class:`controller.formation_controller.ControllerBuffers` is one."""
 
     estimate: np.ndarray  #: float64 (2, 2, n) [level, axis, follower], the estimates broadcast at t
-    heard: np.ndarray  #: float64 (2, 2, E), the in-edge messages
-    heard_sent: np.ndarray  #: float64 (E,), their send times [s]
-    heard_leader: np.ndarray  #: float64 (2, 2, n), the leader messages
-    heard_leader_sent: np.ndarray  #: float64 (n,), their send times [s]
+    inbox: Inbox  #: what each follower heard (written here)
 
 
 class HasLinkArrays(Protocol):
@@ -368,13 +364,7 @@ class HasMessages(Protocol):
     @property
     def estimate(self) -> np.ndarray: ...
     @property
-    def heard(self) -> np.ndarray: ...
-    @property
-    def heard_sent(self) -> np.ndarray: ...
-    @property
-    def heard_leader(self) -> np.ndarray: ...
-    @property
-    def heard_leader_sent(self) -> np.ndarray: ...
+    def inbox(self) -> Inbox: ...
 
 
 @jit
@@ -459,8 +449,8 @@ def transmit(k: int, t: float, leader: np.ndarray, links: HasLinkArrays, message
             controller's buffers).
     """
     record, draws, state = links.record, links.draws, links.state
-    estimate, heard, heard_sent = messages.estimate, messages.heard, messages.heard_sent
-    heard_leader, heard_leader_sent = messages.heard_leader, messages.heard_leader_sent
+    estimate, inbox = messages.estimate, messages.inbox
+    heard, heard_sent, heard_leader, heard_leader_sent = inbox.messages, inbox.sent, inbox.leader, inbox.leader_sent
     if k != state.next_tick[0]:
         raise ValueError("links: transmit must be called for ticks 0, 1, 2, ... in order, each once")
     row = k - state.draws_first[0]
@@ -646,9 +636,7 @@ class LinkModel:
         """Tick k from Python (refills when the draws run out): :func:`transmit` into the controller's buffers."""
         if not draws_cover(k, self.state, self.draws):
             self.refill(k)
-        messages = Messages(
-            estimate, buffers.heard, buffers.heard_sent, buffers.heard_leader, buffers.heard_leader_sent
-        )
+        messages = Messages(estimate, buffers.inbox)
         transmit(k, float(t), leader, self.arrays, messages)
 
     def statistics(self) -> dict:

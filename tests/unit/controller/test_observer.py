@@ -16,10 +16,12 @@ from controller.observer import (
     VELOCITY,
     CommunicationGraph,
     DistributedLeaderObserver,
+    Inbox,
     ObserverEstimate,
     ObserverLevelGains,
     ObserverParams,
     _level_update,
+    empty_inbox,
     hear_broadcasts,
     observer_follower_step_heard,
     observer_tracking_error,
@@ -34,9 +36,9 @@ def observer_follower_step(i, estimate, leader, dt, graph, rec, out) -> None:
     """Follower i's step from this tick's broadcasts over perfect links (what the controller does)."""
     edges = graph.indices.shape[0]
     n = estimate.shape[2]
-    heard = (np.zeros((N_LEVELS, N_AXES, edges)), np.zeros(edges), np.zeros((N_LEVELS, N_AXES, n)), np.zeros(n))
-    hear_broadcasts(0.0, estimate, leader, graph, *heard)
-    observer_follower_step_heard(i, estimate, *heard, 0.0, dt, graph, rec, out)
+    inbox = empty_inbox(n, edges)
+    hear_broadcasts(0.0, estimate, leader, graph, inbox)
+    observer_follower_step_heard(i, estimate, inbox, 0.0, dt, graph, rec, out)
 
 
 def paper_sums_step(i, estimate, leader, dt, graph, rec, out) -> None:
@@ -335,11 +337,11 @@ def test_compiled_equals_python_source() -> None:
     estimate = rng.normal(size=(N_LEVELS, N_AXES, CHAIN.n)) * 10.0
     leader = rng.normal(size=(N_LEVELS, N_AXES)) * 10.0
     heard = _heard_arrays(CHAIN)
-    hear_broadcasts(0.0, estimate, leader, graph, *heard)
+    hear_broadcasts(0.0, estimate, leader, graph, Inbox(*heard))
     fast, slow = np.zeros_like(estimate), np.zeros_like(estimate)
     for i in range(CHAIN.n):
-        observer_follower_step_heard(i, estimate, *heard, 0.0, DT, graph, rec, fast)
-        observer_follower_step_heard.py_func(i, estimate, *heard, 0.0, DT, graph, rec, slow)
+        observer_follower_step_heard(i, estimate, Inbox(*heard), 0.0, DT, graph, rec, fast)
+        observer_follower_step_heard.py_func(i, estimate, Inbox(*heard), 0.0, DT, graph, rec, slow)
     np.testing.assert_allclose(fast, slow, rtol=1e-12, atol=0.0)
 
 
@@ -368,12 +370,13 @@ def test_heard_step_with_perfect_links_is_the_broadcast_step_bit_for_bit(seed: i
     estimate = rng.normal(size=(N_LEVELS, N_AXES, graph.n)) * 50.0
     leader = rng.normal(size=(N_LEVELS, N_AXES)) * 50.0
     heard, sent, heard_leader, leader_sent = _heard_arrays(graph)
+    inbox = Inbox(heard, sent, heard_leader, leader_sent)
     t = 12.34
-    hear_broadcasts(t, estimate, leader, rec, heard, sent, heard_leader, leader_sent)
+    hear_broadcasts(t, estimate, leader, rec, inbox)
     broadcast, messages = np.zeros_like(estimate), np.zeros_like(estimate)
     for i in range(graph.n):
         paper_sums_step(i, estimate, leader, DT, rec, gains, broadcast)
-        observer_follower_step_heard(i, estimate, heard, sent, heard_leader, leader_sent, t, DT, rec, gains, messages)
+        observer_follower_step_heard(i, estimate, inbox, t, DT, rec, gains, messages)
     np.testing.assert_array_equal(messages, broadcast)
 
 
@@ -384,6 +387,7 @@ def test_heard_step_reads_only_its_in_edges_and_the_leader_if_pinned() -> None:
     n = CHAIN.n
     for i in range(n):
         heard, sent, heard_leader, leader_sent = (np.full_like(x, np.nan) for x in _heard_arrays(CHAIN))
+        inbox = Inbox(heard, sent, heard_leader, leader_sent)
         mine = slice(rec.indptr[i], rec.indptr[i + 1])
         heard[:, :, mine] = [[[5.0], [-1.0]], [[30.0], [0.1]]]
         sent[mine] = 0.95
@@ -393,7 +397,7 @@ def test_heard_step_reads_only_its_in_edges_and_the_leader_if_pinned() -> None:
         estimate = np.full((N_LEVELS, N_AXES, n), np.nan)
         estimate[:, :, i] = [[5.0, -1.0], [30.0, 0.1]]
         out = np.full((N_LEVELS, N_AXES, n), -7.0)
-        observer_follower_step_heard(i, estimate, heard, sent, heard_leader, leader_sent, 1.0, DT, rec, gains, out)
+        observer_follower_step_heard(i, estimate, inbox, 1.0, DT, rec, gains, out)
         assert np.all(np.isfinite(out[:, :, i])), i
         np.testing.assert_array_equal(np.delete(out, i, axis=2), -7.0)
 
@@ -410,16 +414,17 @@ def _delayed_run(delay: int, stamp_as_fresh: bool, ticks: int) -> tuple[np.ndarr
 
     estimate, out = np.zeros((N_LEVELS, N_AXES, CHAIN.n)), np.zeros((N_LEVELS, N_AXES, CHAIN.n))
     heard, sent, heard_leader, leader_sent = _heard_arrays(CHAIN)
+    inbox = Inbox(heard, sent, heard_leader, leader_sent)
     history = []
     for k in range(ticks):
         t = k * DT
         history.append(estimate.copy())
         k_sent = max(k - delay, 0)
-        hear_broadcasts(k_sent * DT, history[k_sent], leader_at(k_sent), rec, heard, sent, heard_leader, leader_sent)
+        hear_broadcasts(k_sent * DT, history[k_sent], leader_at(k_sent), rec, inbox)
         if stamp_as_fresh:
             sent[:], leader_sent[:] = t, t
         for i in range(CHAIN.n):
-            observer_follower_step_heard(i, estimate, heard, sent, heard_leader, leader_sent, t, DT, rec, gains, out)
+            observer_follower_step_heard(i, estimate, inbox, t, DT, rec, gains, out)
         estimate, out = out, estimate
     return estimate, leader_at(ticks)
 

@@ -20,7 +20,9 @@ from controller.observer import (
     POSITION,
     VELOCITY,
     CommunicationGraph,
+    Inbox,
     ObserverParams,
+    empty_inbox,
     hear_broadcasts,
     observer_follower_step_heard,
 )
@@ -59,17 +61,16 @@ class Bench:
         self.graph = graph
         self.model = LinkModel(graph, params, graph.n, seed, DT, chunk)
         edges = graph.record().indices.shape[0]
-        self.heard = np.zeros((N_LEVELS, N_AXES, edges))
-        self.heard_sent = np.zeros(edges)
-        self.heard_leader = np.zeros((N_LEVELS, N_AXES, graph.n))
-        self.heard_leader_sent = np.zeros(graph.n)
+        self.inbox = empty_inbox(graph.n, edges)
+        self.heard, self.heard_sent = self.inbox.messages, self.inbox.sent
+        self.heard_leader, self.heard_leader_sent = self.inbox.leader, self.inbox.leader_sent
         self.k = 0
 
     def tick(self, estimate: np.ndarray, leader: np.ndarray) -> None:
         m = self.model
         if not draws_cover(self.k, m.state, m.draws):
             m.refill(self.k)
-        messages = Messages(estimate, self.heard, self.heard_sent, self.heard_leader, self.heard_leader_sent)
+        messages = Messages(estimate, self.inbox)
         transmit(self.k, self.k * DT, leader, m.arrays, messages)
         self.k += 1
 
@@ -231,7 +232,7 @@ def test_zero_delay_and_no_loss_hear_exactly_the_broadcasts() -> None:
     for k in range(20):
         est, leader = rng.normal(size=(N_LEVELS, N_AXES, 4)), rng.normal(size=(N_LEVELS, N_AXES))
         bench.tick(est, leader)
-        hear_broadcasts(k * DT, est, leader, rec, *expect)
+        hear_broadcasts(k * DT, est, leader, rec, Inbox(*expect))
         for got, want in zip((bench.heard, bench.heard_sent, bench.heard_leader, bench.heard_leader_sent), expect):
             np.testing.assert_array_equal(got, want)
 
@@ -248,19 +249,7 @@ def test_observer_behind_delayed_links_converges_as_without_delay() -> None:
     for k in range(ticks):
         bench.tick(estimate, np.array([[10.0, 0.0] + v * k * DT, v]))
         for i in range(3):
-            observer_follower_step_heard(
-                i,
-                estimate,
-                bench.heard,
-                bench.heard_sent,
-                bench.heard_leader,
-                bench.heard_leader_sent,
-                k * DT,
-                DT,
-                rec,
-                gains,
-                out,
-            )
+            observer_follower_step_heard(i, estimate, bench.inbox, k * DT, DT, rec, gains, out)
         estimate, out = out, estimate
     truth = np.array([10.0, 0.0]) + v * ticks * DT
     assert np.abs(estimate[POSITION] - truth[:, None]).max() < 1e-9
@@ -338,4 +327,4 @@ def test_refusals_are_one_line() -> None:
         model.refill(20)
     heard = [np.zeros((2, 2, 2)), np.zeros(2), np.zeros((2, 2, 3)), np.zeros(3)]
     with pytest.raises(ValueError, match="in order"):
-        transmit(5, 0.05, np.zeros((2, 2)), model.arrays, Messages(np.zeros((2, 2, 3)), *heard))
+        transmit(5, 0.05, np.zeros((2, 2)), model.arrays, Messages(np.zeros((2, 2, 3)), Inbox(*heard)))
