@@ -352,7 +352,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_animate(args: argparse.Namespace) -> int:
     from testbed.analysis.analyze_log import read_log
-    from testbed.files.writing import output_error, prepare_output_file
+    from testbed.files.writing import atomic_output, output_error, prepare_output_file
     from testbed.flight.progress import FlightProgress
     from testbed.replay.animation import ANIMATE_COLUMNS, ANIMATION_FILE, build_animation, save_animation
     from testbed.replay.meta import check_followers, replay_meta
@@ -370,7 +370,8 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     try:
         if args.still is not None:
             anim.show(anim.tick_at(args.still))
-            anim.fig.savefig(out, dpi=args.dpi)
+            with atomic_output(out) as tmp:  # whole or not at all, as the video
+                anim.fig.savefig(tmp, dpi=args.dpi)
             print(f"wrote {out} (t = {anim.ticks[anim.tick_at(args.still)]:g} s)")
             return EXIT_OK
         bar = FlightProgress() if sys.stderr.isatty() and not args.quiet else None

@@ -6,8 +6,9 @@
   (read-only, permission, ``/proc``) is the environment's (:class:`OutputError`, exit 3).
 * :func:`clear_previous_run` removes an earlier run's files from that folder before a new run writes,
   ``summary.json`` first, so a folder never mixes two runs; only the files this tool writes are removed.
-* :func:`write_text_atomic` writes a file whole or not at all (a temporary file in the same folder,
-  then a rename): a reader never sees half a ``summary.json``.
+* :func:`atomic_output` is where a file is written whole or not at all: a temporary file beside it, renamed
+  onto it when complete, removed when anything (an interrupt included) stops the writing first;
+  :func:`write_text_atomic` writes a text so: a reader never sees half a ``summary.json``.
 * :func:`output_error` turns an ``OSError`` while writing into one :class:`OutputError` line.
 
 Light on purpose (standard library and ``controller.errors`` only): the command line checks its outputs
@@ -16,13 +17,15 @@ before it loads anything heavy.  The policy as a whole is in docs/errors.md.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
+import secrets
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +40,8 @@ __all__ = [
     "clear_previous_run",
     "remove_output",
     "run_files",
+    "atomic_output",
+    "temporary_name",
     "write_text_atomic",
     "write_json_atomic",
     "RUN_FILES",
@@ -207,26 +212,50 @@ def run_files(folder: Path, names: Iterable[str] = RUN_FILES) -> list[str]:
     return sorted(found)
 
 
+def temporary_name(path: Path | str | os.PathLike) -> Path:
+    """A fresh temporary name beside ``path`` for :func:`atomic_output`: hidden, ``.<name>.tmp-<pid>-<random>``,
+    ending in ``path``'s own suffix (a writer that picks the format by the suffix, ffmpeg or Pillow, still does)."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}{path.suffix}")
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path | str | os.PathLike) -> Iterator[Path]:
+    """Write ``path`` whole or not at all: the block writes the temporary file it is given (created empty, in
+    ``path``'s folder, :func:`temporary_name`), which is renamed onto ``path`` when the block ends normally.  When
+    anything stops the block first (an error, Ctrl-C, SIGTERM) the temporary file is removed and ``path`` is as it
+    was: an earlier file of that name stays untouched, and no partial file ever has the name.
+
+    Raises:
+        OSError: from the block, or the temporary file cannot be created or renamed (the caller names it, e.g.
+        with :func:`output_error`).
+    """
+    path = Path(path)
+    tmp = temporary_name(path)
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))  # the umask's mode, as open() gives
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def write_text_atomic(path: Path | str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all: a temporary file in the same folder, then a rename.
+    """Write ``text`` to ``path`` whole or not at all (:func:`atomic_output`).
 
     Raises:
         OutputError (or ConfigError for a wrong path): the file could not be written; ``path`` is then as
         it was.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
-        with open(tmp, "w", encoding="utf-8") as f:
+        with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
     except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
         raise output_error(exc, path, "write") from None
 
 

@@ -26,6 +26,7 @@ bytes.  UTF-8 with a byte-order mark and LF line ends, as the reference advises.
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Iterable
 from pathlib import Path
@@ -34,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from testbed.analysis.metrics import collision_intervals, convergence_time, first_finite, log_grid, separation_minima
-from testbed.files.writing import write_text_atomic
+from testbed.files.writing import atomic_output, output_error
 from testbed.replay.meta import ReplayMeta
 from testbed.scenario.geodesy import paper_to_geodetic
 
@@ -78,6 +79,7 @@ TACVIEW_COLORS = ("Blue", "Orange", "Green", "Red", "Violet", "Cyan", "Yellow")
 """Tacview's named colours, follower u taking ``TACVIEW_COLORS[(u - 1) % 7]``: the first five in the order of
 matplotlib's tab10, which the plots and the animation use."""
 
+_BLOCK_LINES = 4096  # lines per write of write_acmi
 _UNSAFE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
 
 
@@ -234,10 +236,28 @@ def acmi_text(log: pd.DataFrame, meta: ReplayMeta) -> str:
 
 
 def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path) -> Path:
-    """Write :func:`acmi_text` to ``path`` whole or not at all (a temporary file, then a rename); returns the path.
+    """Write :func:`acmi_text` to ``path`` whole or not at all (:func:`testbed.files.writing.atomic_output`: a
+    temporary file beside it, renamed when complete, removed if an error or an interrupt stops it first, an
+    earlier file of that name untouched); the lines go out in blocks, not as one string.  Returns the path.
 
     Raises:
         OutputError (exit 3) or ConfigError (a wrong path, exit 2): the file could not be written.
+        ConfigError: the log cannot be replayed (:func:`acmi_text`).
     """
-    write_text_atomic(path, acmi_text(log, meta))
-    return Path(path)
+    path = Path(path)
+    try:
+        with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
+            f.write("\ufeff")
+            block: list[str] = []
+            for line in _lines(log, meta):
+                block.append(line)
+                if len(block) >= _BLOCK_LINES:
+                    f.write("\n".join(block) + "\n")
+                    block.clear()
+            if block:
+                f.write("\n".join(block) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        raise output_error(exc, path, "write") from None
+    return path

@@ -21,7 +21,10 @@ imageio-ffmpeg ships; GIF through Pillow (matplotlib's own dependency), also the
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import math
+import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -329,6 +332,18 @@ def _writer(path: Path, fps: int) -> tuple[object, Path, str]:
     return PillowWriter(fps=fps), path, ""
 
 
+def _abort(writer: object) -> None:
+    """Stop ``writer`` without finishing its file: ffmpeg is killed (it would otherwise close a playable partial
+    video), Pillow's frames are dropped."""
+    proc = getattr(writer, "_proc", None)  # FFMpegWriter's ffmpeg
+    if proc is None:
+        return
+    with contextlib.suppress(OSError):
+        proc.kill()
+    with contextlib.suppress(OSError, subprocess.SubprocessError, ValueError):
+        proc.communicate(timeout=10)  # reaps it and closes its pipes
+
+
 def save_animation(
     anim: FormationAnimation,
     path: Path,
@@ -336,7 +351,11 @@ def save_animation(
     dpi: float = 100.0,
     progress: Callable[[float, float], None] | None = None,
 ) -> tuple[Path, float, str]:
-    """Render every frame of ``anim`` into ``path`` (``.mp4`` or ``.gif``).
+    """Render every frame of ``anim`` into ``path`` (``.mp4`` or ``.gif``), whole or not at all.
+
+    The frames go into a temporary file beside the video (:func:`testbed.files.writing.atomic_output`), renamed
+    onto it once the writer has finished; an error or an interrupt (Ctrl-C, SIGTERM) before that stops the
+    writer, removes the temporary file and leaves an earlier video of that name as it was.
 
     Args:
         anim: from :func:`build_animation`.
@@ -348,18 +367,27 @@ def save_animation(
         (the file written, the wall time of the render [s], a note: why a GIF was written instead, or "").
 
     Raises:
-        OSError: the file could not be written (the caller turns it into one line).
+        OSError: the file could not be written, or ffmpeg failed (the caller turns it into one line).
+        KeyboardInterrupt: an interrupt, after the temporary file is removed.
     """
-    from matplotlib.animation import FuncAnimation
+    from testbed.files.writing import atomic_output
 
     writer, out, note = _writer(Path(path), anim.fps)
     total = anim.n_frames
-
-    def tick(i: int, n: int) -> None:
-        if progress is not None:
-            progress((i + 1) / n, float(anim.ticks[anim.frame_ticks[i]]))
-
+    opaque = {"facecolor": anim.fig.get_facecolor(), "transparent": False}  # as FuncAnimation.save passes
     t0 = time.perf_counter()
-    film = FuncAnimation(anim.fig, anim.update, frames=total, blit=False, repeat=False, cache_frame_data=False)
-    film.save(str(out), writer=writer, dpi=dpi, progress_callback=tick)  # type: ignore[arg-type]
+    with atomic_output(out) as tmp:
+        try:
+            writer.setup(anim.fig, str(tmp), dpi)  # type: ignore[attr-defined]
+            for k in range(total):
+                anim.update(k)
+                writer.grab_frame(**opaque)  # type: ignore[attr-defined]
+                if progress is not None:
+                    progress((k + 1) / total, float(anim.ticks[anim.frame_ticks[k]]))
+            writer.finish()  # type: ignore[attr-defined]
+        except subprocess.CalledProcessError as exc:
+            raise OSError(errno.EIO, f"ffmpeg exited with status {exc.returncode}") from None
+        except BaseException:
+            _abort(writer)
+            raise
     return out, time.perf_counter() - t0, note
