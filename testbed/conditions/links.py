@@ -72,6 +72,7 @@ __all__ = [
     "N_DRAWS",
     "LOSS_DRAW",
     "CHAIN_DRAW",
+    "MAX_DELAY_S",
     "LINK_LOG_FIELDS",
     "LINK_LOG_DTYPE",
     "BernoulliLoss",
@@ -95,6 +96,10 @@ LOSS_DRAW = 0
 """Index of the uniform that decides the loss."""
 CHAIN_DRAW = 1
 """Index of the uniform that steps the Gilbert-Elliott chain."""
+MAX_DELAY_S = 10.0
+"""Longest link delay [s], as the sensors' (:data:`testbed.conditions.sensors.MAX_DELAY_S`): a guard against a
+unit slip (ms for s); every channel's ring buffer holds delay / dt + 1 messages, so 1e7 s at 100 Hz would be
+119 GiB for the four channels of paper_diamond."""
 NEVER = 2**62
 """``LinkRecord.fail_tick`` of a channel that never fails."""
 
@@ -178,7 +183,7 @@ class LinkSpec:
     """One channel's link.
 
     Attributes:
-        delay_s: latency [s] >= 0, a whole number of control ticks.
+        delay_s: latency [s] in 0 .. :data:`MAX_DELAY_S`, a whole number of control ticks.
         loss: None (lossless), :class:`BernoulliLoss` or :class:`GilbertElliottLoss`.
         fail_time_s: nothing arrives from this time on [s] (None: never fails).
     """
@@ -188,8 +193,8 @@ class LinkSpec:
     fail_time_s: float | None = None
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.delay_s) and self.delay_s >= 0.0):
-            raise ConfigError(f"links: delay_s = {self.delay_s!r}: must be a finite time >= 0 [s]")
+        if not (math.isfinite(self.delay_s) and 0.0 <= self.delay_s <= MAX_DELAY_S):
+            raise ConfigError(f"links: delay_s = {self.delay_s!r}: must be a time in 0 .. {MAX_DELAY_S:g} s")
         if self.fail_time_s is not None and not (math.isfinite(self.fail_time_s) and self.fail_time_s >= 0.0):
             raise ConfigError(f"links: fail_time_s = {self.fail_time_s!r}: must be a time >= 0 [s] (None: never)")
 

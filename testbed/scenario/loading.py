@@ -9,6 +9,7 @@ one line, ``"<file>: <field path> = <value>: <what is allowed>"``.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -22,7 +23,7 @@ from testbed.scenario.schema import build, config_error, to_plain
 from testbed.scenario.spec import Scenario
 from testbed.scenario.validation import validate
 
-__all__ = ["MAX_BASE_DEPTH", "with_base", "load_scenario", "scenario_to_yaml", "dump_scenario"]
+__all__ = ["MAX_BASE_DEPTH", "SWEEP_FIELDS", "with_base", "load_scenario", "scenario_to_yaml", "dump_scenario"]
 
 MAX_BASE_DEPTH = 8
 """Most ``base:`` files one scenario may stand on (a guard against a cycle)."""
@@ -36,6 +37,36 @@ def _merged(base: Any, over: Any) -> Any:
             out[key] = _merged(base[key], value) if key in base else value
         return out
     return over
+
+
+SWEEP_FIELDS = ("seeds", "first_seed", "grid", "random", "set", "plant", "logs", "metrics")
+"""Fields of a sweep file (``testbed.campaigns.sweep_file.SweepSpec``) that no scenario has: a ``base:`` whose file
+has one of them names a sweep file, not a scenario."""
+
+
+def _check_base_fields(base: Mapping[str, Any], path: str, ref: str, source: str) -> None:
+    """A base file's own top-level fields must be a scenario's, and the refusal names the base file, not the file
+    that stands on it (merged, the field would look like the child's)."""
+    allowed = {f.name for f in dataclasses.fields(Scenario)} | {"base"}
+    unknown = [str(k) for k in base if k not in allowed]
+    if not unknown:
+        return
+    sweep = [k for k in unknown if k in SWEEP_FIELDS]
+    if sweep:
+        raise config_error(
+            source,
+            "base",
+            ref,
+            f"{path!r} is not a scenario file but a sweep file (it has {', '.join(sweep)}; docs/campaigns.md): "
+            "base must name a scenario, e.g. the sweep's own base",
+        )
+    key = unknown[0]
+    raise config_error(
+        path,
+        key,
+        base[key],
+        f"unknown field of Scenario (in the base file of {source}); allowed: {', '.join(sorted(allowed))}",
+    )
 
 
 def with_base(data: Mapping[str, Any], folder: Path, source: str, depth: int = 0) -> Mapping[str, Any]:
@@ -53,6 +84,7 @@ def with_base(data: Mapping[str, Any], folder: Path, source: str, depth: int = 0
     base = parse_yaml(read_input_text(path, "base scenario file", MAX_SCENARIO_BYTES), str(path))
     if not isinstance(base, Mapping):
         raise config_error(str(path), "", base, "a scenario file must hold one YAML mapping")
+    _check_base_fields(base, str(path), ref, source)
     base = with_base(base, path.parent, str(path), depth + 1)
     return _merged(base, {k: v for k, v in data.items() if k != "base"})
 

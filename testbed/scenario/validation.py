@@ -215,8 +215,20 @@ def _check_disturbances(s: Scenario, fail) -> None:
         except ConfigError as exc:
             path, _, rest = str(exc).partition(" = ")
             value, _, allowed = rest.partition(": ")
+            if d.sensor_preset is not None:  # the file has no disturbances.sensors: name what the user wrote
+                inner = path.removeprefix("disturbances.sensors.")
+                fail("disturbances.sensor_preset", d.sensor_preset, f"the preset's {inner} = {value}: {allowed}")
             fail(path, value, allowed)
     if d.links is not None:
+        seen: dict[tuple[object, int], int] = {}
+        for k, e in enumerate(d.links.edges):  # given twice, the later would win unsaid: which is meant?
+            first = seen.setdefault((e.sender, e.receiver), k)
+            if first != k:
+                fail(
+                    f"disturbances.links.edges[{k}]",
+                    f"{e.sender} -> {e.receiver}",
+                    f"the same channel as disturbances.links.edges[{first}]; give each channel at most once",
+                )
         try:
             LinkModel(s.communication_graph(), d.links.params(), s.n, 0, 1.0 / s.rates.control_hz, chunk_ticks=1)
         except ConfigError as exc:

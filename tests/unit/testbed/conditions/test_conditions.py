@@ -382,6 +382,23 @@ REFUSALS = {
         "disturbances: {links: {edges: [{sender: 2, receiver: 4, link: {delay_s: 0.02}}]}}\n",
         "disturbances.links",
     ),
+    "link_delay_all_edges": (  # once a 119 GiB ring buffer (1e9 ticks of 4 channels); at most 10 s now
+        "disturbances: {links: {all_edges: {delay_s: 10000000.0}}}\n",
+        "disturbances.links.all_edges.delay_s = 10000000.0: must be a time in 0 .. 10 s",
+    ),
+    "link_delay_edge": (
+        "disturbances: {links: {edges: [{sender: leader, receiver: 1, link: {delay_s: 10.01}}]}}\n",
+        "disturbances.links.edges[0].link.delay_s = 10.01: must be a time in 0 .. 10 s",
+    ),
+    "link_channel_twice": (  # once the later won, unsaid
+        "disturbances: {links: {edges: [{sender: leader, receiver: 1, link: {delay_s: 0.02}},\n"
+        "  {sender: 2, receiver: 3}, {sender: leader, receiver: 1, link: {delay_s: 0.04}}]}}\n",
+        "disturbances.links.edges[2] = 'leader -> 1': the same channel as disturbances.links.edges[0]",
+    ),
+    "sensor_preset_rate": (  # once named disturbances.sensors.timing.airspeed.rate_hz, which the file does not have
+        "rates: {control_hz: 30.0, fdm_hz: 120.0}\nlog_rate_hz: 30.0\ndisturbances: {sensor_preset: gps_raw}\n",
+        "disturbances.sensor_preset = 'gps_raw': the preset's timing.airspeed.rate_hz = 20.0: must divide the control",
+    ),
     "turbulence_three_overrides": (
         "disturbances: {wind: {turbulence: {sigma_u_mps: 1.0, sigma_w_mps: 1.0, L_u_m: 100.0}}}\n",
         "disturbances.wind.turbulence",
@@ -397,19 +414,30 @@ def _refused_file(tmp_path: Path, case: str) -> tuple[Path, str]:
         path = tmp_path / "missing.yaml"
         path.write_text("base: nowhere.yaml\nname: missing\n")
         return path, "nowhere.yaml"
+    if case == "base_sweep":  # once: "child.yaml: seeds = 2: unknown field of Scenario", blaming the child
+        (tmp_path / "sweep.yaml").write_text(f"name: s\nbase: {PAPER}\nseeds: 2\ngrid: {{duration_s: [5.0, 10.0]}}\n")
+        (tmp_path / "child.yaml").write_text("base: sweep.yaml\nname: child\n")
+        return tmp_path / "child.yaml", "child.yaml: base = 'sweep.yaml': "
+    if case == "base_unknown_field":  # the field is the base's: the line names the base file
+        (tmp_path / "b.yaml").write_text(f"base: {PAPER}\nspeed: 3.0\n")
+        (tmp_path / "child.yaml").write_text("base: b.yaml\nname: child\n")
+        return tmp_path / "child.yaml", "b.yaml: speed = 3.0: unknown field of Scenario (in the base file of"
     assert case == "base_cycle"
     (tmp_path / "a.yaml").write_text("base: b.yaml\nname: a\n")
     (tmp_path / "b.yaml").write_text("base: a.yaml\nname: b\n")
     return tmp_path / "a.yaml", "base"
 
 
-@pytest.mark.parametrize("case", [*REFUSALS, "missing_base", "base_cycle"])
+@pytest.mark.parametrize("case", [*REFUSALS, "missing_base", "base_cycle", "base_sweep", "base_unknown_field"])
 def test_bad_conditions_are_refused_in_one_line_naming_the_field(tmp_path, capsys, case):
     """``load_scenario`` raises a one-line ConfigError naming the field (or the missing file), and
     ``formation check FILE`` exits 2 with that one line on stderr (no traceback), for: a fault on follower
     9 of 4, a sensor rate (30 Hz) that does not divide the 100 Hz control rate, a link override on a
     channel (2 -> 4) that is not in the graph, turbulence with three of the four overrides and neither
-    level nor W20, a ``base`` that does not exist and a ``base`` cycle a -> b -> a."""
+    level nor W20, a link delay beyond 10 s (all edges, one edge), one channel given twice in ``links.edges``, a
+    sensor preset whose rate does not divide the control rate (named as the preset), a ``base`` that does not
+    exist, a ``base`` cycle a -> b -> a, a ``base`` that is a sweep file (named as such) and a base file with a
+    field no scenario has (named in the base file)."""
     path, field = _refused_file(tmp_path, case)
     with pytest.raises(ConfigError) as info:
         load_scenario(path)
