@@ -366,7 +366,9 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     prepare_output_file(out, "--out")
     log = read_log(log_path, ANIMATE_COLUMNS, "formation animate")
     check_followers(log["uav"].to_numpy(), meta, log_path)
-    anim = build_animation(log, meta, frame=args.frame, speed=args.speed)
+    anim = build_animation(
+        log, meta, frame=args.frame, speed=args.speed, still=args.still is not None, source=f"log = {str(log_path)!r}"
+    )
     try:
         if args.still is not None:
             anim.show(anim.tick_at(args.still))

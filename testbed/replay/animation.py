@@ -35,6 +35,7 @@ import pandas as pd
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from controller.errors import ConfigError
 from testbed.analysis.metrics import first_finite, log_grid, region_outline, separation_minima
 from testbed.analysis.plots import draw_slots, follower_colors, region_collection
 from testbed.replay.meta import ReplayMeta
@@ -45,9 +46,11 @@ __all__ = [
     "FPS",
     "DPI_RANGE",
     "FRAMES",
+    "MAX_FRAMES",
     "SPEED_RANGE",
     "FormationAnimation",
     "build_animation",
+    "frame_count",
     "save_animation",
 ]
 
@@ -60,6 +63,10 @@ FPS = 25
 FRAMES = ("leader", "inertial")
 SPEED_RANGE = (0.1, 100.0)
 """Flight seconds per video second allowed (a 60 s flight: 10 min of video to 0.6 s)."""
+MAX_FRAMES = 1_000_000
+"""Most video frames a film may have: 11 hours at :data:`FPS`, the longest flight a scenario allows (3,600 s) at
+the slowest speed (0.1x) with room to spare.  A log whose time span needs more at the ``--speed`` given is refused
+before anything is allocated (a log with a 1e9 s gap once asked for a 1.8 TiB frame index)."""
 DPI_RANGE = (10.0, 600.0)
 """Pixels per inch of the figure allowed (``formation animate --dpi``; 960 x 540 pixels at the default 100)."""
 _PAIRS_ALL = 10  # up to this many followers a segment for every pair, beyond it the nearest neighbour only
@@ -193,6 +200,28 @@ def _window(rel_x: np.ndarray, rel_z: np.ndarray, outlines: list, slots: np.ndar
     return cx - w / 2, cx + w / 2, cz - h / 2, cz + h / 2
 
 
+def frame_count(span_s: float, speed: float, fps: int = FPS, source: str = "log") -> int:
+    """The video frames of a log spanning ``span_s`` [s] at ``speed`` flight seconds per video second:
+    floor(fps span / speed) + 1.
+
+    Raises:
+        ConfigError: more than :data:`MAX_FRAMES` (the line names ``source``, the log, and ``--speed``).
+    """
+    frames = math.floor(span_s * fps / speed + 1e-9) + 1
+    if frames <= MAX_FRAMES:
+        return int(frames)
+    need = span_s * fps / (MAX_FRAMES - 1)
+    how = (
+        f"give --speed >= {math.ceil(need * 10) / 10:g}"
+        if need <= SPEED_RANGE[1]
+        else f"no --speed up to {SPEED_RANGE[1]:g} fits it: cut the log"
+    )
+    raise ConfigError(
+        f"{source}: spans {span_s:g} s of flight, which at --speed {speed:g} would be {frames:,} video frames at "
+        f"{fps} fps; at most {MAX_FRAMES:,} are allowed: {how}"
+    )
+
+
 def build_animation(
     log: pd.DataFrame,
     meta: ReplayMeta,
@@ -201,6 +230,8 @@ def build_animation(
     speed: float = 10.0,
     fps: int = FPS,
     size_in: tuple[float, float] = (9.6, 5.4),
+    still: bool = False,
+    source: str = "log",
 ) -> FormationAnimation:
     """The animation of ``log`` (docs/log-format.md; needs :data:`ANIMATE_COLUMNS`), drawn at its first tick.
 
@@ -211,10 +242,12 @@ def build_animation(
         speed: flight seconds per video second, in :data:`SPEED_RANGE`.
         fps: video frames per second.
         size_in: figure size [in] (the pixels are this times the dpi given to :func:`save_animation`).
+        still: only one picture will be drawn (:meth:`FormationAnimation.show`): no video frames are indexed.
+        source: how the log is named in a refusal (``log = '<path>'``).
 
     Raises:
         ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
-        (:func:`testbed.analysis.metrics.log_grid`).
+        (:func:`testbed.analysis.metrics.log_grid`); a film of more than :data:`MAX_FRAMES` frames.
         ValueError: ``frame`` or ``speed`` outside what is allowed (the command line checks both first).
     """
     if frame not in FRAMES:
@@ -222,6 +255,7 @@ def build_animation(
     if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
         raise ValueError(f"speed = {speed!r}: must be in [{SPEED_RANGE[0]:g}, {SPEED_RANGE[1]:g}]")
     ticks, uavs, g = log_grid(log, tuple(c for c in ANIMATE_COLUMNS if c not in ("t", "uav")))
+    count = 1 if still else frame_count(float(ticks[-1] - ticks[0]), speed, fps, source)
     T, n = g["x"].shape
     colors = follower_colors(n)
     lx = first_finite(g["leader_x"], axis=1)  # every row of a tick carries the same leader
@@ -277,7 +311,6 @@ def build_animation(
     else:
         worst, worst_at, worst_pair = np.full(T, np.inf), np.zeros(T, int), np.zeros((T, 2), int)
     pairs = np.column_stack(np.triu_indices(n, k=1)) if n <= _PAIRS_ALL else None
-    count = int(math.floor((ticks[-1] - ticks[0]) * fps / speed + 1e-9)) + 1
     frame_times = ticks[0] + np.arange(count) * (speed / fps)
     anim = FormationAnimation(
         fig=fig,
@@ -308,7 +341,9 @@ def build_animation(
         _worst_pair=worst_pair,
         _radius=meta.collision_radius_m,
     )
-    anim.frame_ticks = np.array([anim.tick_at(float(t)) for t in frame_times], dtype=int)
+    # tick_at of every frame time, at once
+    at = np.searchsorted(ticks, frame_times + 1e-9 * np.maximum(1.0, np.abs(frame_times)), side="right") - 1
+    anim.frame_ticks = np.maximum(at, 0).astype(int)
     anim.show(0)
     return anim
 

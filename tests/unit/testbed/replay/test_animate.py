@@ -11,9 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from controller.errors import ConfigError
 from testbed.cli.main import main
 from testbed.files.log_csv import read_csv_log
-from testbed.replay.animation import build_animation, save_animation
+from testbed.replay.animation import MAX_FRAMES, build_animation, frame_count, save_animation
 from testbed.replay.meta import ReplayMeta
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -112,9 +113,13 @@ def test_animate_refuses_bad_input_in_one_line(capsys, golden, tmp_path):
     golden.to_csv(tmp_path / "log.csv", index=False)
     golden[["t", "uav", "x", "z"]].to_csv(tmp_path / "thin.csv", index=False)
     golden.iloc[:0].to_csv(tmp_path / "header.csv", index=False)
+    last = golden[golden["t"] == golden["t"].max()].assign(t=1e9)  # a 1e9 s gap: once a 1.8 TiB frame index
+    pd.concat([golden, last]).to_csv(tmp_path / "gap.csv", index=False)
     log = tmp_path / "log.csv"
     for argv, code, words in (
         (("animate", tmp_path / "missing.csv"), 2, "missing.csv: cannot read the log"),
+        (("animate", tmp_path / "gap.csv"), 2, "gap.csv': spans 1e+09 s of flight, which at --speed 10 would be"),
+        (("animate", tmp_path / "gap.csv", "--speed", "100"), 2, "at most 1,000,000 are allowed: no --speed up to"),
         (("animate", tmp_path / "thin.csv"), 2, "missing columns leader_x, leader_z, slot_x"),
         (("animate", log, "--speed", "0"), 2, "speed = '0': must be in [0.1, 100]"),
         (("animate", log, "--speed", "fast"), 2, "speed = 'fast': must be a number"),
@@ -139,3 +144,18 @@ def test_animate_writes_a_still(capsys, golden, tmp_path):
 
     with Image.open(tmp_path / "frame.png") as png:
         assert png.size == (288, 162)
+
+
+def test_the_frame_count_is_bounded_from_the_span_and_the_speed(golden, capsys, tmp_path):
+    # floor(25 span / speed) + 1 frames: at 10x a span of (MAX_FRAMES - 1) * 0.4 s is exactly MAX_FRAMES frames
+    assert frame_count((MAX_FRAMES - 1) * 0.4, 10.0) == MAX_FRAMES
+    with pytest.raises(ConfigError, match=r"log: spans 400000 s .* 1,000,001 video frames .* give --speed >= 10\.1"):
+        frame_count(MAX_FRAMES * 0.4, 10.0)
+    assert frame_count(MAX_FRAMES * 0.4, 10.1) <= MAX_FRAMES  # the speed the line asks for fits
+    assert frame_count(3600.0, 0.1) <= MAX_FRAMES  # the longest flight a scenario allows, at the slowest speed
+    # a still of a log whose film would be too long is one picture: no frames indexed, no refusal
+    last = golden[golden["t"] == golden["t"].max()].assign(t=1e9)
+    pd.concat([golden, last]).to_csv(tmp_path / "gap.csv", index=False)
+    code, err = cli(capsys, "animate", tmp_path / "gap.csv", "--still", "3", "--dpi", "20")
+    assert code == 0, err
+    assert (tmp_path / "frame.png").stat().st_size > 0
