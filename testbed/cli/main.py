@@ -338,14 +338,15 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from testbed.analysis.analyze_log import read_log
     from testbed.files.writing import prepare_output_file
     from testbed.replay.acmi import ACMI_COLUMNS, ACMI_FILE, write_acmi
-    from testbed.replay.meta import check_followers, replay_meta
+    from testbed.replay.meta import check_followers, check_uav_column, replay_meta
 
     log_path = Path(args.log)
     meta = replay_meta(log_path, Path(args.scenario) if args.scenario else None)
     out = prepare_output_file(Path(args.out) if args.out else log_path.parent / ACMI_FILE, "--out")
     log = read_log(log_path, ACMI_COLUMNS, "formation export")
+    check_uav_column(log["uav"].to_numpy(), log_path)
     check_followers(log["uav"].to_numpy(), meta, log_path)
-    write_acmi(log, meta, out)
+    write_acmi(log, meta, out, source=f"log = {str(log_path)!r}")
     print(f"wrote {out} ({log['t'].nunique()} frames, {log['uav'].nunique()} followers; scenario: {meta.source})")
     return EXIT_OK
 
@@ -355,7 +356,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     from testbed.files.writing import atomic_output, output_error, prepare_output_file
     from testbed.flight.progress import FlightProgress
     from testbed.replay.animation import ANIMATE_COLUMNS, ANIMATION_FILE, build_animation, save_animation
-    from testbed.replay.meta import check_followers, replay_meta
+    from testbed.replay.meta import check_followers, check_uav_column, replay_meta
 
     log_path = Path(args.log)
     out = Path(args.out) if args.out else log_path.parent / (ANIMATION_FILE if args.still is None else "frame.png")
@@ -365,6 +366,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     meta = replay_meta(log_path, Path(args.scenario) if args.scenario else None)
     prepare_output_file(out, "--out")
     log = read_log(log_path, ANIMATE_COLUMNS, "formation animate")
+    check_uav_column(log["uav"].to_numpy(), log_path)
     check_followers(log["uav"].to_numpy(), meta, log_path)
     anim = build_animation(
         log, meta, frame=args.frame, speed=args.speed, still=args.still is not None, source=f"log = {str(log_path)!r}"

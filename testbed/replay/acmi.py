@@ -34,10 +34,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from controller.errors import ConfigError
 from testbed.analysis.metrics import collision_intervals, convergence_time, first_finite, log_grid, separation_minima
 from testbed.files.writing import atomic_output, output_error
 from testbed.replay.meta import ReplayMeta
-from testbed.scenario.geodesy import paper_to_geodetic
+from testbed.scenario.geodesy import paper_to_geodetic, track_problem
 
 __all__ = [
     "ACMI_FILE",
@@ -146,12 +147,50 @@ def _positions(x: np.ndarray, z: np.ndarray, meta: ReplayMeta) -> tuple[list[str
     )
 
 
-def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
+def _check_track(source: str, ticks: np.ndarray, uavs: np.ndarray, named: tuple, meta: ReplayMeta) -> None:
+    """Every position the recording places on the Earth must be placeable
+    (:func:`testbed.scenario.geodesy.track_problem`); ``named``: (what, x (T, k), z (T, k), whose columns k are the
+    followers, or None for the leader).
+
+    Raises:
+        ConfigError: one line naming the log, the column, the position's time (and follower) and what is wrong.
+    """
+    for what, x, z, followers in named:
+        found = track_problem(x, z, meta.origin, meta.origin_altitude_m)
+        if found is None:
+            continue
+        k, axis, why = found
+        tick, col = divmod(k, x.shape[1]) if x.ndim == 2 else (k, 0)
+        value = float(np.ravel(x if axis == "x" else z)[k])
+        column = what[axis]
+        who = f", uav {int(followers[col])}" if followers is not None else ""
+        raise ConfigError(f"{source}: {column} = {value:g} m (t = {float(ticks[tick]):g} s{who}): {why}")
+
+
+def _lines(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> Iterable[str]:
     """The file's lines, without line ends: the header, then one frame per tick (module docstring)."""
     ticks, uavs, g = log_grid(log, tuple(c for c in ACMI_COLUMNS if c not in ("t", "uav")))
     T, n = g["x"].shape
     o = meta.origin
     group = _text(meta.title or "formation")
+    leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
+    slot_xz = [first_finite(g[c], axis=0) for c in ("slot_x", "slot_z")]  # each follower's slot offset
+    _check_track(
+        source,
+        ticks,
+        uavs,
+        (
+            ({"x": "x", "z": "z"}, g["x"], g["z"], uavs),
+            ({"x": "leader_x", "z": "leader_z"}, leader_x, leader_z, None),
+            (
+                {"x": "leader_x + slot_x", "z": "leader_z + slot_z"},
+                leader_x[:, None] + slot_xz[0][None, :],
+                leader_z[:, None] + slot_xz[1][None, :],
+                uavs,
+            ),
+        ),
+        meta,
+    )
     # Followers: (T, n) each.
     lon, lat, alt = _positions(g["x"], g["z"], meta)
     pitch = _deg(np.degrees(g["gamma"] + g["alpha"]).ravel(), 6)  # theta = gamma + alpha
@@ -166,7 +205,6 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
         for u in uavs
     ]
     # The leader, as logged (every follower's row carries it), and the slots: leader + each slot's offset.
-    leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
     llon, llat, lalt = _positions(leader_x, leader_z, meta)
     lfinite = np.isfinite(leader_x) & np.isfinite(leader_z)
     slot_of: dict[int, tuple[float, float]] = {}
@@ -224,18 +262,20 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
         yield from events.get(k, ())
 
 
-def acmi_text(log: pd.DataFrame, meta: ReplayMeta) -> str:
+def acmi_text(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> str:
     """The ACMI 2.2 text of ``log`` (docs/log-format.md; needs :data:`ACMI_COLUMNS`) placed by ``meta``, with its
     byte-order mark; one ``#t`` frame per logged tick.
 
     Raises:
         ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
-        (:func:`testbed.analysis.metrics.log_grid`).
+        (:func:`testbed.analysis.metrics.log_grid`); a position that cannot be placed on the Earth
+        (:func:`testbed.scenario.geodesy.track_problem`: beyond 1000 km, an altitude outside [-1 km, 100 km], a
+        track that crosses or nears a pole), the line beginning with ``source``.
     """
-    return "\ufeff" + "\n".join(_lines(log, meta)) + "\n"
+    return "\ufeff" + "\n".join(_lines(log, meta, source)) + "\n"
 
 
-def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path) -> Path:
+def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path, source: str = "log") -> Path:
     """Write :func:`acmi_text` to ``path`` whole or not at all (:func:`testbed.files.writing.atomic_output`: a
     temporary file beside it, renamed when complete, removed if an error or an interrupt stops it first, an
     earlier file of that name untouched); the lines go out in blocks, not as one string.  Returns the path.
@@ -249,7 +289,7 @@ def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path) -> Path:
         with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
             f.write("\ufeff")
             block: list[str] = []
-            for line in _lines(log, meta):
+            for line in _lines(log, meta, source):
                 block.append(line)
                 if len(block) >= _BLOCK_LINES:
                     f.write("\n".join(block) + "\n")

@@ -16,7 +16,7 @@ import numpy as np
 from controller.errors import ConfigError
 from testbed.scenario.geodesy import GeoOrigin
 
-__all__ = ["RESOLVED_NAME", "ReplayMeta", "replay_meta", "check_followers"]
+__all__ = ["RESOLVED_NAME", "ReplayMeta", "replay_meta", "check_uav_column", "check_followers"]
 
 RESOLVED_NAME = "scenario.resolved.yaml"
 
@@ -74,6 +74,27 @@ def replay_meta(log_path: Path, scenario_path: Path | None = None) -> ReplayMeta
     if scenario_path is None and not path.exists():
         return ReplayMeta()
     return ReplayMeta.from_scenario(load_scenario(path), str(path))
+
+
+def check_uav_column(uavs: np.ndarray, log_path: Path) -> None:
+    """The log's ``uav`` column must hold follower numbers: integers in 1 .. the most followers a scenario may have
+    (:data:`testbed.scenario.spec.MAX_FOLLOWERS`).  Before, 0, -3, 1.5 or NaN were taken (NaN as no follower at
+    all, 1.5 as follower 1, a negative one as a negative Tacview id).
+
+    Raises:
+        ConfigError: one line naming the log, the column, the first bad value and its row.
+    """
+    from testbed.scenario.spec import MAX_FOLLOWERS
+
+    u = np.asarray(uavs, dtype=float)
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.isfinite(u) & (u == np.round(u)) & (u >= 1) & (u <= MAX_FOLLOWERS))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ConfigError(
+            f"log = {str(log_path)!r}: column uav = {u[k]:g} (data row {k + 1}): must be a follower number, an "
+            f"integer in 1 .. {MAX_FOLLOWERS}"
+        )
 
 
 def check_followers(uavs: np.ndarray, meta: ReplayMeta, log_path: Path) -> None:

@@ -20,16 +20,36 @@ The conversion itself is pymap3d's (``pymap3d.lox.loxodrome_direct``), not writt
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from datetime import datetime
 
 import numpy as np
 
-__all__ = ["GeoOrigin", "TIME_UTC_FORMAT", "origin_problems", "paper_to_geodetic"]
+__all__ = [
+    "GeoOrigin",
+    "TIME_UTC_FORMAT",
+    "MAX_RANGE_M",
+    "ALTITUDE_RANGE_M",
+    "POLE_MARGIN_DEG",
+    "origin_problems",
+    "track_problem",
+    "paper_to_geodetic",
+]
 
 TIME_UTC_FORMAT = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(\.\d{1,6})?Z$")
 """ISO 8601 UTC with a ``Z``, as Tacview's ReferenceTime (``2000-01-01T12:00:00Z``)."""
+
+MAX_RANGE_M = 1_000_000.0
+"""Largest |x| placed on the Earth [m]: 1000 km along the rhumb line, nine hours at 30 m/s and more than any flight
+a scenario allows (3,600 s); beyond it a log is not one of ours."""
+ALTITUDE_RANGE_M = (-1_000.0, 100_000.0)
+"""Altitudes placed on the Earth [m above sea level]: from below the lowest land (the Dead Sea shore, -430 m) to the
+Karman line."""
+POLE_MARGIN_DEG = 0.1
+"""The rhumb line must stay this far from either pole [deg of latitude, about 11 km]: it spirals into the pole,
+where it has no heading, and its longitude turns ever faster as it nears it."""
 
 
 @dataclass(frozen=True)
@@ -40,7 +60,8 @@ class GeoOrigin:
     due north (``fdm_bridge/jsbsim_plant.py``), at noon UTC, which is local noon there.
 
     Attributes:
-        latitude_deg: geodetic latitude of x = z = 0 [deg, WGS84], in (-90, 90): the pole has no heading.
+        latitude_deg: geodetic latitude of x = z = 0 [deg, WGS84], in [-89.9, 89.9] (:data:`POLE_MARGIN_DEG`
+            from either pole: the pole has no heading).
         longitude_deg: its longitude [deg], in [-180, 180].
         heading_deg: true heading of the x axis [deg, clockwise from north], in [0, 360).
         time_utc: the UTC time of t = 0, ``YYYY-MM-DDThh:mm:ss[.ffffff]Z`` (quote it in YAML, which would
@@ -56,8 +77,16 @@ class GeoOrigin:
 def origin_problems(origin: GeoOrigin) -> list[tuple[str, object, str]]:
     """What is wrong with ``origin``: (field, value, what is allowed) for each bad field, [] if none."""
     out: list[tuple[str, object, str]] = []
-    if not -90.0 < origin.latitude_deg < 90.0:
-        out.append(("latitude_deg", origin.latitude_deg, "must be in (-90, 90) deg (the poles have no heading)"))
+    limit = 90.0 - POLE_MARGIN_DEG
+    if not -limit <= origin.latitude_deg <= limit:
+        out.append(
+            (
+                "latitude_deg",
+                origin.latitude_deg,
+                f"must be in [-{limit:g}, {limit:g}] deg (the poles have no heading; the rhumb line keeps "
+                f"{POLE_MARGIN_DEG:g} deg from them)",
+            )
+        )
     if not -180.0 <= origin.longitude_deg <= 180.0:
         out.append(("longitude_deg", origin.longitude_deg, "must be in [-180, 180] deg"))
     if not 0.0 <= origin.heading_deg < 360.0:
@@ -71,6 +100,59 @@ def origin_problems(origin: GeoOrigin) -> list[tuple[str, object, str]]:
         except ValueError:
             out.append(("time_utc", origin.time_utc, allowed + " (a date and time that exist)"))
     return out
+
+
+def track_problem(
+    x: np.ndarray, z: np.ndarray, origin: GeoOrigin, origin_altitude_m: float
+) -> tuple[int, str, str] | None:
+    """The first position of ``x``, ``z`` (paper frame [m], one shape; non-finite ones skipped) that
+    :func:`paper_to_geodetic` must not place, as (its flat index, ``"x"`` or ``"z"``, what is wrong), else None:
+    |x| beyond :data:`MAX_RANGE_M`, an altitude ``origin_altitude_m`` + z outside :data:`ALTITUDE_RANGE_M`, or a
+    rhumb line from the origin to x that crosses a pole or comes within :data:`POLE_MARGIN_DEG` of one (the
+    meridian distance it covers is x cos(heading), pymap3d's ``meridian_dist``).  A track of |x| up to
+    :data:`MAX_RANGE_M` that keeps the margin keeps |latitude| <= 90 - :data:`POLE_MARGIN_DEG`."""
+    from pymap3d.lox import meridian_dist
+
+    x = np.asarray(x, dtype=float).ravel()
+    z = np.asarray(z, dtype=float).ravel()
+    fx, fz = np.isfinite(x), np.isfinite(z)
+    far = np.flatnonzero(fx & (np.abs(np.where(fx, x, 0.0)) > MAX_RANGE_M))
+    if far.size:
+        return int(far[0]), "x", f"is beyond {MAX_RANGE_M / 1000:g} km of the origin along the track"
+    alt = origin_altitude_m + np.where(fz, z, 0.0)
+    lo, hi = ALTITUDE_RANGE_M
+    bad = np.flatnonzero(fz & ((alt < lo) | (alt > hi)))
+    if bad.size:
+        k = int(bad[0])
+        return (
+            k,
+            "z",
+            (
+                f"puts it at {alt[k]:g} m above sea level (origin_altitude_m = {origin_altitude_m:g} + z); "
+                f"the replay places altitudes in [{lo:g}, {hi:g}] m"
+            ),
+        )
+    if not fx.any():
+        return None
+    north = math.cos(math.radians(origin.heading_deg))  # meridian distance per metre along the track
+    limit = 90.0 - POLE_MARGIN_DEG
+    m_limit = float(meridian_dist(limit))
+    start = math.copysign(float(meridian_dist(abs(origin.latitude_deg))), origin.latitude_deg)  # pymap3d's is |.|
+    reach = start + np.where(fx, x, 0.0) * north  # signed meridian distance from the equator [m]
+    over = np.flatnonzero(fx & (np.abs(reach) > m_limit))
+    if over.size:
+        k = int(over[0])
+        pole = "north" if reach[k] > 0 else "south"
+        return (
+            k,
+            "x",
+            (
+                f"along the rhumb line from origin.latitude_deg = {origin.latitude_deg:g} at origin.heading_deg = "
+                f"{origin.heading_deg:g} it would cross the {pole} pole or come within {POLE_MARGIN_DEG:g} deg of it; "
+                f"the replay places positions at latitudes in [-{limit:g}, {limit:g}] deg"
+            ),
+        )
+    return None
 
 
 def paper_to_geodetic(

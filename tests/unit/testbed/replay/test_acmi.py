@@ -246,7 +246,31 @@ def test_export_refuses_bad_input_in_one_line(capsys, golden, run_dir):
     golden[["t", "uav", "x", "z"]].to_csv(run_dir / "thin.csv", index=False)
     golden.iloc[:0].to_csv(run_dir / "header.csv", index=False)
     six = ROOT / "scenarios" / "v_six.yaml"
+    late = golden["t"] >= 5.0
+    mutations = {  # each once taken (a uav of 0, 1.5 or NaN; positions the geodesy was fed 2000 km or 200 km away)
+        "uav0": golden.assign(uav=golden["uav"].where(golden["uav"] != 2, 0)),
+        "uav_half": golden.assign(uav=golden["uav"].where(golden["uav"] != 2, 1.5)),
+        "uav_nan": golden.assign(uav=golden["uav"].where(golden["uav"] != 3, np.nan)),
+        "far": golden.assign(x=golden["x"].where(~late, 2e6)),
+        "leader_far": golden.assign(leader_x=golden["leader_x"].where(~late, -2e6)),
+        "high": golden.assign(z=golden["z"].where(~late, 2e5)),
+    }
+    for name, log in mutations.items():
+        log.to_csv(run_dir / f"{name}.csv", index=False)
+    polar = dataclasses.replace(load_scenario(PAPER), origin=GeoOrigin(latitude_deg=89.899, heading_deg=0.0))
+    dump_scenario(polar, run_dir / "polar.yaml")  # 0.001 deg (112 m) from the margin: the followers fly past it
     for argv, code, words in (
+        (("export", run_dir / "uav0.csv"), 2, "uav0.csv': column uav = 0 (data row 2): must be a follower number"),
+        (("export", run_dir / "uav_half.csv"), 2, "column uav = 1.5 (data row 2): must be a follower number"),
+        (("export", run_dir / "uav_nan.csv"), 2, "column uav = nan (data row 3): must be a follower number"),
+        (("export", run_dir / "far.csv"), 2, "far.csv': x = 2e+06 m (t = 5 s, uav 1): is beyond 1000 km of the"),
+        (("export", run_dir / "leader_far.csv"), 2, "leader_x = -2e+06 m (t = 5 s): is beyond 1000 km"),
+        (("export", run_dir / "high.csv"), 2, "z = 200000 m (t = 5 s, uav 1): puts it at 200300 m above sea level"),
+        (
+            ("export", run_dir / "log.csv", "--scenario", run_dir / "polar.yaml"),
+            2,
+            "from origin.latitude_deg = 89.899 at origin.heading_deg = 0 it would cross the north pole or come within",
+        ),
         (("export", run_dir / "missing.csv"), 2, "missing.csv: cannot read the log: No such file"),
         (("export", run_dir / "thin.csv"), 2, "missing columns slot, V, gamma, alpha, leader_x"),
         (("export", run_dir / "header.csv"), 2, "header.csv': has no rows, only a header"),
@@ -259,3 +283,4 @@ def test_export_refuses_bad_input_in_one_line(capsys, golden, run_dir):
         assert got == code, (argv, err)
         assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
         assert words in err, err
+        assert not (run_dir / ACMI_FILE).exists() and not list(run_dir.glob(".*.tmp-*")), argv  # nothing half-written

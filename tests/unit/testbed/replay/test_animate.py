@@ -115,9 +115,11 @@ def test_animate_refuses_bad_input_in_one_line(capsys, golden, tmp_path):
     golden.iloc[:0].to_csv(tmp_path / "header.csv", index=False)
     last = golden[golden["t"] == golden["t"].max()].assign(t=1e9)  # a 1e9 s gap: once a 1.8 TiB frame index
     pd.concat([golden, last]).to_csv(tmp_path / "gap.csv", index=False)
+    golden.assign(uav=golden["uav"] - 3).to_csv(tmp_path / "negative.csv", index=False)
     log = tmp_path / "log.csv"
     for argv, code, words in (
         (("animate", tmp_path / "missing.csv"), 2, "missing.csv: cannot read the log"),
+        (("animate", tmp_path / "negative.csv"), 2, "negative.csv': column uav = -2 (data row 1): must be a follower"),
         (("animate", tmp_path / "gap.csv"), 2, "gap.csv': spans 1e+09 s of flight, which at --speed 10 would be"),
         (("animate", tmp_path / "gap.csv", "--speed", "100"), 2, "at most 1,000,000 are allowed: no --speed up to"),
         (("animate", tmp_path / "thin.csv"), 2, "missing columns leader_x, leader_z, slot_x"),
