@@ -355,7 +355,13 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     from testbed.analysis.analyze_log import read_log
     from testbed.files.writing import atomic_output, output_error, prepare_output_file
     from testbed.flight.progress import FlightProgress
-    from testbed.replay.animation import ANIMATE_COLUMNS, ANIMATION_FILE, build_animation, save_animation
+    from testbed.replay.animation import (
+        ANIMATE_COLUMNS,
+        ANIMATION_FILE,
+        build_animation,
+        deferred_interrupts,
+        save_animation,
+    )
     from testbed.replay.meta import check_followers, check_uav_column, replay_meta
 
     log_path = Path(args.log)
@@ -368,13 +374,19 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     log = read_log(log_path, ANIMATE_COLUMNS, "formation animate")
     check_uav_column(log["uav"].to_numpy(), log_path)
     check_followers(log["uav"].to_numpy(), meta, log_path)
-    anim = build_animation(
-        log, meta, frame=args.frame, speed=args.speed, still=args.still is not None, source=f"log = {str(log_path)!r}"
-    )
+    with deferred_interrupts():  # matplotlib's Agg would turn an interrupt inside it into a ValueError
+        anim = build_animation(
+            log,
+            meta,
+            frame=args.frame,
+            speed=args.speed,
+            still=args.still is not None,
+            source=f"log = {str(log_path)!r}",
+        )
     try:
         if args.still is not None:
             anim.show(anim.tick_at(args.still))
-            with atomic_output(out) as tmp:  # whole or not at all, as the video
+            with atomic_output(out) as tmp, deferred_interrupts():  # whole or not at all, as the video
                 anim.fig.savefig(tmp, dpi=args.dpi)
             print(f"wrote {out} (t = {anim.ticks[anim.tick_at(args.still)]:g} s)")
             return EXIT_OK

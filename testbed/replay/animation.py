@@ -24,9 +24,10 @@ from __future__ import annotations
 import contextlib
 import errno
 import math
+import signal
 import subprocess
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,6 +51,7 @@ __all__ = [
     "SPEED_RANGE",
     "FormationAnimation",
     "build_animation",
+    "deferred_interrupts",
     "frame_count",
     "save_animation",
 ]
@@ -367,6 +369,58 @@ def _writer(path: Path, fps: int) -> tuple[object, Path, str]:
     return PillowWriter(fps=fps), path, ""
 
 
+class _Stopped(KeyboardInterrupt):
+    """An interruption by ``signum`` (the command line reads ``signum``, as of ``testbed.flight.interrupts``')."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def deferred_interrupts() -> Iterator[Callable[[], None]]:
+    """Within the block SIGINT and SIGTERM are only noted; the block gets ``check``, which raises the interruption
+    noted (KeyboardInterrupt for SIGINT, a KeyboardInterrupt with ``signum`` for SIGTERM), to call where stopping
+    is safe, e.g. between frames; one noted and not yet raised is raised when the block ends, in place of any
+    error the block raised (a pipe to an ffmpeg that the same Ctrl-C stopped first).
+
+    Why: matplotlib's Agg renderer turns an interruption raised inside it into ``ValueError: Invalid bounding box``
+    (seen once in 40 interrupted renders), a traceback instead of exit 130.  A handler that was ignoring a signal
+    (``nohup``) keeps ignoring it; outside the main thread nothing changes.
+    """
+    noted: list[int] = []
+
+    def note(signum: int, frame: object) -> None:
+        noted.append(signum)
+
+    def interruption() -> KeyboardInterrupt:
+        signum = noted[0]
+        noted.clear()
+        return KeyboardInterrupt() if signum == signal.SIGINT else _Stopped(signum)
+
+    def check() -> None:
+        if noted:
+            raise interruption()
+
+    previous: dict[int, object] = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                previous[int(sig)] = signal.signal(sig, note)
+    except ValueError:  # not the main thread: signals are the main thread's
+        pass
+    try:
+        yield check
+    except BaseException:
+        if not noted:
+            raise
+        raise interruption() from None
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)  # type: ignore[arg-type]
+    check()
+
+
 def _abort(writer: object) -> None:
     """Stop ``writer`` without finishing its file: ffmpeg is killed (it would otherwise close a playable partial
     video), Pillow's frames are dropped."""
@@ -413,13 +467,15 @@ def save_animation(
     t0 = time.perf_counter()
     with atomic_output(out) as tmp:
         try:
-            writer.setup(anim.fig, str(tmp), dpi)  # type: ignore[attr-defined]
-            for k in range(total):
-                anim.update(k)
-                writer.grab_frame(**opaque)  # type: ignore[attr-defined]
-                if progress is not None:
-                    progress((k + 1) / total, float(anim.ticks[anim.frame_ticks[k]]))
-            writer.finish()  # type: ignore[attr-defined]
+            with deferred_interrupts() as check:  # an interrupt stops the render between two frames
+                writer.setup(anim.fig, str(tmp), dpi)  # type: ignore[attr-defined]
+                for k in range(total):
+                    check()
+                    anim.update(k)
+                    writer.grab_frame(**opaque)  # type: ignore[attr-defined]
+                    if progress is not None:
+                        progress((k + 1) / total, float(anim.ticks[anim.frame_ticks[k]]))
+            writer.finish()  # type: ignore[attr-defined]  # encoding or waiting for ffmpeg: no Agg, interruptible
         except subprocess.CalledProcessError as exc:
             raise OSError(errno.EIO, f"ffmpeg exited with status {exc.returncode}") from None
         except BaseException:

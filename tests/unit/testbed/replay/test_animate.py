@@ -161,3 +161,33 @@ def test_the_frame_count_is_bounded_from_the_span_and_the_speed(golden, capsys, 
     code, err = cli(capsys, "animate", tmp_path / "gap.csv", "--still", "3", "--dpi", "20")
     assert code == 0, err
     assert (tmp_path / "frame.png").stat().st_size > 0
+
+
+def test_interrupts_during_the_render_wait_for_a_frame_boundary():
+    """``deferred_interrupts``: a signal inside the block is raised only by ``check`` (between frames: matplotlib's
+    Agg once turned an interrupt raised inside it into a ValueError traceback), else when the block ends, and then
+    in place of an error the block raised (a pipe to an ffmpeg the same Ctrl-C stopped); the handlers are
+    restored after."""
+    import os
+    import signal
+
+    from testbed.replay.animation import deferred_interrupts
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt) as info:
+        with deferred_interrupts() as check:
+            os.kill(os.getpid(), signal.SIGTERM)
+            reached = True  # not raised at once: the handler only noted it
+            check()
+    assert reached and info.value.signum == signal.SIGTERM  # the command line exits 128 + signum
+    with pytest.raises(KeyboardInterrupt) as info:
+        with deferred_interrupts():
+            os.kill(os.getpid(), signal.SIGINT)
+            raise BrokenPipeError("ffmpeg stopped by the same Ctrl-C")
+    assert not hasattr(info.value, "signum")  # SIGINT: a plain KeyboardInterrupt, as Python's own
+    with pytest.raises(KeyboardInterrupt):  # noted, not checked: raised when the block ends
+        with deferred_interrupts():
+            os.kill(os.getpid(), signal.SIGINT)
+    with deferred_interrupts() as check:  # nothing noted: nothing raised
+        check()
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
