@@ -206,3 +206,18 @@ def test_mutated_logs(tmp_path_factory, a_log, data):
     code, err = run_cli(["analyze", folder / "log.csv", "--no-plots", "--out", folder / "analysis"])
     assert_documented(code, err)
     assert code in (0, 2)
+
+
+@SETTINGS
+@given(data=st.data())
+def test_mutated_logs_replayed(tmp_path_factory, a_log, data):
+    """``export`` of a mutated log (the uav column, positions, times): a recording or one line, never a traceback;
+    nothing but a whole recording is left under its name."""
+    text = data.draw(mutated_text((a_log[:20_000],)))
+    folder = tmp_path_factory.mktemp("replayed")
+    (folder / "log.csv").write_bytes(text.encode("utf-8", errors="replace"))
+    code, err = run_cli(["export", folder / "log.csv", "--out", folder / "flight.txt.acmi"])
+    assert_documented(code, err)
+    assert code in (0, 2)
+    assert (folder / "flight.txt.acmi").exists() == (code == 0)
+    assert not list(folder.glob(".*.tmp-*"))
