@@ -379,24 +379,31 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from testbed.analysis.analyze_log import read_log
     from testbed.files.writing import prepare_output_file
     from testbed.replay.acmi import ACMI_COLUMNS, ACMI_FILE, write_acmi
-    from testbed.replay.meta import check_followers, replay_meta
+    from testbed.replay.meta import check_followers, check_uav_column, replay_meta
 
     log_path = Path(args.log)
     meta = replay_meta(log_path, Path(args.scenario) if args.scenario else None)
     out = prepare_output_file(Path(args.out) if args.out else log_path.parent / ACMI_FILE, "--out")
     log = read_log(log_path, ACMI_COLUMNS, "formation export")
+    check_uav_column(log["uav"].to_numpy(), log_path)
     check_followers(log["uav"].to_numpy(), meta, log_path)
-    write_acmi(log, meta, out)
+    write_acmi(log, meta, out, source=f"log = {str(log_path)!r}")
     print(f"wrote {out} ({log['t'].nunique()} frames, {log['uav'].nunique()} followers; scenario: {meta.source})")
     return EXIT_OK
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
     from testbed.analysis.analyze_log import read_log
-    from testbed.files.writing import output_error, prepare_output_file
+    from testbed.files.writing import atomic_output, output_error, prepare_output_file
     from testbed.flight.progress import FlightProgress
-    from testbed.replay.animation import ANIMATE_COLUMNS, ANIMATION_FILE, build_animation, save_animation
-    from testbed.replay.meta import check_followers, replay_meta
+    from testbed.replay.animation import (
+        ANIMATE_COLUMNS,
+        ANIMATION_FILE,
+        build_animation,
+        deferred_interrupts,
+        save_animation,
+    )
+    from testbed.replay.meta import check_followers, check_uav_column, replay_meta
 
     log_path = Path(args.log)
     out = Path(args.out) if args.out else log_path.parent / (ANIMATION_FILE if args.still is None else "frame.png")
@@ -406,12 +413,22 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     meta = replay_meta(log_path, Path(args.scenario) if args.scenario else None)
     prepare_output_file(out, "--out")
     log = read_log(log_path, ANIMATE_COLUMNS, "formation animate")
+    check_uav_column(log["uav"].to_numpy(), log_path)
     check_followers(log["uav"].to_numpy(), meta, log_path)
-    anim = build_animation(log, meta, frame=args.frame, speed=args.speed)
+    with deferred_interrupts():  # matplotlib's Agg would turn an interrupt inside it into a ValueError
+        anim = build_animation(
+            log,
+            meta,
+            frame=args.frame,
+            speed=args.speed,
+            still=args.still is not None,
+            source=f"log = {str(log_path)!r}",
+        )
     try:
         if args.still is not None:
             anim.show(anim.tick_at(args.still))
-            anim.fig.savefig(out, dpi=args.dpi)
+            with atomic_output(out) as tmp, deferred_interrupts():  # whole or not at all, as the video
+                anim.fig.savefig(tmp, dpi=args.dpi)
             print(f"wrote {out} (t = {anim.ticks[anim.tick_at(args.still)]:g} s)")
             return EXIT_OK
         bar = FlightProgress() if sys.stderr.isatty() and not args.quiet else None

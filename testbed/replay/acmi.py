@@ -26,6 +26,7 @@ bytes.  UTF-8 with a byte-order mark and LF line ends, as the reference advises.
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Iterable
 from pathlib import Path
@@ -33,10 +34,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from controller.errors import ConfigError
 from testbed.analysis.metrics import collision_intervals, convergence_time, first_finite, log_grid, separation_minima
-from testbed.files.writing import write_text_atomic
+from testbed.files.writing import atomic_output, output_error
 from testbed.replay.meta import ReplayMeta
-from testbed.scenario.geodesy import paper_to_geodetic
+from testbed.scenario.geodesy import paper_to_geodetic, track_problem
 
 __all__ = [
     "ACMI_FILE",
@@ -78,6 +80,7 @@ TACVIEW_COLORS = ("Blue", "Orange", "Green", "Red", "Violet", "Cyan", "Yellow")
 """Tacview's named colours, follower u taking ``TACVIEW_COLORS[(u - 1) % 7]``: the first five in the order of
 matplotlib's tab10, which the plots and the animation use."""
 
+_BLOCK_LINES = 4096  # lines per write of write_acmi
 _UNSAFE = re.compile(r"[\x00-\x1f\x7f\x85\u2028\u2029]")
 
 
@@ -144,12 +147,50 @@ def _positions(x: np.ndarray, z: np.ndarray, meta: ReplayMeta) -> tuple[list[str
     )
 
 
-def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
+def _check_track(source: str, ticks: np.ndarray, uavs: np.ndarray, named: tuple, meta: ReplayMeta) -> None:
+    """Every position the recording places on the Earth must be placeable
+    (:func:`testbed.scenario.geodesy.track_problem`); ``named``: (what, x (T, k), z (T, k), whose columns k are the
+    followers, or None for the leader).
+
+    Raises:
+        ConfigError: one line naming the log, the column, the position's time (and follower) and what is wrong.
+    """
+    for what, x, z, followers in named:
+        found = track_problem(x, z, meta.origin, meta.origin_altitude_m)
+        if found is None:
+            continue
+        k, axis, why = found
+        tick, col = divmod(k, x.shape[1]) if x.ndim == 2 else (k, 0)
+        value = float(np.ravel(x if axis == "x" else z)[k])
+        column = what[axis]
+        who = f", uav {int(followers[col])}" if followers is not None else ""
+        raise ConfigError(f"{source}: {column} = {value:g} m (t = {float(ticks[tick]):g} s{who}): {why}")
+
+
+def _lines(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> Iterable[str]:
     """The file's lines, without line ends: the header, then one frame per tick (module docstring)."""
     ticks, uavs, g = log_grid(log, tuple(c for c in ACMI_COLUMNS if c not in ("t", "uav")))
     T, n = g["x"].shape
     o = meta.origin
     group = _text(meta.title or "formation")
+    leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
+    slot_xz = [first_finite(g[c], axis=0) for c in ("slot_x", "slot_z")]  # each follower's slot offset
+    _check_track(
+        source,
+        ticks,
+        uavs,
+        (
+            ({"x": "x", "z": "z"}, g["x"], g["z"], uavs),
+            ({"x": "leader_x", "z": "leader_z"}, leader_x, leader_z, None),
+            (
+                {"x": "leader_x + slot_x", "z": "leader_z + slot_z"},
+                leader_x[:, None] + slot_xz[0][None, :],
+                leader_z[:, None] + slot_xz[1][None, :],
+                uavs,
+            ),
+        ),
+        meta,
+    )
     # Followers: (T, n) each.
     lon, lat, alt = _positions(g["x"], g["z"], meta)
     pitch = _deg(np.degrees(g["gamma"] + g["alpha"]).ravel(), 6)  # theta = gamma + alpha
@@ -164,7 +205,6 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
         for u in uavs
     ]
     # The leader, as logged (every follower's row carries it), and the slots: leader + each slot's offset.
-    leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
     llon, llat, lalt = _positions(leader_x, leader_z, meta)
     lfinite = np.isfinite(leader_x) & np.isfinite(leader_z)
     slot_of: dict[int, tuple[float, float]] = {}
@@ -222,22 +262,42 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta) -> Iterable[str]:
         yield from events.get(k, ())
 
 
-def acmi_text(log: pd.DataFrame, meta: ReplayMeta) -> str:
+def acmi_text(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> str:
     """The ACMI 2.2 text of ``log`` (docs/log-format.md; needs :data:`ACMI_COLUMNS`) placed by ``meta``, with its
     byte-order mark; one ``#t`` frame per logged tick.
 
     Raises:
         ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
-        (:func:`testbed.analysis.metrics.log_grid`).
+        (:func:`testbed.analysis.metrics.log_grid`); a position that cannot be placed on the Earth
+        (:func:`testbed.scenario.geodesy.track_problem`: beyond 1000 km, an altitude outside [-1 km, 100 km], a
+        track that crosses or nears a pole), the line beginning with ``source``.
     """
-    return "\ufeff" + "\n".join(_lines(log, meta)) + "\n"
+    return "\ufeff" + "\n".join(_lines(log, meta, source)) + "\n"
 
 
-def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path) -> Path:
-    """Write :func:`acmi_text` to ``path`` whole or not at all (a temporary file, then a rename); returns the path.
+def write_acmi(log: pd.DataFrame, meta: ReplayMeta, path: Path, source: str = "log") -> Path:
+    """Write :func:`acmi_text` to ``path`` whole or not at all (:func:`testbed.files.writing.atomic_output`: a
+    temporary file beside it, renamed when complete, removed if an error or an interrupt stops it first, an
+    earlier file of that name untouched); the lines go out in blocks, not as one string.  Returns the path.
 
     Raises:
         OutputError (exit 3) or ConfigError (a wrong path, exit 2): the file could not be written.
+        ConfigError: the log cannot be replayed (:func:`acmi_text`).
     """
-    write_text_atomic(path, acmi_text(log, meta))
-    return Path(path)
+    path = Path(path)
+    try:
+        with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
+            f.write("\ufeff")
+            block: list[str] = []
+            for line in _lines(log, meta, source):
+                block.append(line)
+                if len(block) >= _BLOCK_LINES:
+                    f.write("\n".join(block) + "\n")
+                    block.clear()
+            if block:
+                f.write("\n".join(block) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        raise output_error(exc, path, "write") from None
+    return path

@@ -21,9 +21,13 @@ imageio-ffmpeg ships; GIF through Pillow (matplotlib's own dependency), also the
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import math
+import signal
+import subprocess
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +36,7 @@ import pandas as pd
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from controller.errors import ConfigError
 from testbed.analysis.metrics import first_finite, log_grid, region_outline, separation_minima
 from testbed.analysis.plots import draw_slots, follower_colors, region_collection
 from testbed.replay.meta import ReplayMeta
@@ -42,9 +47,12 @@ __all__ = [
     "FPS",
     "DPI_RANGE",
     "FRAMES",
+    "MAX_FRAMES",
     "SPEED_RANGE",
     "FormationAnimation",
     "build_animation",
+    "deferred_interrupts",
+    "frame_count",
     "save_animation",
 ]
 
@@ -57,6 +65,10 @@ FPS = 25
 FRAMES = ("leader", "inertial")
 SPEED_RANGE = (0.1, 100.0)
 """Flight seconds per video second allowed (a 60 s flight: 10 min of video to 0.6 s)."""
+MAX_FRAMES = 1_000_000
+"""Most video frames a film may have: 11 hours at :data:`FPS`, the longest flight a scenario allows (3,600 s) at
+the slowest speed (0.1x) with room to spare.  A log whose time span needs more at the ``--speed`` given is refused
+before anything is allocated (a log with a 1e9 s gap once asked for a 1.8 TiB frame index)."""
 DPI_RANGE = (10.0, 600.0)
 """Pixels per inch of the figure allowed (``formation animate --dpi``; 960 x 540 pixels at the default 100)."""
 _PAIRS_ALL = 10  # up to this many followers a segment for every pair, beyond it the nearest neighbour only
@@ -190,6 +202,28 @@ def _window(rel_x: np.ndarray, rel_z: np.ndarray, outlines: list, slots: np.ndar
     return cx - w / 2, cx + w / 2, cz - h / 2, cz + h / 2
 
 
+def frame_count(span_s: float, speed: float, fps: int = FPS, source: str = "log") -> int:
+    """The video frames of a log spanning ``span_s`` [s] at ``speed`` flight seconds per video second:
+    floor(fps span / speed) + 1.
+
+    Raises:
+        ConfigError: more than :data:`MAX_FRAMES` (the line names ``source``, the log, and ``--speed``).
+    """
+    frames = math.floor(span_s * fps / speed + 1e-9) + 1
+    if frames <= MAX_FRAMES:
+        return int(frames)
+    need = span_s * fps / (MAX_FRAMES - 1)
+    how = (
+        f"give --speed >= {math.ceil(need * 10) / 10:g}"
+        if need <= SPEED_RANGE[1]
+        else f"no --speed up to {SPEED_RANGE[1]:g} fits it: cut the log"
+    )
+    raise ConfigError(
+        f"{source}: spans {span_s:g} s of flight, which at --speed {speed:g} would be {frames:,} video frames at "
+        f"{fps} fps; at most {MAX_FRAMES:,} are allowed: {how}"
+    )
+
+
 def build_animation(
     log: pd.DataFrame,
     meta: ReplayMeta,
@@ -198,6 +232,8 @@ def build_animation(
     speed: float = 10.0,
     fps: int = FPS,
     size_in: tuple[float, float] = (9.6, 5.4),
+    still: bool = False,
+    source: str = "log",
 ) -> FormationAnimation:
     """The animation of ``log`` (docs/log-format.md; needs :data:`ANIMATE_COLUMNS`), drawn at its first tick.
 
@@ -208,10 +244,12 @@ def build_animation(
         speed: flight seconds per video second, in :data:`SPEED_RANGE`.
         fps: video frames per second.
         size_in: figure size [in] (the pixels are this times the dpi given to :func:`save_animation`).
+        still: only one picture will be drawn (:meth:`FormationAnimation.show`): no video frames are indexed.
+        source: how the log is named in a refusal (``log = '<path>'``).
 
     Raises:
         ConfigError: an empty log, non-finite t, or two rows for one (t, uav)
-        (:func:`testbed.analysis.metrics.log_grid`).
+        (:func:`testbed.analysis.metrics.log_grid`); a film of more than :data:`MAX_FRAMES` frames.
         ValueError: ``frame`` or ``speed`` outside what is allowed (the command line checks both first).
     """
     if frame not in FRAMES:
@@ -219,6 +257,7 @@ def build_animation(
     if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
         raise ValueError(f"speed = {speed!r}: must be in [{SPEED_RANGE[0]:g}, {SPEED_RANGE[1]:g}]")
     ticks, uavs, g = log_grid(log, tuple(c for c in ANIMATE_COLUMNS if c not in ("t", "uav")))
+    count = 1 if still else frame_count(float(ticks[-1] - ticks[0]), speed, fps, source)
     T, n = g["x"].shape
     colors = follower_colors(n)
     lx = first_finite(g["leader_x"], axis=1)  # every row of a tick carries the same leader
@@ -274,7 +313,6 @@ def build_animation(
     else:
         worst, worst_at, worst_pair = np.full(T, np.inf), np.zeros(T, int), np.zeros((T, 2), int)
     pairs = np.column_stack(np.triu_indices(n, k=1)) if n <= _PAIRS_ALL else None
-    count = int(math.floor((ticks[-1] - ticks[0]) * fps / speed + 1e-9)) + 1
     frame_times = ticks[0] + np.arange(count) * (speed / fps)
     anim = FormationAnimation(
         fig=fig,
@@ -305,7 +343,9 @@ def build_animation(
         _worst_pair=worst_pair,
         _radius=meta.collision_radius_m,
     )
-    anim.frame_ticks = np.array([anim.tick_at(float(t)) for t in frame_times], dtype=int)
+    # tick_at of every frame time, at once
+    at = np.searchsorted(ticks, frame_times + 1e-9 * np.maximum(1.0, np.abs(frame_times)), side="right") - 1
+    anim.frame_ticks = np.maximum(at, 0).astype(int)
     anim.show(0)
     return anim
 
@@ -329,6 +369,70 @@ def _writer(path: Path, fps: int) -> tuple[object, Path, str]:
     return PillowWriter(fps=fps), path, ""
 
 
+class _Stopped(KeyboardInterrupt):
+    """An interruption by ``signum`` (the command line reads ``signum``, as of ``testbed.flight.interrupts``')."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def deferred_interrupts() -> Iterator[Callable[[], None]]:
+    """Within the block SIGINT and SIGTERM are only noted; the block gets ``check``, which raises the interruption
+    noted (KeyboardInterrupt for SIGINT, a KeyboardInterrupt with ``signum`` for SIGTERM), to call where stopping
+    is safe, e.g. between frames; one noted and not yet raised is raised when the block ends, in place of any
+    error the block raised (a pipe to an ffmpeg that the same Ctrl-C stopped first).
+
+    Why: matplotlib's Agg renderer turns an interruption raised inside it into ``ValueError: Invalid bounding box``
+    (seen once in 40 interrupted renders), a traceback instead of exit 130.  A handler that was ignoring a signal
+    (``nohup``) keeps ignoring it; outside the main thread nothing changes.
+    """
+    noted: list[int] = []
+
+    def note(signum: int, frame: object) -> None:
+        noted.append(signum)
+
+    def interruption() -> KeyboardInterrupt:
+        signum = noted[0]
+        noted.clear()
+        return KeyboardInterrupt() if signum == signal.SIGINT else _Stopped(signum)
+
+    def check() -> None:
+        if noted:
+            raise interruption()
+
+    previous: dict[int, object] = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(sig) is not signal.SIG_IGN:
+                previous[int(sig)] = signal.signal(sig, note)
+    except ValueError:  # not the main thread: signals are the main thread's
+        pass
+    try:
+        yield check
+    except BaseException:
+        if not noted:
+            raise
+        raise interruption() from None
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)  # type: ignore[arg-type]
+    check()
+
+
+def _abort(writer: object) -> None:
+    """Stop ``writer`` without finishing its file: ffmpeg is killed (it would otherwise close a playable partial
+    video), Pillow's frames are dropped."""
+    proc = getattr(writer, "_proc", None)  # FFMpegWriter's ffmpeg
+    if proc is None:
+        return
+    with contextlib.suppress(OSError):
+        proc.kill()
+    with contextlib.suppress(OSError, subprocess.SubprocessError, ValueError):
+        proc.communicate(timeout=10)  # reaps it and closes its pipes
+
+
 def save_animation(
     anim: FormationAnimation,
     path: Path,
@@ -336,7 +440,11 @@ def save_animation(
     dpi: float = 100.0,
     progress: Callable[[float, float], None] | None = None,
 ) -> tuple[Path, float, str]:
-    """Render every frame of ``anim`` into ``path`` (``.mp4`` or ``.gif``).
+    """Render every frame of ``anim`` into ``path`` (``.mp4`` or ``.gif``), whole or not at all.
+
+    The frames go into a temporary file beside the video (:func:`testbed.files.writing.atomic_output`), renamed
+    onto it once the writer has finished; an error or an interrupt (Ctrl-C, SIGTERM) before that stops the
+    writer, removes the temporary file and leaves an earlier video of that name as it was.
 
     Args:
         anim: from :func:`build_animation`.
@@ -348,18 +456,29 @@ def save_animation(
         (the file written, the wall time of the render [s], a note: why a GIF was written instead, or "").
 
     Raises:
-        OSError: the file could not be written (the caller turns it into one line).
+        OSError: the file could not be written, or ffmpeg failed (the caller turns it into one line).
+        KeyboardInterrupt: an interrupt, after the temporary file is removed.
     """
-    from matplotlib.animation import FuncAnimation
+    from testbed.files.writing import atomic_output
 
     writer, out, note = _writer(Path(path), anim.fps)
     total = anim.n_frames
-
-    def tick(i: int, n: int) -> None:
-        if progress is not None:
-            progress((i + 1) / n, float(anim.ticks[anim.frame_ticks[i]]))
-
+    opaque = {"facecolor": anim.fig.get_facecolor(), "transparent": False}  # as FuncAnimation.save passes
     t0 = time.perf_counter()
-    film = FuncAnimation(anim.fig, anim.update, frames=total, blit=False, repeat=False, cache_frame_data=False)
-    film.save(str(out), writer=writer, dpi=dpi, progress_callback=tick)  # type: ignore[arg-type]
+    with atomic_output(out) as tmp:
+        try:
+            with deferred_interrupts() as check:  # an interrupt stops the render between two frames
+                writer.setup(anim.fig, str(tmp), dpi)  # type: ignore[attr-defined]
+                for k in range(total):
+                    check()
+                    anim.update(k)
+                    writer.grab_frame(**opaque)  # type: ignore[attr-defined]
+                    if progress is not None:
+                        progress((k + 1) / total, float(anim.ticks[anim.frame_ticks[k]]))
+            writer.finish()  # type: ignore[attr-defined]  # encoding or waiting for ffmpeg: no Agg, interruptible
+        except subprocess.CalledProcessError as exc:
+            raise OSError(errno.EIO, f"ffmpeg exited with status {exc.returncode}") from None
+        except BaseException:
+            _abort(writer)
+            raise
     return out, time.perf_counter() - t0, note
