@@ -406,7 +406,7 @@ def _write_outputs(flight: _Flight, result: FlightResult, *, plots: bool, acmi: 
 
             try:
                 meta = ReplayMeta.from_scenario(plan.scenario, str(out / "scenario.resolved.yaml"))
-                write_acmi(log, meta, out / ACMI_FILE)
+                write_acmi(log, meta, out / ACMI_FILE, source=f"log = {out / 'log.csv'}")
             except (OutputError, ConfigError) as exc:  # reported as the plots' are: in the summary, then raised
                 errors["acmi_error"] = exc
     except KeyboardInterrupt as exc:  # a signal while drawing: the summary still goes out, then the stop
