@@ -69,6 +69,7 @@ from controller.input_channel import (
 )
 from controller.jit import jit, record_array
 from controller.law_registry import (
+    COMPILED_LAW_FIELDS,
     EXTERNAL_LAW,
     LawInputs,
     PositionLawSpec,
@@ -416,12 +417,6 @@ DIAGNOSTIC_FIELDS: tuple[tuple[str, str], ...] = (
     *((f"chi_hat_{k}", f"adaptive estimate chi_hat_{k} before the step") for k in range(1, 11)),
 )
 """Every quantity one tick leaves for the log, with its meaning and unit."""
-
-COMPILED_LAW_FIELDS = (
-    *("p_dot_des_x", "p_dot_des_z", "u_x", "u_z", "u_raw_x", "u_raw_z", "speed_limited"),
-    *("l", "l_bound", "inside_envelope", "eps", "rho", "l1", "f_ie", "S_x", "S_z", "mu_det", "lyapunov", "varpi"),
-)
-"""The diagnostics the compiled position laws fill (the paper's terms among them); NaN under a per-tick law."""
 
 DIAGNOSTICS_DTYPE = np.dtype([(name, np.float64) for name, _ in DIAGNOSTIC_FIELDS])
 
@@ -896,6 +891,8 @@ class FormationController:
         self.n_edges = int(self.constants.graph.indices.shape[0])
         self.law = position_law(params.position_law)
         self.law_params = self.law.params_type(**(params.law_params or {})) if self.law.params_type else None
+        self.law_values = np.zeros((n, max(1, len(self.law.columns))))
+        """(n, the law's columns): a per-tick law's own log values of this tick (:attr:`PositionLawSpec.columns`)."""
         self.buffers = _new_buffers(n, self.n_edges)
         self.t0 = 0.0
         self._meas = np.zeros(n, MEASUREMENTS_DTYPE)
@@ -991,6 +988,10 @@ class FormationController:
         d = self.buffers.diagnostics
         d["V_cmd_raw"] = np.broadcast_to(np.asarray(command.speed_mps, dtype=float), (self.n,))
         d["gamma_cmd_raw"] = np.broadcast_to(np.asarray(command.flight_path_rad, dtype=float), (self.n,))
+        for j, (name, _) in enumerate(self.law.columns):
+            if name not in command.columns:
+                raise ValueError(f"position law {self.law.name!r} gave no values for its log column {name!r}")
+            self.law_values[:, j] = np.broadcast_to(np.asarray(command.columns[name], dtype=float), (self.n,))
 
     # -- one tick ------------------------------------------------------------------------------
     def _load(self, meas: Measurements) -> np.ndarray:

@@ -25,8 +25,8 @@ import importlib.metadata
 import importlib.util
 import os
 import sys
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from controller.errors import ConfigError
 __all__ = [
     "ENTRY_POINT_GROUP",
     "EXTERNAL_LAW",
+    "COMPILED_LAW_FIELDS",
     "LawInputs",
     "LawCommand",
     "PositionLawSpec",
@@ -57,6 +58,12 @@ LAWS_VARIABLE = "FORMATION_LAWS"
 sweep's worker processes)."""
 EXTERNAL_LAW = -1
 """The kernel's code for a per-tick law: the commands are supplied before the tick."""
+COMPILED_LAW_FIELDS = (
+    *("p_dot_des_x", "p_dot_des_z", "u_x", "u_z", "u_raw_x", "u_raw_z", "speed_limited"),
+    *("l", "l_bound", "inside_envelope", "eps", "rho", "l1", "f_ie", "S_x", "S_z", "mu_det", "lyapunov", "varpi"),
+)
+"""What the compiled position laws compute and log (the paper's terms of Section 3.1 among them, docs/log-format.md):
+a per-tick law's log has its own columns instead."""
 
 
 @dataclass(frozen=True)
@@ -92,10 +99,12 @@ class LawInputs:
 @dataclass(frozen=True)
 class LawCommand:
     """A per-tick law's output for every follower: V_bar [m/s] and gamma_bar [rad], (n,) each, before the
-    controller's command limits (which clip them as they clip the compiled laws')."""
+    controller's command limits (which clip them as they clip the compiled laws'); ``columns``: the values of
+    the law's own log columns (:attr:`PositionLawSpec.columns`), name -> (n,)."""
 
     speed_mps: np.ndarray
     flight_path_rad: np.ndarray
+    columns: Mapping[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -114,6 +123,8 @@ class PositionLawSpec:
             fly it synchronised (``path_timing.mode: auto``).
         command: a per-tick law's function ``command(inputs, params) -> LawCommand``; None for a compiled law.
         params_type: a per-tick law's parameters dataclass, built from ``controller.law_params``.
+        columns: (name, meaning with its unit) of each column a per-tick law logs, in the log after the columns
+            every law has (a compiled law logs :data:`COMPILED_LAW_FIELDS` instead).
     """
 
     name: str
@@ -124,14 +135,22 @@ class PositionLawSpec:
     paper_regions: bool = False
     command: Callable[[LawInputs, Any], LawCommand] | None = None
     params_type: type | None = None
+    columns: tuple[tuple[str, str], ...] = ()
 
     @property
     def compiled(self) -> bool:
         return self.code != EXTERNAL_LAW
 
+    @property
+    def log_columns(self) -> tuple[str, ...]:
+        """The names of the columns this law logs of its own."""
+        return COMPILED_LAW_FIELDS if self.compiled else tuple(name for name, _ in self.columns)
+
     def __post_init__(self) -> None:
         if self.compiled == (self.command is not None):
             raise ConfigError(f"position law {self.name!r}: give a kernel code or a per-tick command, not both")
+        if self.compiled and self.columns:
+            raise ConfigError(f"position law {self.name!r}: a compiled law logs COMPILED_LAW_FIELDS")
 
 
 _LAWS: dict[str, PositionLawSpec] = {}

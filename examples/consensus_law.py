@@ -64,6 +64,10 @@ def consensus_command(inputs: LawInputs, params: ConsensusParams) -> LawCommand:
     return LawCommand(
         speed_mps=np.hypot(desired[:, 0], desired[:, 1]),
         flight_path_rad=np.arctan2(desired[:, 1], desired[:, 0]),
+        columns={
+            "leader_error_m": np.linalg.norm(own_error, axis=1),
+            "disagreement_m": np.linalg.norm(disagreement, axis=1),
+        },
     )
 
 
@@ -73,5 +77,9 @@ register_position_law(
         "consensus with velocity feed-forward after Ren and Beard (examples/consensus_law.py)",
         command=consensus_command,
         params_type=ConsensusParams,
+        columns=(
+            ("leader_error_m", "|p_i - p_hat_L,i - d_i|: the slot error against the own leader estimate [m]"),
+            ("disagreement_m", "|sum_j a_ij ((p_i - d_i) - (p_j - d_j))|: the disagreement with the neighbours [m]"),
+        ),
     )
 )

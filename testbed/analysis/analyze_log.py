@@ -15,7 +15,7 @@ from testbed.files.log_csv import read_csv_log
 from testbed.files.reading import check_input_file, printable, read_input_text, read_yaml_file
 from testbed.files.writing import clear_previous_run, output_error, prepare_output_dir, run_files, write_json_atomic
 
-REQUIRED = ("t", "uav", "x", "z", "e_x", "e_z", "b_x", "b_z", "c", "l", "l_bound", "thrust_cmd_n", "elevator_cmd_rad")
+REQUIRED = ("t", "uav", "x", "z", "e_x", "e_z", "b_x", "b_z", "c", "thrust_cmd_n", "elevator_cmd_rad")
 
 
 MAX_LOG_BYTES = 20_000_000_000

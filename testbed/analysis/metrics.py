@@ -57,8 +57,6 @@ REQUIRED_COLUMNS: tuple[str, ...] = (
     "b_x",
     "b_z",
     "c",
-    "l",
-    "l_bound",
     "thrust_cmd_n",
     "elevator_cmd_rad",
 )
@@ -452,6 +450,16 @@ def _check_positive(name: str, value: Any, allow_zero: bool = False) -> float:
     return v
 
 
+def has_envelope(log: pd.DataFrame) -> bool:
+    """The log carries the prescribed-performance envelope (l_i and c_i varpi_i: the compiled laws' columns); a
+    per-tick law's log has neither.  One without the other is a ConfigError naming the missing one."""
+    present = [c in log.columns for c in ("l", "l_bound")]
+    if any(present) and not all(present):
+        missing = "l_bound" if present[0] else "l"
+        raise ConfigError(f"log lacks column(s) {missing} (docs/log-format.md: l and l_bound come together)")
+    return all(present)
+
+
 def summarize(
     log: pd.DataFrame,
     *,
@@ -533,11 +541,14 @@ def summarize(
     finite_thrust = np.where(np.isfinite(thrust), thrust, -np.inf)
     thrust_peak_time = float(t_rows[np.argmax(finite_thrust)]) if np.isfinite(thrust).any() else None
 
-    lat = np.abs(log["l"].to_numpy(dtype=float))
-    bound = log["l_bound"].to_numpy(dtype=float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        margin = 1.0 - lat / bound
-    ppc_violation = bool(np.any(lat > bound))
+    if has_envelope(log):
+        lat = np.abs(log["l"].to_numpy(dtype=float))
+        bound = log["l_bound"].to_numpy(dtype=float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            margin = 1.0 - lat / bound
+        ppc_violation: bool | None = bool(np.any(lat > bound))
+    else:  # a per-tick law has no prescribed-performance envelope: nothing to check
+        margin, ppc_violation = np.full(1, np.nan), None
 
     sync = log["sync_progress"] if "sync_progress" in log.columns else np.nan
     excess = region_excess(log["e_x"], log["e_z"], log["b_x"], log["b_z"], log["c"], sync)
@@ -605,7 +616,9 @@ def conditions_metrics(
     spacing of the logged ticks (their median)."""
     sync = log["sync_progress"] if "sync_progress" in log.columns else np.nan
     excess = region_excess(log["e_x"], log["e_z"], log["b_x"], log["b_z"], log["c"], sync)
-    ticks, _, g = log_grid(log.assign(_excess=excess), ("x", "z", "e_x", "e_z", "l", "l_bound", "_excess"))
+    envelope = has_envelope(log)
+    grid_columns = ("x", "z", "e_x", "e_z", "_excess") + (("l", "l_bound") if envelope else ())
+    ticks, _, g = log_grid(log.assign(_excess=excess), grid_columns)
     period = float(np.median(np.diff(ticks))) if ticks.size > 1 else 0.0
     late = ticks >= settle_time_s
     ex, ez = g["e_x"][late], g["e_z"][late]
@@ -615,7 +628,7 @@ def conditions_metrics(
                                                      np.hypot(mean_x, mean_z)))  # fmt: skip
     _, tick_min, _ = separation_minima(g["x"], g["z"])
     with np.errstate(invalid="ignore"):
-        ppc = (np.abs(g["l"]) > g["l_bound"]).any(axis=1)
+        ppc = (np.abs(g["l"]) > g["l_bound"]).any(axis=1) if envelope else None
     with np.errstate(invalid="ignore"):
         region = (g["_excess"] > region_tolerance_m).any(axis=1)
         inside = tick_min < collision_radius_m
@@ -628,7 +641,7 @@ def conditions_metrics(
             "shape_error_p95_m": float(np.percentile(shape, 95.0)) if shape.size else None,
             "formation_error_rms_m": float(np.sqrt(np.mean(common**2))) if common.size else None,
             "time_inside_collision_radius_s": float(np.count_nonzero(inside) * period),
-            "ppc_violated_time_s": float(np.count_nonzero(ppc) * period),
+            "ppc_violated_time_s": None if ppc is None else float(np.count_nonzero(ppc) * period),
             "region_violated_time_s": float(np.count_nonzero(region) * period),
         }
     )

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.law_registry import COMPILED_LAW_FIELDS, PositionLawSpec
 from testbed.files.writing import output_error
 
 if TYPE_CHECKING:  # annotations only; pandas is imported only where a log is read
@@ -90,6 +91,17 @@ COLUMNS = (
     "zeta_2",
     *CHI_COLUMNS,
 )
+BASE_COLUMNS = tuple(c for c in COLUMNS if c not in COMPILED_LAW_FIELDS)
+"""The columns of every flight, whatever its position law: :data:`COLUMNS` less what only the compiled laws
+compute (:data:`controller.law_registry.COMPILED_LAW_FIELDS`: the paper's l_i, eps_i, S_ie, ...)."""
+
+
+def law_columns(law: PositionLawSpec) -> tuple[str, ...]:
+    """The log's columns for a flight of ``law``, before any conditions' columns: :data:`COLUMNS` for the compiled
+    laws (the paper's and its comparisons'), :data:`BASE_COLUMNS` and then the law's own for a per-tick law."""
+    return COLUMNS if law.compiled else BASE_COLUMNS + law.log_columns
+
+
 INTEGER_COLUMNS = ("uav", "slot")
 HEADER = (",".join(COLUMNS) + "\n").encode("ascii")
 """The first line of log.csv, written by the writer itself (once, unquoted)."""
@@ -128,10 +140,14 @@ def _columns(block: np.ndarray, columns: tuple[str, ...] = COLUMNS) -> np.ndarra
 
 
 def _check_columns(columns: tuple[str, ...]) -> tuple[str, ...]:
-    """``columns`` as a tuple, if it is a log's: :data:`COLUMNS`, then any extra ones (ValueError otherwise)."""
-    if tuple(columns[: len(COLUMNS)]) != COLUMNS:
-        raise ValueError("a log's columns are testbed.files.log_csv.COLUMNS, then any extra ones")
-    return tuple(columns)
+    """``columns`` as a tuple, if it is a log's: :data:`COLUMNS` (or :data:`BASE_COLUMNS`, a per-tick law's), then
+    any extra ones, each name once (ValueError otherwise)."""
+    columns = tuple(columns)
+    if columns[: len(COLUMNS)] != COLUMNS and columns[: len(BASE_COLUMNS)] != BASE_COLUMNS:
+        raise ValueError("a log's columns are testbed.files.log_csv.COLUMNS (or BASE_COLUMNS), then any extra ones")
+    if len(set(columns)) != len(columns):
+        raise ValueError("a log's columns are each named once")
+    return columns
 
 
 def _typed(cols: np.ndarray, columns: tuple[str, ...]) -> dict[str, np.ndarray]:

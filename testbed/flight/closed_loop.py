@@ -38,6 +38,7 @@ import numpy as np
 
 from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, controller_tick
 from controller.jit import compiled_entry, jit, record_array
+from controller.law_registry import PositionLawSpec, position_law
 from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, advance_period, state_rows
 from testbed.conditions.flight_conditions import (
     ConditionsParts,
@@ -52,7 +53,7 @@ from testbed.conditions.flight_conditions import (
     sensors_tick,
     wind_tick,
 )
-from testbed.files.log_csv import COLUMNS
+from testbed.files.log_csv import law_columns
 from testbed.flight.interrupts import signal_of
 from testbed.flight.result import Divergence
 
@@ -174,28 +175,44 @@ class LogSource(IntEnum):
     LEADER = 4  #: the leader's broadcast (leader_x, leader_z)
     ERROR = 5  #: p_i - (p_l + slot) (e_x, e_z)
     CONDITIONS = 6  #: the conditions' columns (:mod:`testbed.conditions.flight_conditions`)
+    LAW = 7  #: a per-tick law's own columns (:attr:`controller.law_registry.PositionLawSpec.columns`)
 
 
 class LogLayout(NamedTuple):
-    """Where each column of :data:`testbed.files.log_csv.COLUMNS` comes from, found by name once."""
+    """Where each column of a flight's log (:func:`flight_columns`) comes from, found by name once."""
 
     source: np.ndarray  #: (columns,) int64, a :class:`LogSource` each
     field: np.ndarray  #: (columns,) int64, the field's position in its source's record
 
 
-def log_layout(diagnostic_names: tuple[str, ...], extra: tuple[str, ...] = ()) -> LogLayout:
-    """The layout of the log columns (:data:`COLUMNS`, then ``extra``: the conditions' columns, from
-    :class:`testbed.conditions.flight_conditions.FlightConditions`' ``extras``) over the static, plant-state and
-    diagnostics records.
+def flight_columns(law: PositionLawSpec, conditions: FlightConditions | None) -> tuple[str, ...]:
+    """The columns of a flight's log, in order: the law's (:func:`testbed.files.log_csv.law_columns`), then the
+    conditions' (docs/log-format.md)."""
+    return law_columns(law) + (conditions.columns if conditions is not None else ())
+
+
+def log_layout(
+    diagnostic_names: tuple[str, ...],
+    extra: tuple[str, ...] = (),
+    law: PositionLawSpec | None = None,
+) -> LogLayout:
+    """The layout of the log columns (:func:`flight_columns`: the law's, then ``extra``, the conditions' columns
+    from :class:`testbed.conditions.flight_conditions.FlightConditions`' ``extras``) over the static, plant-state,
+    diagnostics and law records.
 
     ``leader_x``/``leader_z`` are the leader's broadcast; ``e_x``/``e_z`` are p_i - (p_l + slot),
-    the error against the true leader.  A column with no source is a ValueError."""
-    columns = COLUMNS + tuple(extra)
+    the error against the true leader.  A column with no source is a ValueError.  ``law`` None: the paper's."""
+    law = position_law("paper") if law is None else law
+    base = law_columns(law)
+    own = () if law.compiled else law.log_columns
+    columns = base + tuple(extra)
     source = np.empty(len(columns), np.int64)
     index = np.empty(len(columns), np.int64)
     for c, name in enumerate(columns):
-        if c >= len(COLUMNS):
-            source[c], index[c] = LogSource.CONDITIONS, c - len(COLUMNS)
+        if c >= len(base):
+            source[c], index[c] = LogSource.CONDITIONS, c - len(base)
+        elif name in own:
+            source[c], index[c] = LogSource.LAW, own.index(name)
         elif name == "t":
             source[c], index[c] = LogSource.TIME, 0
         elif name in STATIC_FIELDS:
@@ -250,7 +267,7 @@ class Flight(NamedTuple):
     state_floats: np.ndarray  #: (n, 8)
     diagnostics_floats: np.ndarray  #: (n, diagnostics) view of the controller's diagnostics
     layout: LogLayout
-    block: np.ndarray  #: (rows, len(COLUMNS)) the log rows not yet written
+    block: np.ndarray  #: (rows, columns of flight_columns) the log rows not yet written
     inner_commands: (
         np.ndarray
     )  #: (n_ticks + 1, 2, n) V_bar, gamma_bar for the inner loops alone; (0, 2, n) = the full law
@@ -258,6 +275,7 @@ class Flight(NamedTuple):
     extras: (
         np.ndarray
     )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
+    law_values: np.ndarray  #: (n, law columns) a per-tick law's own log values of this tick
 
 
 @jit
@@ -289,6 +307,8 @@ def write_log_rows(flight: Flight, t: float, r0: int) -> None:
                 v = leader_x if j == 0 else leader_z
             elif s == LogSource.CONDITIONS:
                 v = extras[i, j]
+            elif s == LogSource.LAW:
+                v = flight.law_values[i, j]
             else:  # LogSource.ERROR: x - (leader_x + slot_x), z - (leader_z + slot_z)
                 v = state[i, j] - ((leader_x if j == 0 else leader_z) + static[i, _SLOT_X + j])
             block[r0 + i, c] = v
@@ -443,7 +463,7 @@ def run_closed_loop(
     Args:
         leader_positions, leader_velocities: the leader's broadcast at every tick, (n_ticks + 1, 2).
         static: (n,) records of :data:`STATIC_FIELDS`.
-        write_block: receives the logged rows (rows, len(COLUMNS)) every ``block_ticks`` logged
+        write_block: receives the logged rows (rows, columns of :func:`flight_columns`) every ``block_ticks`` logged
             ticks and at the end (also after a divergence or an interrupt).
         inner_commands: None = the full law; else (n_ticks + 1, 2, n) V_bar [m/s], gamma_bar [rad]
             for the inner loops alone (the position law and the observer are not run).
@@ -451,7 +471,7 @@ def run_closed_loop(
         timing: gets ``controller_s`` (the compiled ticks; with a compiled plant this includes
             the plant, and ``fused`` is True), ``logging_s``, ``ticks``.
         conditions: the flight's wind, sensors and faults (None: still air, the truth measured, no
-            faults); its :attr:`~FlightConditions.columns` follow :data:`COLUMNS` in the logged rows.
+            faults); its :attr:`~FlightConditions.columns` follow the law's in the logged rows.
     """
     timing = {} if timing is None else timing
     for key in ("controller_s", "logging_s"):
@@ -472,7 +492,7 @@ def run_closed_loop(
         columns, extras, parts = conditions.columns, conditions.extras, conditions.parts
         if parts.wind is not None:  # the plant reads the wind the compiled ticks write
             parts = parts._replace(wind=parts.wind._replace(wind=plant.wind_input))
-    block = np.empty((max(1, block_ticks) * n, len(COLUMNS) + len(columns)))
+    block = np.empty((max(1, block_ticks) * n, len(flight_columns(controller.law, conditions))))
     flight = Flight(
         dt=dt,
         t0=controller.t0,
@@ -487,13 +507,14 @@ def run_closed_loop(
         static_floats=_floats(static),
         state_floats=_floats(state),
         diagnostics_floats=_floats(diagnostics),
-        layout=log_layout(tuple(diagnostics.dtype.names or ()), columns),
+        layout=log_layout(tuple(diagnostics.dtype.names or ()), columns, controller.law),
         block=block,
         inner_commands=(
             np.zeros((0, 2, n)) if inner_commands is None else np.ascontiguousarray(inner_commands, dtype=float)
         ),
         progress=np.zeros(3, np.int64),
         extras=extras,
+        law_values=controller.law_values,
     )
     if plant_step is not None:
         timing["fused"] = True

@@ -103,7 +103,7 @@ class FlightSummary(Mapping[str, Any]):
     thrust_max_n: float | None
     elevator_min_rad: float | None
     elevator_max_rad: float | None
-    ppc_violation: bool
+    ppc_violation: bool | None  #: None: the law has no prescribed-performance envelope (a per-tick law)
     region_violation: bool
     diverged: bool
     wall_time_s: float
@@ -147,7 +147,7 @@ class FlightSummary(Mapping[str, Any]):
             thrust_max_n=_optional_float(data["thrust_max_n"]),
             elevator_min_rad=_optional_float(data["elevator_min_rad"]),
             elevator_max_rad=_optional_float(data["elevator_max_rad"]),
-            ppc_violation=bool(data["ppc_violation"]),
+            ppc_violation=None if data["ppc_violation"] is None else bool(data["ppc_violation"]),
             region_violation=bool(data["region_violation"]),
             diverged=bool(data["diverged"]),
             wall_time_s=float(data["wall_time_s"]),

@@ -32,7 +32,7 @@ from fdm_bridge import InitialConditions, NativeTurbulence, TrimError, load_airf
 from testbed.analysis.metrics import conditions_metrics, summarize
 from testbed.conditions.flight_conditions import build_conditions
 from testbed.conditions.seeds import stream
-from testbed.files.log_csv import COLUMNS, CsvLogWriter, MemoryLog, cut_log_tail, read_csv_log
+from testbed.files.log_csv import CsvLogWriter, MemoryLog, cut_log_tail, read_csv_log
 from testbed.files.writing import (
     OutputError,
     clear_previous_run,
@@ -41,7 +41,7 @@ from testbed.files.writing import (
     run_files,
     write_json_atomic,
 )
-from testbed.flight.closed_loop import EnvelopeRecord, run_closed_loop, static_records
+from testbed.flight.closed_loop import EnvelopeRecord, flight_columns, run_closed_loop, static_records
 from testbed.flight.interrupts import signal_of
 from testbed.flight.progress import FlightProgress
 from testbed.flight.result import Divergence, FlightResult, FlightSummary, LoopTiming, Status
@@ -288,7 +288,7 @@ class _Flight:
         loop0 = clock()
         c0 = loop0
         try:
-            columns = COLUMNS + (conditions.columns if conditions is not None else ())
+            columns = flight_columns(controller.law, conditions)
             self.sink = (
                 CsvLogWriter(self.out / "log.csv", flush_every=flush_every, columns=columns)
                 if self.log_file

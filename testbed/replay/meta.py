@@ -65,15 +65,24 @@ def replay_meta(log_path: Path, scenario_path: Path | None = None) -> ReplayMeta
     """The scenario of the log at ``log_path``: ``scenario_path`` if given, else ``scenario.resolved.yaml``
     beside the log, else the defaults.
 
+    The scenario's ``controller`` block is not read: a replay needs none of it, and a log flown by a position law
+    of one's own replays where that law is not registered.
+
     Raises:
         ConfigError: the scenario file cannot be read or is not a valid scenario (one line, exit 2).
     """
+    from collections.abc import Mapping
+
+    from testbed.files.reading import read_yaml_file
     from testbed.scenario.loading import load_scenario
 
     path = scenario_path if scenario_path is not None else Path(log_path).parent / RESOLVED_NAME
     if scenario_path is None and not path.exists():
         return ReplayMeta()
-    return ReplayMeta.from_scenario(load_scenario(path), str(path))
+    data = read_yaml_file(path, "scenario file")
+    if isinstance(data, Mapping):
+        data = {k: v for k, v in data.items() if k != "controller"}
+    return ReplayMeta.from_scenario(load_scenario(data, source=str(path), folder=path.parent), str(path))
 
 
 def check_uav_column(uavs: np.ndarray, log_path: Path) -> None:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from controller.law_registry import COMPILED_LAW_FIELDS
+from testbed.files.log_csv import BASE_COLUMNS, COLUMNS
 from testbed.flight.result import Status
 from testbed.flight.run import fly
 from testbed.scenario.loading import load_scenario
@@ -35,13 +37,18 @@ def test_the_consensus_example_flies_with_the_paper_laws_log_and_summary(consens
     result = fly(consensus_scenario, plant)
     paper = fly(load_scenario(ROOT / "scenarios" / "paper_diamond.yaml"), plant, duration_s=2.0)
     assert result.status is Status.COMPLETED, result.message
-    assert list(result.log.columns) == list(paper.log.columns)
+    # the columns every law has, then the law's own; the compiled laws' terms (the paper's l, eps, S_ie) are not
+    # this law's, so its log does not carry them
+    assert list(result.log.columns) == [*BASE_COLUMNS, "leader_error_m", "disagreement_m"]
+    assert set(paper.log.columns) - set(result.log.columns) == set(COMPILED_LAW_FIELDS) & set(COLUMNS)
     assert list(result.summary) == list(paper.summary)
+    assert result.summary.ppc_violation is None and paper.summary.ppc_violation is False
     s = result.summary
     # the Table 1 diamond converges under the consensus law too: every follower within the 0.5 m threshold
     # (scenario's convergence_threshold_m) by the end, and no pair ever within the 1 m collision radius
     assert s.converged and s.final_position_error_m is not None and s.final_position_error_m < 0.5
     assert not s.collided and s.min_separation_m is not None and s.min_separation_m > 1.0
-    # what only the compiled laws compute (the paper's l, eps, S_ie) is NaN, not a number it did not compute
-    assert result.log["eps"].isna().all() and result.log["l"].isna().all()
+    # its own columns hold what it computed: at the end every follower is on its slot, so both are small
+    last = result.log[result.log["t"] == result.log["t"].max()]
+    assert (last["leader_error_m"] < 0.5).all() and (last["disagreement_m"] < 1.0).all()
     assert result.log["V_cmd"].notna().all()

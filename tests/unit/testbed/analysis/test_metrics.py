@@ -582,3 +582,14 @@ def test_first_finite_takes_the_first_logged_entry_along_either_axis():
     # per follower: its first logged tick
     np.testing.assert_array_equal(first_finite(a, axis=0), [7.0, 2.0, 3.0])
     np.testing.assert_array_equal(first_finite(np.full((2, 2), nan), axis=0), [nan, nan])
+
+
+def test_a_log_without_an_envelope_has_no_ppc_figures():
+    """A per-tick law logs no l, l_bound: the PPC check is not made (None), everything else is as with them."""
+    log = _synthetic_log()
+    with_envelope = _summary(log)
+    without = _summary(log.drop(columns=["l", "l_bound"]))
+    assert without["ppc_violation"] is None and without["ppc_margin_min"] is None
+    assert with_envelope["ppc_violation"] is not None
+    for key in ("min_separation_m", "convergence_time_s", "final_position_error_m", "region_excess_max_m"):
+        assert without[key] == with_envelope[key], key
