@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import shutil
 import stat
@@ -39,6 +40,7 @@ __all__ = [
     "run_files",
     "write_text_atomic",
     "write_json_atomic",
+    "json_safe",
     "RUN_FILES",
 ]
 
@@ -209,6 +211,7 @@ def run_files(folder: Path, names: Iterable[str] = RUN_FILES) -> list[str]:
 
 def write_text_atomic(path: Path | str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``path`` whole or not at all: a temporary file in the same folder, then a rename.
+    The temporary file is removed whatever stops the write (a full disk, a file size limit, an interruption).
 
     Raises:
         OutputError (or ConfigError for a wrong path): the file could not be written; ``path`` is then as
@@ -223,13 +226,33 @@ def write_text_atomic(path: Path | str | os.PathLike, text: str) -> None:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        _unlink_quietly(tmp)
         raise output_error(exc, path, "write") from None
+    except BaseException:  # an interruption mid-write: no temporary file stays beside the target
+        _unlink_quietly(tmp)
+        raise
+
+
+def _unlink_quietly(path: Path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def json_safe(data: Any) -> Any:
+    """``data`` with every float that JSON cannot hold (NaN, +-inf) replaced by None (``null``), in mappings,
+    lists and tuples at any depth; everything else as it is."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: json_safe(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [json_safe(v) for v in data]
+    return data
 
 
 def write_json_atomic(path: Path | str | os.PathLike, data: Any) -> None:
-    """:func:`write_text_atomic` of ``data`` as indented JSON with a final newline."""
-    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
+    """:func:`write_text_atomic` of ``data`` as indented JSON with a final newline; NaN and infinities are
+    written as ``null`` (:func:`json_safe`: ``NaN`` is not JSON, and strict readers refuse it)."""
+    write_text_atomic(path, json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n")

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import json
+import math
 import os
 
 import pytest
@@ -81,3 +83,38 @@ def test_atomic_writes_leave_the_old_file_when_they_fail(tmp_path):
     with pytest.raises((ConfigError, OutputError)):
         write_text_atomic(blocked, "text")
     assert (blocked / "x").exists() and [p for p in os.listdir(tmp_path) if p.startswith(".")] == []
+
+
+def test_json_holds_no_nan_or_infinity(tmp_path):
+    """NaN and +-inf are not JSON (a strict reader such as ``json.loads(..., parse_constant=...)`` or any other
+    language's refuses ``NaN``): every JSON file is written with them as null, at any depth, other values as
+    they were."""
+    target = tmp_path / "summary.json"
+    data = {"a": math.nan, "b": [1.0, math.inf, {"c": -math.inf}], "d": (2, "x"), "e": 0.1, "f": None, "g": True}
+    write_json_atomic(target, data)
+    text = target.read_text()
+
+    def refuse(name: str):
+        raise AssertionError(f"{name} in the file")
+
+    back = json.loads(text, parse_constant=refuse)
+    assert back == {"a": None, "b": [1.0, None, {"c": None}], "d": [2, "x"], "e": 0.1, "f": None, "g": True}
+    assert data["a"] != data["a"] and data["b"][1] == math.inf  # the caller's mapping is untouched
+
+
+@pytest.mark.parametrize("failure", [OSError(errno.ENOSPC, "No space left on device"), KeyboardInterrupt()])
+def test_a_failed_atomic_write_leaves_no_temporary_file(tmp_path, monkeypatch, failure):
+    """A full disk (ENOSPC at the sync, where a full disk shows) or an interruption in the middle of the write:
+    the target is as it was and nothing else is left in the folder."""
+    target = tmp_path / "summary.json"
+    write_json_atomic(target, {"a": 1})
+
+    def fail(fd):
+        raise failure
+
+    monkeypatch.setattr(os, "fsync", fail)
+    with pytest.raises(OutputError if isinstance(failure, OSError) else KeyboardInterrupt) as info:
+        write_json_atomic(target, {"a": 2})
+    if isinstance(failure, OSError):
+        assert "No space left on device" in str(info.value) and "\n" not in str(info.value)
+    assert sorted(os.listdir(tmp_path)) == ["summary.json"] and json.loads(target.read_text()) == {"a": 1}
