@@ -30,15 +30,26 @@ import math
 import os
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from controller.errors import ConfigError
+from testbed.campaigns.scheduler import CONNECT_S, SchedulerAddress
 from testbed.campaigns.sweep_file import RunSpec
-from testbed.files.writing import output_error, prepare_output_dir, remove_output, write_json_atomic, write_text_atomic
+from testbed.files.reading import printable
+from testbed.files.writing import (
+    OutputError,
+    json_safe,
+    output_error,
+    prepare_output_dir,
+    remove_output,
+    write_json_atomic,
+    write_text_atomic,
+)
 from testbed.plan.flight_plan import replan
 
 __all__ = [
@@ -80,7 +91,7 @@ def _flatten(summary: dict, prefix: str = "") -> dict[str, Any]:
         if isinstance(value, dict):
             out.update(_flatten(value, name + "."))
         elif isinstance(value, (list, tuple)):
-            out[name] = json.dumps(value, separators=(",", ":"))
+            out[name] = json.dumps(json_safe(value), separators=(",", ":"), allow_nan=False)
         else:
             out[name] = value
     return out
@@ -107,7 +118,7 @@ def _row(run: RunSpec, status: str, reason: str, summary: Mapping[str, Any] | No
             row[f"summary.{key}"] = value
     row["wall_s"] = wall_s
     row["worker"] = worker
-    return row
+    return json_safe(row)  # NaN (a link statistic with no loss) as None: what the row's JSON file holds
 
 
 def _worker_name() -> str:
@@ -216,25 +227,112 @@ class WarmUp(WorkerPlugin):
         await asyncio.get_running_loop().run_in_executor(None, warm_up, self.runs)
 
 
-class SweepStore:
-    """The sweep folder (module docstring)."""
+IDENTITY_FILE = "sweep.json"
+"""The sweep's identity in its folder (``{"name": ...}``): ``--resume`` refuses a folder of another sweep."""
+RESULT_FILES = ("results.parquet", "results.csv")
 
-    def __init__(self, folder: Path | str, resume: bool) -> None:
+
+@dataclass(frozen=True)
+class Damaged:
+    """A run's row on disk that cannot be trusted (torn, not a mapping, another run's): it is flown again."""
+
+    path: Path
+    reason: str
+
+    def line(self) -> str:
+        return f"{printable(self.path)}: {self.reason}; the run is flown again"
+
+
+class SweepStore:
+    """The sweep folder (module docstring).  ``name``: the sweep's identity, written to :data:`IDENTITY_FILE`;
+    with ``resume`` a folder that holds another sweep's (or rows without an identity) is refused."""
+
+    def __init__(self, folder: Path | str, resume: bool, name: str | None = None) -> None:
         self.folder = prepare_output_dir(folder, "--out")
         self.runs_dir = self.folder / "runs"
+        self.damaged: list[Damaged] = []
+        for result in RESULT_FILES:  # never replace or remove what the sweep did not write
+            target = self.folder / result
+            if os.path.lexists(target) and not (target.is_file() and not target.is_symlink()):
+                kind = "a folder" if target.is_dir() else "not a regular file"
+                raise OutputError(
+                    f"{printable(target)}: is {kind}, where the sweep writes its results table; move it away"
+                )
+        if resume and name is not None:
+            self._check_identity(name)
         if not resume:
-            for name in ("runs", "results.parquet", "results.csv"):
-                remove_output(self.folder / name, "remove the earlier sweep's file")
+            for entry in ("runs", *RESULT_FILES, IDENTITY_FILE):
+                remove_output(self.folder / entry, "remove the earlier sweep's file")
         try:
             self.runs_dir.mkdir(exist_ok=True)
         except OSError as exc:
             raise output_error(exc, self.runs_dir, "create") from None
+        if name is not None:
+            write_json_atomic(self.folder / IDENTITY_FILE, {"name": name})
+
+    def _check_identity(self, name: str) -> None:
+        path = self.folder / IDENTITY_FILE
+        try:
+            stored = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            if self.runs_dir.is_dir() and any(self.runs_dir.iterdir()):
+                raise ConfigError(
+                    f"--out = {str(self.folder)!r}: holds runs but no {IDENTITY_FILE} saying which sweep's: "
+                    "--resume cannot tell it is this sweep's folder (fly it afresh without --resume)"
+                ) from None
+            return
+        except (OSError, ValueError) as exc:
+            raise ConfigError(
+                f"--out = {str(self.folder)!r}: its {IDENTITY_FILE} cannot be read ({exc}): --resume cannot tell "
+                "whose sweep it holds"
+            ) from None
+        other = stored.get("name") if isinstance(stored, dict) else None
+        if other != name:
+            raise ConfigError(
+                f"--out = {str(self.folder)!r}: holds the sweep {other!r}, not {name!r}: --resume would mix two "
+                "sweeps (give another --out, or fly afresh without --resume)"
+            )
 
     def row_path(self, run_id: str) -> Path:
         return self.runs_dir / run_id / "row.json"
 
     def done(self, run_id: str) -> bool:
         return self.row_path(run_id).is_file()
+
+    def check_rows(self, runs: Iterable[RunSpec]) -> list[Damaged]:
+        """Check the row on disk of each of ``runs``: one that is torn, not a mapping, another run's, a folder,
+        or has no known status is removed (the run is then flown again) and listed in the result."""
+        damaged = []
+        for run in runs:
+            path = self.row_path(run.run_id)
+            if not os.path.lexists(path):
+                continue
+            reason = self._damage(path, run.run_id)
+            if reason is not None:
+                remove_output(path, "remove a damaged row")
+                damaged.append(Damaged(path, reason))
+        self.damaged += damaged
+        return damaged
+
+    @staticmethod
+    def _damage(path: Path, run_id: str) -> str | None:
+        if not path.is_file():
+            return "is not a file"
+        try:
+            row = json.loads(path.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            return "is not UTF-8 text"
+        except ValueError as exc:
+            return f"is not whole JSON ({exc})"
+        except OSError as exc:
+            return f"cannot be read ({exc.strerror or exc})"
+        if not isinstance(row, dict):
+            return f"holds {type(row).__name__}, not a row (a mapping)"
+        if row.get("run_id") != run_id:
+            return f"is the row of run_id {row.get('run_id')!r}, not of {run_id!r}"
+        if row.get("status") not in STATUSES:
+            return f"has status {row.get('status')!r}, not one of {', '.join(STATUSES)}"
+        return None
 
     def write(self, run: RunSpec, row: dict, log: bytes | None) -> None:
         """The run's files, its row last (a run counts as done once its row is there)."""
@@ -246,16 +344,24 @@ class SweepStore:
         if run.scenario_yaml:
             write_text_atomic(folder / "scenario.resolved.yaml", run.scenario_yaml)
         if log is not None:
-            tmp = folder / ".log.csv.tmp"
-            try:
-                tmp.write_bytes(log)
-                os.replace(tmp, folder / "log.csv")
-            except OSError as exc:
-                raise output_error(exc, folder / "log.csv", "write") from None
+            _write_bytes_atomic(folder / "log.csv", log)
         write_json_atomic(self.row_path(run.run_id), row)
 
     def read(self, run_id: str) -> dict:
         return json.loads(self.row_path(run_id).read_text(encoding="utf-8"))
+
+
+def _write_bytes_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except BaseException as exc:  # a full disk or an interruption: no temporary file stays
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(exc, OSError):
+            raise output_error(exc, path, "write") from None
+        raise
 
 
 def results_table(rows: list[dict]):
@@ -269,14 +375,32 @@ def results_table(rows: list[dict]):
 
 
 def write_results(store: SweepStore, rows: list[dict]) -> None:
+    """``results.parquet`` and ``results.csv`` of ``rows``, each whole or not at all (a temporary file, removed
+    whatever stops the write, then a rename).  No rows, no table: the old files are removed (an empty table has
+    no columns to read back)."""
+    if not rows:
+        for name in RESULT_FILES:
+            remove_output(store.folder / name, "remove the earlier results table")
+        return
     table = results_table(rows)
-    for name, write in (("results.parquet", table.write_parquet), ("results.csv", table.write_csv)):
-        tmp = store.folder / f".{name}.tmp"
-        try:
+    written: list[tuple[Path, Path]] = []
+    name = RESULT_FILES[0]
+    try:  # both files in full beside their targets first, then both renamed: never one table without the other
+        for name, write in zip(RESULT_FILES, (table.write_parquet, table.write_csv)):
+            tmp = store.folder / f".{name}.tmp-{os.getpid()}"
+            written.append((tmp, store.folder / name))
             write(tmp)
-            os.replace(tmp, store.folder / name)
-        except OSError as exc:
+        for tmp, target in written:
+            os.replace(tmp, target)
+    except BaseException as exc:
+        for tmp, _ in written:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        if isinstance(exc, OSError):
             raise output_error(exc, store.folder / name, "write") from None
+        if isinstance(exc, Exception) and "os error" in str(exc).lower():  # polars' own wrapper of an I/O error
+            raise OutputError(f"{printable(store.folder / name)}: cannot write: {exc}") from None
+        raise
 
 
 @dataclass
@@ -293,17 +417,16 @@ class CampaignOutcome:
     """From the first run handed to the workers (after they were started and warmed up) to the last row back."""
 
 
-def _client(scheduler: str | None, workers: int):
-    """A dask Client on ``scheduler`` or on a new LocalCluster of ``workers`` processes (one thread each)."""
+def _client(address: SchedulerAddress | None, workers: int):
+    """A dask Client on ``address`` or on a new LocalCluster of ``workers`` processes (one thread each)."""
     import logging
 
     import dask
     from distributed import Client, LocalCluster
 
     dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES})
-    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if address:
-        return Client(address, timeout="20s"), None
+    if address is not None:
+        return _remote_client(address), None
     dask.config.set(QUIET_WORKERS)  # the spawned workers take the client's settings
     cluster = LocalCluster(
         n_workers=workers,
@@ -317,36 +440,121 @@ def _client(scheduler: str | None, workers: int):
     return Client(cluster), cluster
 
 
+def _remote_client(address: SchedulerAddress):
+    """A Client on ``address`` within :data:`CONNECT_S`, else one :class:`ConfigError` line.  The client starts in
+    a thread of its own: against a listener that accepts and never answers, dask's own ``timeout`` does not end
+    the wait (distributed 2025), so the thread is left behind (a daemon) and the sweep refused."""
+    import threading
+
+    from distributed import Client
+
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = Client(address.text, timeout=f"{CONNECT_S:g}s")
+        except Exception as exc:  # noqa: BLE001  (reported below as the one line)
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="formation-sweep-connect", daemon=True)
+    thread.start()
+    thread.join(CONNECT_S + 1.0)
+    if "client" in box:
+        return box["client"]
+    error = box.get("error")
+    reason = f"{type(error).__name__}: {error}" if error is not None else "no handshake"
+    raise ConfigError(
+        f"{address.what} = {address.text!r}: no dask scheduler answered there within {CONNECT_S:g} s ({reason})"
+    )
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[list[int]]:
+    """Within the block SIGINT and SIGTERM are noted (in the list yielded), not raised: the cleanup after an
+    interruption (closing the cluster, writing the table) is short and must not be cut by a second Ctrl-C.  A
+    signal the process ignores stays ignored; a no-op outside the main thread."""
+    import signal
+    import threading
+
+    got: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield got
+        return
+    previous = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            previous[signum] = signal.signal(signum, lambda n, frame: got.append(n))
+    try:
+        yield got
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _close(client, cluster, futures: list) -> None:
+    """Cancel what is left and close the client and the local cluster; nothing said (the workers' logs are off)."""
+    import logging
+
+    quiet = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:  # a scheduler closed under its tasks logs their loss, which the rows on disk already say
+        lg.setLevel(logging.CRITICAL)
+    try:
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
+            with contextlib.suppress(Exception):
+                client.close(timeout=10)
+        if cluster is not None:
+            with contextlib.suppress(Exception):
+                cluster.close(timeout=10)
+    finally:
+        for lg, level in zip(quiet, levels):
+            lg.setLevel(level)
+
+
 def run_campaign(
     runs: list[RunSpec],
     store: SweepStore,
     logs: bool,
-    scheduler: str | None = None,
+    scheduler: SchedulerAddress | str | None = None,
     workers: int = 2,
     progress: Callable[[int, int, int], None] | None = None,
+    on_damaged: Callable[[Damaged], None] | None = None,
 ) -> CampaignOutcome:
     """Fly every run of ``runs`` whose row is not in ``store`` on dask, writing each row as it comes back, then
-    the results table.  ``progress(done, failed, total)`` after each row.  An interruption (SIGINT, SIGTERM)
-    stops the sweep: the rows back so far are kept, and the table holds them."""
-    from distributed import as_completed
+    the results table.  A row on disk that is damaged (:meth:`SweepStore.check_rows`) is removed, given to
+    ``on_damaged`` and flown again.  ``progress(done, failed, total)`` after each row.  An interruption (SIGINT,
+    SIGTERM) at any moment stops the sweep: the rows back so far are kept, and the table holds them (no table
+    when there are none)."""
+    from testbed.campaigns.scheduler import scheduler_address
+    from testbed.flight.interrupts import signal_of
 
+    address = scheduler_address(scheduler) if isinstance(scheduler, str) else scheduler
     t0 = time.perf_counter()
     runs_wall = 0.0
-    pending = [r for r in runs if not store.done(r.run_id)]
-    skipped = len(runs) - len(pending)
-    done, failed = skipped, 0
     interrupted: int | None = None
-    if progress:
-        progress(done, failed, len(runs))
-    to_fly = [r for r in pending if r.error is None]
-    for run in pending:
-        if run.error is not None:  # a refused scenario is its row at once, nothing to fly
-            store.write(run, fly_run(run, logs)["row"], None)
-            done, failed = done + 1, failed + 1
-    if to_fly:
-        client, cluster = _client(scheduler, workers)
-        futures: list = []
-        try:
+    client = cluster = None
+    futures: list = []
+    skipped = done = 0
+    try:
+        for damaged in store.check_rows(runs):
+            if on_damaged:
+                on_damaged(damaged)
+        pending = [r for r in runs if not store.done(r.run_id)]
+        skipped = len(runs) - len(pending)
+        done, failed = skipped, 0
+        if progress:
+            progress(done, failed, len(runs))
+        to_fly = [r for r in pending if r.error is None]
+        for run in pending:
+            if run.error is not None:  # a refused scenario is its row at once, nothing to fly
+                store.write(run, fly_run(run, logs)["row"], None)
+                done, failed = done + 1, failed + 1
+        if to_fly:
+            from distributed import as_completed
+
+            client, cluster = _client(address, workers)
             client.register_plugin(WarmUp(warm_up_runs(to_fly)), name=WarmUp.name)
             by_key = {}
             t_runs = time.perf_counter()
@@ -366,38 +574,36 @@ def run_campaign(
                 if progress:
                     progress(done, failed, len(runs))
             runs_wall = time.perf_counter() - t_runs
-        except KeyboardInterrupt as exc:
-            from testbed.flight.interrupts import signal_of
-
-            interrupted = signal_of(exc)
-        finally:
-            with contextlib.suppress(Exception):
-                client.cancel(futures)
-            with contextlib.suppress(Exception):
-                client.close()
-            if cluster is not None:
-                with contextlib.suppress(Exception):
-                    cluster.close()
-    rows = [store.read(r.run_id) for r in runs if store.done(r.run_id)]
-    write_results(store, rows)
-    flown = len(runs) - skipped if interrupted is None else done - skipped
+    except KeyboardInterrupt as exc:
+        interrupted = signal_of(exc)
+    finally:
+        with signals_held() as held:
+            _close(client, cluster, futures)
+    if held and interrupted is None:
+        interrupted = held[0]
+    with signals_held() as held:
+        rows = [store.read(r.run_id) for r in runs if store.done(r.run_id)]
+        write_results(store, rows)
+    if held and interrupted is None:
+        interrupted = held[0]
+    flown = len(rows) - skipped
     return CampaignOutcome(rows, flown, skipped, time.perf_counter() - t0, interrupted, runs_wall)
 
 
-def estimate_wall_s(firsts: list[RunSpec], seeds: int, workers: int) -> tuple[float, str]:
-    """An estimate of a sweep's wall time [s] from the first run of each cell (``firsts``), each cell having
-    ``seeds`` runs shared by ``workers``, and how it was made: the first flyable run is flown here in full after
-    a warm-up, and every run is assumed to cost that in proportion to its duration (whatever its cell's plant
-    or disturbances: they can cost more or less)."""
-    flyable = [r for r in firsts if r.plan is not None]
-    if not flyable:
-        return 0.0, "no run can fly"
-    first = flyable[0]
+def estimate_wall_s(first: RunSpec | None, flight_s: float, seeds: int, workers: int) -> tuple[float, str]:
+    """An estimate of a sweep's wall time [s]: ``first`` (:func:`testbed.campaigns.sweep_file.first_run`) is
+    flown here in full after a warm-up, and every run is assumed to cost that in proportion to its duration
+    (``flight_s`` the flight time of one seed over every cell, :attr:`Sweep.flight_s`; ``seeds`` of those),
+    shared by ``workers``.  Whatever a cell's plant or disturbances: they can cost more or less.  Nothing else
+    is planned or flown, so the estimate costs the same for any number of runs."""
+    if first is None:
+        return 0.0, "none of the first runs can fly"
+    assert first.plan is not None
     warm_up(warm_up_runs([first]))
     t = time.perf_counter()
     fly_run(first, logs=False)
     cost = time.perf_counter() - t
-    total = seeds * sum(cost * r.plan.scenario.duration_s / first.plan.scenario.duration_s for r in flyable)
+    total = seeds * cost * flight_s / first.plan.scenario.duration_s
     how = f"run {first.index} flown here in {cost:.2f} s on {first.plant}, the others scaled by their duration"
     return total / max(1, workers), how
 

@@ -26,9 +26,12 @@ cell, the worker or how many runs there are; a paired comparison of two cells se
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
-from collections.abc import Mapping
+import json
+import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -37,14 +40,51 @@ from controller.errors import ConfigError
 from testbed.scenario.field_paths import FieldPath, concrete_paths, get_value, parse_path, with_value
 from testbed.scenario.schema import build, config_error
 
-__all__ = ["RandomDraw", "SweepSpec", "Sweep", "RunSpec", "load_sweep", "expand", "MAX_RUNS"]
+__all__ = [
+    "RandomDraw",
+    "SweepSpec",
+    "Sweep",
+    "RunSpec",
+    "load_sweep",
+    "expand",
+    "first_run",
+    "column_value",
+    "known_columns",
+    "MAX_RUNS",
+]
 
 MAX_RUNS = 100_000
 """Most runs one sweep may stand for (a guard against a grid written by mistake)."""
+MAX_GRID_VALUES = 10_000
+"""Most values all grid axes together may list: each is loaded and planned as a scenario at load (about 3 ms
+each, twice with random draws), so the check of the largest grid takes under a minute."""
 MAX_SWEEP_BYTES = 1_000_000
 PLANT_AXIS = "plant"
 """The one grid axis that is not a scenario field: the plant each run flies on."""
 PLANTS = ("jsbsim", "simplified")
+MAX_NAME_BYTES = 200
+"""Longest sweep ``name`` (UTF-8 bytes): it is a folder's name, and filesystems allow 255."""
+RUN_COLUMNS = ("run", "run_id", "cell", "seed", "plant", "status", "reason", "wall_s", "worker")
+"""The columns every row has besides the grid values, the draws and the summary's keys."""
+EXTRA_SUMMARY_KEYS = ("scenario", "seed", "interrupted", "signal", "log_error")
+"""Keys of a run's summary besides :data:`testbed.analysis.metrics.SUMMARY_KEYS` and ``conditions``."""
+CONDITIONS_KEYS = (
+    "settle_time_s",
+    "error_rms_m",
+    "error_p95_m",
+    "shape_error_rms_m",
+    "shape_error_p95_m",
+    "formation_error_rms_m",
+    "time_inside_collision_radius_s",
+    "ppc_violated_time_s",
+    "region_violated_time_s",
+    "parts",
+    "note",
+    *(f"packets.{k}" for k in ("sent", "delivered", "lost", "blocked", "in_flight", "loss_rate", "mean_burst_length")),
+    *(f"turbulence.{k}" for k in ("sigma_u_mps", "sigma_w_mps", "L_u_m", "L_w_m", "domain_m", "spacing_m")),
+)
+"""The ``conditions.*`` columns a run with disturbances has (``testbed.analysis.metrics.conditions_metrics`` and
+``testbed.conditions.flight_conditions.FlightConditions.summary``; a unit test flies every part and compares)."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +145,17 @@ class SweepSpec:
     def __post_init__(self) -> None:
         if not self.name.strip():
             raise ConfigError(f"name = {self.name!r}: must not be empty")
+        if (
+            any(c in self.name for c in "/\\")
+            or self.name in (".", "..")
+            or not self.name.isprintable()
+            or self.name != self.name.strip()
+            or len(self.name.encode("utf-8", "surrogatepass")) > MAX_NAME_BYTES
+        ):
+            raise ConfigError(
+                f"name = {self.name!r}: must be a plain folder name (no '/' or '\\\\', not '.' or '..', no control "
+                f"characters or spaces at its ends, at most {MAX_NAME_BYTES} bytes): it names out/sweeps/<name>"
+            )
         if not 1 <= self.seeds <= MAX_RUNS:
             raise ConfigError(f"seeds = {self.seeds!r}: must be an integer in 1 .. {MAX_RUNS}")
         if not 0 <= self.first_seed <= 2**62:
@@ -120,6 +171,9 @@ class Axis:
 
     path: FieldPath
     values: tuple[Any, ...]
+    as_json: bool = False
+    """The axis's column holds each value's JSON text: a value is a list or a mapping, or the values are not
+    all of one scalar kind (text, bool, number), which one table column could not hold."""
 
 
 @dataclass(frozen=True)
@@ -133,19 +187,35 @@ class Sweep:
     fixed: tuple[tuple[FieldPath, Any], ...]
     axes: tuple[Axis, ...]
     draws: tuple[tuple[RandomDraw, FieldPath], ...]
+    flight_s: float = 0.0
+    """The flight time of one seed's runs over every cell [s] (the cells' durations summed, as a product: only
+    the ``duration_s`` axis, if there is one, changes a run's duration)."""
 
     @property
     def seeds(self) -> range:
         return range(self.spec.first_seed, self.spec.first_seed + self.spec.seeds)
 
     @property
-    def cells(self) -> list[tuple[Any, ...]]:
-        """Every combination of the axes' values (one empty cell without a grid), the last axis fastest."""
-        return list(itertools.product(*(a.values for a in self.axes)))
+    def n_cells(self) -> int:
+        """The number of grid cells, counted as a product (1 without a grid)."""
+        return math.prod(len(a.values) for a in self.axes)
+
+    def cells(self) -> Iterator[tuple[Any, ...]]:
+        """Every combination of the axes' values (one empty cell without a grid), the last axis fastest; one at
+        a time (a grid is never held whole)."""
+        return itertools.product(*(a.values for a in self.axes))
+
+    def cell(self, index: int) -> tuple[Any, ...]:
+        """Cell ``index`` of :meth:`cells` without enumerating the ones before it."""
+        out = []
+        for axis in reversed(self.axes):
+            index, k = divmod(index, len(axis.values))
+            out.append(axis.values[k])
+        return tuple(reversed(out))
 
     @property
     def n_runs(self) -> int:
-        return len(self.cells) * self.spec.seeds
+        return self.n_cells * self.spec.seeds
 
 
 @dataclass(frozen=True)
@@ -185,17 +255,57 @@ def load_sweep(path: str | Path) -> Sweep:
         raise config_error(printable(base_path), "", base_data, "a scenario file must hold one YAML mapping")
     base_mapping = with_base(base_data, base_path.parent, printable(base_path))
     fixed = tuple(_fixed(spec.set, source))
-    axes = tuple(_axes(spec.grid, source))
+    axes = tuple(_axes(spec.grid, source, spec.seeds))  # the run count is checked first, as a product
     draws = tuple((d, parse_path(d.field, f"{source}: random[{k}].field")) for k, d in enumerate(spec.random))
     sweep = Sweep(spec, source, base_mapping, base_path.parent, fixed, axes, draws)
     _check_overlaps(sweep)
-    if sweep.n_runs > MAX_RUNS:
-        raise config_error(source, "grid", f"{sweep.n_runs} runs", f"a sweep may have at most {MAX_RUNS} runs")
-    for k, cell in enumerate(sweep.cells):
-        for end in (0, 1):
+    _check_metrics(sweep)
+    return dataclasses.replace(sweep, flight_s=_check_values(sweep))
+
+
+def _check_values(sweep: Sweep) -> float:
+    """Load every grid value as a scenario, in the first cell with that one value changed (so the work grows with
+    the number of values, not of cells), with each random draw at both ends of its range; refuse two values of
+    an axis that are one scenario once resolved (``1`` and ``1.0``, ``graph: null`` and the chain it resolves
+    to).  Returns :attr:`Sweep.flight_s`."""
+    source = sweep.source
+    first = tuple(a.values[0] for a in sweep.axes)
+    ends = (0, 1) if sweep.draws else (0,)
+
+    def check(cell: tuple[Any, ...], where: str):
+        plans = []
+        for end in ends:
             mapping, _ = _scenario_mapping(sweep, cell, seed=sweep.spec.first_seed, end=end)
-            _load(sweep, mapping, f"{source}: grid cell {k} ({_cell_text(sweep, cell)})")
-    return sweep
+            plans.append(_load(sweep, mapping, where))
+        return plans[0]
+
+    first_plan = check(first, f"{source}: grid cell 0 ({_cell_text(sweep, first)})")
+    duration_axis = None
+    for k, axis in enumerate(sweep.axes):
+        seen: dict[bytes, Any] = {}
+        durations = []
+        for j, value in enumerate(axis.values):
+            cell = (*first[:k], value, *first[k + 1 :])
+            others = "" if len(first) == 1 else ", the other axes at their first values"
+            plan = first_plan if j == 0 else check(cell, f"{source}: grid.{axis.path.text} = {value!r}{others}")
+            durations.append(plan.scenario.duration_s)
+            if axis.path.text == PLANT_AXIS:
+                continue
+            resolved = hashlib.blake2b(repr(plan.scenario).encode(), digest_size=16).digest()  # 16 bytes a value
+            if resolved in seen:
+                raise config_error(
+                    source,
+                    f"grid.{axis.path.text}",
+                    value,
+                    f"is the same scenario as {seen[resolved]!r} once resolved: give each value once",
+                )
+            seen[resolved] = value
+        if axis.path.text == "duration_s":
+            duration_axis = (k, math.fsum(durations))
+    if duration_axis is None:
+        return first_plan.scenario.duration_s * sweep.n_cells
+    k, total = duration_axis
+    return total * (sweep.n_cells // len(sweep.axes[k].values))
 
 
 def _fixed(data: Any, source: str) -> list[tuple[FieldPath, Any]]:
@@ -212,16 +322,36 @@ def _fixed(data: Any, source: str) -> list[tuple[FieldPath, Any]]:
     return out
 
 
-def _axes(data: Any, source: str) -> list[Axis]:
+def _axes(data: Any, source: str, seeds: int) -> list[Axis]:
     if data is None:
         return []
     if not isinstance(data, Mapping):
         raise config_error(source, "grid", data, "must be a mapping of field paths to lists of values")
+    for key, values in data.items():
+        if not isinstance(values, list) or not values:
+            raise config_error(source, f"grid.{key}", values, "must be a list of at least one value")
+    n_values = sum(len(v) for v in data.values())
+    if n_values > MAX_GRID_VALUES:
+        raise config_error(
+            source,
+            "grid",
+            f"{n_values} values",
+            f"the axes may list at most {MAX_GRID_VALUES} values together (each is checked as a scenario; "
+            "for dense sampling use random draws)",
+        )
+    runs = seeds
+    for values in data.values():  # a product, stopped once past the limit: never the cells themselves
+        runs *= len(values)
+        if runs > MAX_RUNS:
+            break
+    if runs > MAX_RUNS:
+        shape = " x ".join(str(len(v)) for v in data.values())
+        raise config_error(
+            source, "grid", f"{shape} cells x {seeds} seeds", f"a sweep may have at most {MAX_RUNS} runs"
+        )
     out = []
     for key, values in data.items():
         p = parse_path(key, f"{source}: grid")
-        if not isinstance(values, list) or not values:
-            raise config_error(source, f"grid.{key}", values, "must be a list of at least one value")
         if p.head == "seed":
             raise config_error(source, f"grid.{key}", values, "seeds are their own axis: use seeds and first_seed")
         if p.has_wildcard:
@@ -232,10 +362,71 @@ def _axes(data: Any, source: str) -> list[Axis]:
                     raise config_error(source, "grid.plant", v, f"must be one of {', '.join(PLANTS)}")
         elif p.head == PLANT_AXIS:
             raise config_error(source, f"grid.{key}", values, "plant takes no sub-fields")
-        if len({repr(v) for v in values}) != len(values):
+        texts = [_json_text(v) for v in values]
+        if len(set(texts)) != len(values):
             raise config_error(source, f"grid.{key}", values, "each value at most once")
-        out.append(Axis(p, tuple(values)))
+        out.append(Axis(p, tuple(values), _needs_json(values)))
     return out
+
+
+def _json_text(value: Any) -> str:
+    """A grid value as compact JSON text with sorted keys (what a results column holds of a list or a mapping)."""
+    return json.dumps(value, separators=(",", ":"), sort_keys=True, ensure_ascii=False, default=repr)
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, (int, float)):
+        return "number"
+    if isinstance(value, str):
+        return "text"
+    return "other"
+
+
+def _needs_json(values: list[Any]) -> bool:
+    kinds = {_kind(v) for v in values if v is not None}
+    return len(kinds) > 1 or "other" in kinds
+
+
+def column_value(axis: Axis, value: Any) -> Any:
+    """What the results table holds of ``value`` on ``axis``: the value, or its JSON text (:attr:`Axis.as_json`;
+    null stays null)."""
+    if axis.as_json and value is not None:
+        return _json_text(value)
+    return value
+
+
+def summary_columns() -> list[str]:
+    """The columns a run's summary gives a row (its keys flattened with '.'): the metrics a sweep can report."""
+    from testbed.analysis.metrics import SUMMARY_KEYS
+
+    names = [*SUMMARY_KEYS, "divergence.time_s", "divergence.reason", *(f"conditions.{k}" for k in CONDITIONS_KEYS)]
+    return list(dict.fromkeys([*names, *EXTRA_SUMMARY_KEYS]))
+
+
+def known_columns(sweep: Sweep) -> list[str]:
+    """Every column a row of ``sweep`` can have: the run's, the grid's, the draws', the summary's."""
+    names = [*RUN_COLUMNS, *(a.path.text for a in sweep.axes if a.path.text != PLANT_AXIS)]
+    for k, (_, p) in enumerate(sweep.draws):
+        where = f"{sweep.source}: random[{k}].field"
+        for c in concrete_paths(p, sweep.base_mapping, where):
+            base = get_value(sweep.base_mapping, c, where)
+            names += [f"{c.text}[{j}]" for j in range(len(base))] if isinstance(base, list) else [c.text]
+    return list(dict.fromkeys([*names, *summary_columns()]))
+
+
+def _check_metrics(sweep: Sweep) -> None:
+    known = known_columns(sweep)
+    for m in sweep.spec.metrics:
+        if m not in known:
+            raise config_error(
+                sweep.source,
+                "metrics",
+                m,
+                "is not a column of the results table; the metrics are "
+                f"{', '.join(summary_columns())} (or a grid or random column)",
+            )
 
 
 def _check_overlaps(sweep: Sweep) -> None:
@@ -329,29 +520,49 @@ def run_key(plant: str, scenario_yaml: str) -> str:
     return hashlib.sha256(f"plant: {plant}\n{scenario_yaml}".encode()).hexdigest()[:16]
 
 
-def expand(sweep: Sweep, first_seed_only: bool = False) -> list[RunSpec]:
-    """Every run of ``sweep``, in order, each with its resolved scenario and key (``first_seed_only``: the
-    first run of each cell only, e.g. to estimate the sweep's cost)."""
+def _run(sweep: Sweep, index: int) -> RunSpec:
+    """Run ``index`` of ``sweep`` (cell-major), planned: its scenario resolved and its key, or the one line that
+    refuses its scenario."""
     from testbed.scenario.loading import scenario_to_yaml
 
+    c, k = divmod(index, sweep.spec.seeds)
+    cell = sweep.cell(c)
+    seed = sweep.spec.first_seed + k
+    plant = sweep.spec.plant
+    values: dict[str, Any] = {}
+    for axis, value in zip(sweep.axes, cell):
+        values[axis.path.text] = column_value(axis, value)
+        if axis.path.text == PLANT_AXIS:
+            plant = value
+    mapping, drawn = _scenario_mapping(sweep, cell, seed)
+    try:
+        plan = _load(sweep, mapping, f"run {index}")
+    except ConfigError as exc:
+        text = f"seed: {seed}\n{sorted(drawn.items())!r}\n{sorted(values.items())!r}"
+        return RunSpec(index, c, seed, plant, values, drawn, error=str(exc), run_id=run_key(plant, text))
+    text = scenario_to_yaml(plan.scenario)
+    return RunSpec(index, c, seed, plant, values, drawn, plan, text, None, run_key(plant, text))
+
+
+def expand(sweep: Sweep) -> list[RunSpec]:
+    """Every run of ``sweep``, in order, each with its resolved scenario and key.  A run whose key is an earlier
+    run's (two cells that resolve to one scenario) is that run: it is left out, flown once, and has one row, the
+    earlier run's (``len(sweep) - len(expand(sweep))`` is how many were left out)."""
     runs = []
-    seeds = sweep.seeds[:1] if first_seed_only else sweep.seeds
-    for c, cell in enumerate(sweep.cells):
-        plant = sweep.spec.plant
-        values: dict[str, Any] = {}
-        for axis, value in zip(sweep.axes, cell):
-            values[axis.path.text] = value
-            if axis.path.text == PLANT_AXIS:
-                plant = value
-        for k, seed in enumerate(seeds):
-            index = c * sweep.spec.seeds + k
-            mapping, drawn = _scenario_mapping(sweep, cell, seed)
-            try:
-                plan = _load(sweep, mapping, f"run {index}")
-            except ConfigError as exc:
-                text = f"seed: {seed}\n{sorted(drawn.items())!r}\n{sorted(values.items())!r}"
-                runs.append(RunSpec(index, c, seed, plant, values, drawn, error=str(exc), run_id=run_key(plant, text)))
-                continue
-            text = scenario_to_yaml(plan.scenario)
-            runs.append(RunSpec(index, c, seed, plant, values, drawn, plan, text, None, run_key(plant, text)))
+    keys: set[str] = set()
+    for index in range(sweep.n_runs):
+        run = _run(sweep, index)
+        if run.run_id not in keys:
+            keys.add(run.run_id)
+            runs.append(run)
     return runs
+
+
+def first_run(sweep: Sweep, tries: int = 10) -> RunSpec | None:
+    """The first run of ``sweep`` whose scenario its draws leave valid, among its first ``tries`` runs (what a dry
+    run flies to estimate the rest; the other runs are not planned), or None."""
+    for index in range(min(tries, sweep.n_runs)):
+        run = _run(sweep, index)
+        if run.plan is not None:
+            return run
+    return None

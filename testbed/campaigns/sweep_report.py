@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from testbed.campaigns.sweep_file import Sweep
+from testbed.campaigns.sweep_file import Sweep, column_value
 from testbed.files.writing import output_error, write_text_atomic
 
 __all__ = ["Rate", "wilson", "write_report", "BASE_METRICS"]
@@ -221,8 +221,9 @@ def _paired(others: list[str], name: str, values: Sequence[Any], metrics: Sequen
     ]
 
 
-def write_report(sweep: Sweep, rows: list[dict], folder: Path, wall_s: float, where: str) -> Path:
-    """``folder/report.md`` and ``folder/figures/`` from ``rows`` (the results table's rows, in run order)."""
+def write_report(sweep: Sweep, rows: list[dict], folder: Path, wall_s: float, where: str, duplicates: int = 0) -> Path:
+    """``folder/report.md`` and ``folder/figures/`` from ``rows`` (the results table's rows, in run order);
+    ``duplicates``: how many runs were left out as the same scenario as an earlier run."""
     figures = folder / "figures"
     try:
         figures.mkdir(exist_ok=True)
@@ -230,17 +231,28 @@ def write_report(sweep: Sweep, rows: list[dict], folder: Path, wall_s: float, wh
         raise output_error(exc, figures, "create") from None
     spec = sweep.spec
     metrics = tuple(dict.fromkeys((*BASE_METRICS, *spec.metrics)))
-    cells = [(c, [r for r in rows if r["cell"] == c]) for c in range(len(sweep.cells))]
-    cells = [(c, cell_rows) for c, cell_rows in cells if cell_rows]
+    by_cell: dict[int, list[dict]] = {}
+    for r in rows:  # only the cells that have rows (a grid is never enumerated whole)
+        by_cell.setdefault(r["cell"], []).append(r)
+    cells = sorted(by_cell.items())
     radius = next((r["collision_radius_m"] for r in rows if r.get("collision_radius_m") is not None), None)
     statuses = sorted({r["status"] for r in rows})
     lines = [
         f"# Sweep {spec.name}",
         "",
         *([spec.description.strip(), ""] if spec.description.strip() else []),
-        f"Base scenario `{spec.base}`, plant {spec.plant}; {len(sweep.cells)} grid cell(s) x {spec.seeds} seed(s) "
+        f"Base scenario `{spec.base}`, plant {spec.plant}; {sweep.n_cells} grid cell(s) x {spec.seeds} seed(s) "
         f"({spec.first_seed} .. {spec.first_seed + spec.seeds - 1}) = {sweep.n_runs} runs, {len(rows)} in this "
         f"table.  The last call flew its runs in {wall_s:.0f} s with {where}.",
+        *(
+            [
+                "",
+                f"{duplicates} run(s) resolved to the same scenario as an earlier run (the same run key): each is "
+                "flown once and is one row, the earlier run's.",
+            ]
+            if duplicates
+            else []
+        ),
         "",
         "A run is *safe* when it flew to the end and no pair came closer than the collision radius; it has "
         "*converged* when every follower stayed within the convergence threshold of its slot from some time on. "
@@ -250,7 +262,7 @@ def write_report(sweep: Sweep, rows: list[dict], folder: Path, wall_s: float, wh
     body = [
         [
             str(c + 1),
-            *(str(v) for v in sweep.cells[c]),
+            *(str(column_value(a, v)) for a, v in zip(sweep.axes, sweep.cell(c))),
             str(len(cell_rows)),
             *(str(sum(r["status"] == s for r in cell_rows)) for s in statuses),
             wilson(sum(map(is_safe, cell_rows)), len(cell_rows)).text(),

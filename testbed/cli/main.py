@@ -289,49 +289,85 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from fdm_bridge.jsbsim_workers import usable_cpus
-    from testbed.campaigns.sweep_file import expand, load_sweep
+    from testbed.campaigns.scheduler import probe, scheduler_address
+    from testbed.campaigns.sweep_file import first_run, load_sweep
 
+    address = scheduler_address(args.scheduler)  # its form at once, before the sweep is read
     sweep = load_sweep(args.sweep)  # every refusal before anything flies
     spec = sweep.spec
     workers = args.workers or usable_cpus()
-    where = f"on {args.scheduler}" if args.scheduler else f"{workers} local worker{'s' * (workers != 1)}"
-    shape = f"{len(sweep.cells)} cell{'s' * (len(sweep.cells) != 1)} x {spec.seeds} seed{'s' * (spec.seeds != 1)}"
+    where = f"on {address.text}" if address else f"{workers} local worker{'s' * (workers != 1)}"
+    shape = f"{sweep.n_cells} cell{'s' * (sweep.n_cells != 1)} x {spec.seeds} seed{'s' * (spec.seeds != 1)}"
     if args.dry_run:
         from testbed.campaigns.dask_runs import estimate_wall_s, format_duration
 
-        wall, how = estimate_wall_s(expand(sweep, first_seed_only=True), spec.seeds, workers)
+        wall, how = estimate_wall_s(first_run(sweep), sweep.flight_s, spec.seeds, workers)
         print(f"{spec.name}: {sweep.n_runs} runs ({shape}); about {format_duration(wall)} with {where} ({how})")
         return EXIT_OK
-    from testbed.campaigns.dask_runs import SweepStore, run_campaign
+    if address is not None:
+        probe(address)  # before the output folder is touched
+    from testbed.campaigns.dask_runs import SweepStore, run_campaign, signals_held
+    from testbed.campaigns.sweep_file import expand
     from testbed.campaigns.sweep_report import write_report
     from testbed.files.writing import prepare_output_dir
-    from testbed.flight.interrupts import exit_code
+    from testbed.flight.interrupts import exit_code, signal_of
     from testbed.flight.progress import sweep_progress
 
     out = Path(args.out) if args.out else Path("out") / "sweeps" / spec.name
-    store = SweepStore(out, resume=args.resume)
+    store = SweepStore(out, resume=args.resume, name=spec.name)
     report_dir = prepare_output_dir(args.report, "--report") if args.report else store.folder
-    runs = expand(sweep)
-    outcome = run_campaign(
-        runs, store, logs=args.logs or spec.logs, scheduler=args.scheduler, workers=workers, progress=sweep_progress()
-    )
-    report = write_report(sweep, outcome.rows, report_dir, outcome.wall_s, where)
-    statuses: dict[str, int] = {}
-    for row in outcome.rows:
-        statuses[row["status"]] = statuses.get(row["status"], 0) + 1
-    counts = ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
-    print(
-        f"{spec.name}: {len(outcome.rows)} of {len(runs)} runs in the table ({counts}); flew {outcome.flown}, "
-        f"{outcome.skipped} already done; {outcome.wall_s:.1f} s with {where}"
-    )
-    print(f"wrote {store.folder}/results.parquet, results.csv, runs/; {report} and its figures/")
-    if outcome.interrupted is not None:
+    resume = f"`formation sweep {args.sweep} --resume{'' if args.out is None else ' --out ' + str(args.out)}`"
+    try:
+        runs = expand(sweep)
+    except KeyboardInterrupt as exc:
+        signum = signal_of(exc)
         print(
-            f"formation sweep: interrupted; `--resume` flies the {len(runs) - len(outcome.rows)} runs left",
+            f"formation sweep: interrupted by {signal.Signals(signum).name} before any run flew; the rows in "
+            f"{store.folder} stay; {resume} flies the rest",
             file=sys.stderr,
         )
-        return exit_code(outcome.interrupted)
-    return EXIT_OK
+        return exit_code(signum)
+    outcome = run_campaign(
+        runs,
+        store,
+        logs=args.logs or spec.logs,
+        scheduler=address,
+        workers=workers,
+        progress=sweep_progress(),
+        on_damaged=lambda d: print(f"formation sweep: {_one_line(d.line())}", file=sys.stderr),
+    )
+    duplicates = sweep.n_runs - len(runs)
+    interrupted = outcome.interrupted
+    report = None
+    if outcome.rows:
+        try:
+            report = write_report(sweep, outcome.rows, report_dir, outcome.wall_s, where, duplicates)
+        except KeyboardInterrupt as exc:  # the rows and the table are on disk; only the report is missing
+            interrupted = interrupted if interrupted is not None else signal_of(exc)
+    with signals_held() as held:
+        statuses: dict[str, int] = {}
+        for row in outcome.rows:
+            statuses[row["status"]] = statuses.get(row["status"], 0) + 1
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+        same = f"; {duplicates} more were the same scenario as an earlier run, flown once" if duplicates else ""
+        print(
+            f"{spec.name}: {len(outcome.rows)} of {len(runs)} runs in the table ({counts or 'none'}){same}; flew "
+            f"{outcome.flown}, {outcome.skipped} already done; {outcome.wall_s:.1f} s with {where}"
+        )
+        if outcome.rows:
+            wrote = f"{report} and its figures/" if report is not None else "no report (interrupted)"
+            print(f"wrote {store.folder}/results.parquet, results.csv, runs/; {wrote}")
+        if interrupted is not None:
+            left = len(runs) - len(outcome.rows)
+            table = "the table holds the rows back so far" if outcome.rows else "no run had come back: no table"
+            print(
+                f"formation sweep: interrupted by {signal.Signals(interrupted).name}; {table}; {resume} flies the "
+                f"{left} run{'s' * (left != 1)} left",
+                file=sys.stderr,
+            )
+    if interrupted is None and held:
+        interrupted = held[0]
+    return EXIT_OK if interrupted is None else exit_code(interrupted)
 
 
 def _cmd_export(args: argparse.Namespace) -> int:

@@ -77,7 +77,7 @@ def test_the_table_and_the_report(tmp_path):
 
     sweep = _sweep(
         tmp_path,
-        "seeds: 2\nset: {duration_s: 2.0}\nmetrics: [final_position_error_m, no_such_column]\n"
+        "seeds: 2\nset: {duration_s: 2.0}\nmetrics: [final_position_error_m, conditions.shape_error_rms_m]\n"
         "grid:\n  controller.position_law: [paper, backstepping]\n",
     )
     rows = [fly_run(r, logs=False)["row"] for r in expand(sweep)]
@@ -91,7 +91,7 @@ def test_the_table_and_the_report(tmp_path):
     report = write_report(sweep, rows, store.folder, 1.0, "2 local workers").read_text()
     assert "| 1 | paper | 2 | 0 | 2 | 2/2 = 1.00 [0.34, 1.00] |" in report
     assert "| 2 | backstepping | 2 | 1 | 1 | 1/2 = 0.50 [0.09, 0.91] |" in report
-    assert "No run has a number for `no_such_column`." in report
+    assert "No run has a number for `conditions.shape_error_rms_m`." in report  # no disturbances, no such key
     assert "RuntimeError: x \\| y" in report  # a reason cannot break the table
     assert "### controller.position_law" in report and "Paired by seed" in report
     for name in ("min_separation_m", "final_position_error_m", "compare_controller_position_law"):
@@ -158,3 +158,138 @@ def test_pandas_reads_the_results_parquet(tmp_path):
     assert df["reason"].tolist()[1:] == ["stall", "RuntimeError: x"]
     assert df["controller.position_law"].isna().tolist() == [True, True, False]
     assert df["controller.position_law"].iloc[2] == "backstepping"
+
+
+def test_a_grid_over_vectors_and_blocks_makes_a_table(tmp_path):
+    """A steady wind vector, a whole wind block and null beside it: the rows fly, the table is written (Parquet
+    and CSV) with those columns as JSON text and reads back as written."""
+    import polars as pl
+
+    sweep = _sweep(
+        tmp_path,
+        "set: {duration_s: 1.0}\ngrid:\n  disturbances.wind: [null, {steady_mps: [1.0, 0.0]}]\n"
+        "  followers[0].slot_m: [[2.5, -5.0], [3.0, -5.0]]\n",
+    )
+    rows = [fly_run(r, logs=False)["row"] for r in expand(sweep)]
+    assert [r["status"] for r in rows] == ["ok"] * 4
+    store = SweepStore(tmp_path / "out", resume=False, name="t")
+    write_results(store, rows)
+    for table in (pl.read_parquet(store.folder / "results.parquet"), pl.read_csv(store.folder / "results.csv")):
+        assert table["disturbances.wind"].to_list() == [None, None, '{"steady_mps":[1.0,0.0]}'] * 1 + [
+            '{"steady_mps":[1.0,0.0]}'
+        ]
+        assert table["followers[0].slot_m"].to_list() == ["[2.5,-5.0]", "[3.0,-5.0]"] * 2
+
+
+def test_rows_hold_no_nan(tmp_path):
+    """A summary's NaN (a link statistic with nothing to count) is None in the row, in memory as on disk: JSON
+    has no NaN, and the table of rows read back equals the table of the rows flown."""
+    from testbed.campaigns.dask_runs import _row
+
+    run = expand(_sweep(tmp_path, "set: {duration_s: 1.0}\n"))[0]
+    row = _row(run, "ok", "", {"a": math.nan, "b": {"c": math.inf}, "d": [1.0, math.nan]}, 0.5, "w")
+    assert row["a"] is None and row["b.c"] is None and row["d"] == "[1.0,null]"
+    store = SweepStore(tmp_path / "out", resume=False, name="t")
+    store.write(run, row, None)
+    assert store.read(run.run_id) == row
+
+
+def test_resume_flies_damaged_rows_again_and_says_so(tmp_path):
+    """A torn row (half its JSON), a row that is a list, a row that is a folder, another run's row and one with no
+    status: each is reported and removed, so the run counts as not done; a whole row stays done."""
+    sweep = _sweep(tmp_path, "seeds: 6\nset: {duration_s: 1.0}\n")
+    runs = expand(sweep)
+    store = SweepStore(tmp_path / "out", resume=False, name="t")
+    out = fly_run(runs[0], logs=False)
+    store.write(runs[0], out["row"], None)
+    text = store.row_path(runs[0].run_id).read_text()
+    bad = {
+        1: text[: len(text) // 2],
+        2: "[1, 2]",
+        4: text.replace(runs[0].run_id, "0123456789abcdef"),
+        5: text.replace('"status": "ok"', '"status": "fine"').replace(runs[0].run_id, runs[5].run_id),
+    }
+    for k, body in bad.items():
+        store.row_path(runs[k].run_id).parent.mkdir()
+        store.row_path(runs[k].run_id).write_text(body)
+    store.row_path(runs[3].run_id).mkdir(parents=True)
+    resumed = SweepStore(tmp_path / "out", resume=True, name="t")
+    damaged = resumed.check_rows(runs)
+    assert [d.path for d in damaged] == [store.row_path(runs[k].run_id) for k in (1, 2, 3, 4, 5)]
+    reasons = [d.reason for d in damaged]
+    assert reasons[0].startswith("is not whole JSON") and reasons[1] == "holds list, not a row (a mapping)"
+    assert reasons[2] == "is not a file" and "not of" in reasons[3] and "status 'fine'" in reasons[4]
+    assert all("\n" not in d.line() and d.line().endswith("the run is flown again") for d in damaged)
+    assert [resumed.done(r.run_id) for r in runs] == [True] + [False] * 5
+    assert resumed.check_rows(runs) == []  # removed: the next check finds nothing
+
+
+def test_a_resume_into_another_sweeps_folder_is_refused(tmp_path, capsys):
+    """The folder keeps its sweep's name (sweep.json); --resume with another sweep is one line naming the folder,
+    exit 2, and the folder is as it was.  Without --resume the folder is the new sweep's."""
+    from controller.errors import ConfigError
+    from tests.unit.testbed.refusals import refused
+
+    out = tmp_path / "out"
+    SweepStore(out, resume=False, name="first")
+    (out / "runs" / "abc").mkdir()
+    text = refused(ConfigError, SweepStore, out, True, "second")
+    assert f"--out = {str(out)!r}: holds the sweep 'first', not 'second'" in text
+    assert json.loads((out / "sweep.json").read_text()) == {"name": "first"} and (out / "runs" / "abc").is_dir()
+    assert SweepStore(out, resume=True, name="first").done("abc") is False  # the same sweep resumes
+    (out / "sweep.json").unlink()
+    assert "holds runs but no sweep.json" in refused(ConfigError, SweepStore, out, True, "first")
+    SweepStore(out, resume=False, name="second")
+    assert json.loads((out / "sweep.json").read_text()) == {"name": "second"}
+
+
+def test_a_results_path_that_is_a_folder_is_refused_before_anything_flies(tmp_path, capsys):
+    """results.parquet (or .csv) that is a folder is not the sweep's to replace or remove: one line, exit 3."""
+    from testbed.cli.main import EXIT_ENVIRONMENT, main
+
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(f"name: t\nbase: {PAPER}\nplant: simplified\nset: {{duration_s: 1.0}}\n")
+    out = tmp_path / "out"
+    (out / "results.csv").mkdir(parents=True)
+    (out / "results.csv" / "mine").write_text("x")
+    for resume in ([], ["--resume"]):
+        code = main(["sweep", str(sweep), "--out", str(out), *resume])
+        err = capsys.readouterr().err
+        assert code == EXIT_ENVIRONMENT, err
+        assert err.count("\n") == 1 and "results.csv" in err and "is a folder" in err and "Traceback" not in err
+        assert (out / "results.csv" / "mine").read_text() == "x" and not (out / "runs").exists()
+
+
+FULL_DISK = """
+import sys
+from testbed.campaigns.dask_runs import SweepStore, write_results
+from testbed.files.writing import OutputError
+store = SweepStore(sys.argv[1], resume=False, name="t")
+rows = [{"run": k, "status": "ok", "x": k * 0.1, "text": "y" * 40} for k in range(20000)]
+try:
+    write_results(store, rows)
+except OutputError as exc:
+    print("OutputError", exc)
+"""
+
+
+def test_a_full_disk_leaves_no_temporary_table(tmp_path):
+    """A 100 kB file size limit (RLIMIT_FSIZE: a write past it fails as on a full disk) under a table of about
+    1 MB: one OutputError line naming the results file, and nothing but the sweep's own files in the folder."""
+    import resource
+    import signal
+    import subprocess
+    import sys
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-c", FULL_DISK, str(out)], capture_output=True, text=True, timeout=120, preexec_fn=limit
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("OutputError") and "results." in done.stdout and "File too large" in done.stdout
+    assert done.stdout.count("\n") == 1
+    assert sorted(p.name for p in out.iterdir()) == ["runs", "sweep.json"]

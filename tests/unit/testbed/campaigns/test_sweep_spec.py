@@ -4,6 +4,7 @@ No flight here: the runs are expanded and their scenarios loaded, nothing flies.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 from scipy.stats import norm
 
 from controller.errors import ConfigError
-from testbed.campaigns.sweep_file import _scenario_mapping, expand, load_sweep
+from testbed.campaigns.sweep_file import _scenario_mapping, expand, first_run, load_sweep
 from testbed.cli.main import EXIT_BAD_INPUT, main
 from testbed.scenario.field_paths import concrete_paths, get_value, parse_path, with_value
 
@@ -72,7 +73,8 @@ def test_runs_are_cells_times_seeds_cell_major(tmp_path):
         assert r.plan.scenario.controller.position_law == r.values["controller.position_law"]
     assert len({r.run_id for r in runs}) == 12  # a key per run
     assert [r.run_id for r in expand(sweep)] == [r.run_id for r in runs]  # and the same key every time
-    assert [r.index for r in expand(sweep, first_seed_only=True)] == [0, 3, 6, 9]
+    assert [sweep.cell(c) for c in range(4)] == list(sweep.cells())  # cell k without the ones before it
+    assert first_run(sweep).run_id == runs[0].run_id
 
 
 def test_draws_are_per_seed_the_same_in_every_cell_and_inside_their_ranges(tmp_path):
@@ -152,6 +154,15 @@ def test_the_draws_follow_their_distributions(tmp_path):
             "overlaps grid field 'followers[0].airspeed_mps'",
         ),
         ('random:\n  - {field: "followers[*].airspeed_mps", uniform: [10.0, 31.0]}\n', "airspeed_mps = 10"),
+        ("metrics: [no_such_column]\n", "metrics = 'no_such_column': is not a column of the results table"),
+        ("metrics: [conditions.shape_error_rms]\n", "the metrics are plant, duration_s,"),
+        ("grid:\n  envelope.airspeed_max_mps: [50, 50.0]\n", "= 50.0: is the same scenario as 50 once resolved"),
+        ("grid:\n  envelope.airspeed_max_mps: [50, 50]\n", "each value at most once"),
+        (
+            "grid:\n  graph: [null, {pinned: [1], edges: [[1, 2], [2, 3], [3, 4]]}]\n",
+            "is the same scenario as None once resolved",
+        ),
+        ("grid:\n  disturbances.wind.steady_mps: [[1.0, 0.0], [0.0, 1.0, 2.0]]\n", "steady_mps"),
     ],
 )
 def test_bad_sweeps_are_refused_in_one_line(tmp_path, capsys, body, message):
@@ -187,3 +198,113 @@ def test_a_report_folder_that_cannot_be_is_refused_before_anything_flies(tmp_pat
     assert code == EXIT_BAD_INPUT
     assert err.count("\n") == 1 and "--report" in err and "not a folder" in err and "Traceback" not in err
     assert not any((tmp_path / "out" / "runs").iterdir())
+
+
+@pytest.mark.parametrize(
+    "name", ["../escape", "a/b", "/abs/path", "..", ".", "a\\b", "tab\tin", " padded", "x" * 201, "nul\u0000"]
+)
+def test_a_name_that_is_not_one_folder_is_refused(tmp_path, capsys, name):
+    """``name`` names out/sweeps/<name>: a path in it would write outside out/sweeps/ (or into another sweep's)."""
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: {json.dumps(name)}\nbase: {PAPER}\nplant: simplified\n")
+    code = main(["sweep", str(path), "--dry-run"])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT
+    assert err.count("\n") == 1 and "name = " in err and "must be a plain folder name" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out").exists() and not Path("out/sweeps").resolve().parent.joinpath("escape").exists()
+
+
+def test_grid_values_that_are_lists_or_mappings_get_a_column_of_json_text(tmp_path):
+    """A vector, a whole block, or null beside a block: the column holds each value's JSON text (keys sorted),
+    null stays null; an axis of plain numbers keeps its numbers."""
+    sweep = load_sweep(
+        _sweep(
+            tmp_path,
+            "grid:\n  disturbances.wind.steady_mps: [[1.0, 0.0], [0.0, 1.0]]\n"
+            "  controller.law_params: [null]\n  realism: [null, {servo: false, stall: false}]\n"
+            "  envelope.airspeed_max_mps: [50, 45.5]\n",
+        )
+    )
+    runs = expand(sweep)
+    assert len(runs) == 8
+    wind = [r.values["disturbances.wind.steady_mps"] for r in runs]
+    assert wind == ["[1.0,0.0]"] * 4 + ["[0.0,1.0]"] * 4
+    assert [r.values["realism"] for r in runs[:4]] == [None, None, '{"servo":false,"stall":false}'] * 1 + [
+        '{"servo":false,"stall":false}'
+    ]
+    assert [r.values["envelope.airspeed_max_mps"] for r in runs[:2]] == [50, 45.5]
+    assert runs[4].plan.scenario.disturbances.wind.steady_mps == (0.0, 1.0)
+
+
+def test_runs_of_one_key_are_one_run(tmp_path):
+    """Two cells that resolve to one scenario (here an axis built past load's check, with 50 and 50.0) are one
+    run: the later is left out of the runs, so it is flown once and has one row."""
+    import dataclasses
+
+    from testbed.campaigns.sweep_file import Axis
+
+    sweep = load_sweep(_sweep(tmp_path, "seeds: 2\ngrid:\n  envelope.airspeed_max_mps: [50, 49.0]\n"))
+    twice = dataclasses.replace(sweep, axes=(Axis(sweep.axes[0].path, (50, 50.0, 49.0)),))
+    runs = expand(twice)
+    assert twice.n_runs == 6 and [r.index for r in runs] == [0, 1, 4, 5]
+    assert len({r.run_id for r in runs}) == 4
+    assert [r.run_id for r in runs] == [r.run_id for r in expand(sweep)]
+
+
+def test_big_grids_are_counted_not_enumerated(tmp_path, monkeypatch):
+    """10^9 cells are refused from their count (a product of the axes' lengths: no cell is built, no scenario
+    loaded), as are more than MAX_GRID_VALUES values; 10^5 cells (5 axes of 10 values) load by checking each
+    value once: 46 scenario loads (1 + 5 x 9), not 10^5, and the dry run plans its first run only.  Loads are
+    counted by wrapping the loader; the times bound what is counted (generous for a loaded 2-core machine)."""
+    import time
+
+    from testbed.campaigns import sweep_file
+
+    def axes(n_axes: int, n_values: int) -> str:
+        fields = [
+            "envelope.airspeed_max_mps",
+            "envelope.alpha_max_rad",
+            "collision_radius_m",
+            "convergence_threshold_m",
+            "avoidance_fraction",
+            *(f"followers[{i}].airspeed_mps" for i in range(4)),
+        ]
+        bases = [45.0, 0.3, 0.9, 0.4, 0.4, 30.0, 30.0, 30.0, 30.0]
+        return "".join(
+            f"  {fields[i]}: [{', '.join(f'{bases[i] + 0.001 * j:.3f}' for j in range(n_values))}]\n"
+            for i in range(n_axes)
+        )  # fmt: skip
+
+    loads = []
+    real = sweep_file._load
+    monkeypatch.setattr(sweep_file, "_load", lambda *a: loads.append(1) or real(*a))
+    t = time.perf_counter()
+    with pytest.raises(ConfigError, match=r"10 x 10 x 10 x 10 x 10 x 10 x 10 x 10 x 10 cells x 1 seeds"):
+        load_sweep(_sweep(tmp_path, "grid:\n" + axes(9, 10), "huge.yaml"))
+    with pytest.raises(ConfigError, match=r"grid = '10001 values': the axes may list at most 10000 values"):
+        load_sweep(_sweep(tmp_path, "grid:\n" + axes(1, 10001), "long.yaml"))
+    assert loads == [] and time.perf_counter() - t < 5.0
+    sweep = load_sweep(_sweep(tmp_path, "set: {duration_s: 2.0}\ngrid:\n" + axes(5, 10), "big.yaml"))
+    assert sweep.n_runs == 100_000 and len(loads) == 46
+    assert sweep.flight_s == pytest.approx(2.0 * 100_000)  # every cell's duration, counted as a product
+    assert sweep.cell(99_999) == tuple(a.values[-1] for a in sweep.axes)
+    loads.clear()
+    assert first_run(sweep).index == 0 and len(loads) == 1
+
+
+def test_a_duration_axis_scales_the_estimate_by_its_values(tmp_path):
+    """flight_s = the duration axis's values summed, times the other axes' cells: (2 + 3 + 5) s x 2 cells."""
+    sweep = load_sweep(
+        _sweep(tmp_path, "grid:\n  duration_s: [2, 3.0, 5]\n  controller.position_law: [paper, backstepping]\n")
+    )
+    assert sweep.flight_s == pytest.approx(20.0, abs=1e-12)
+
+
+def test_values_valid_alone_but_not_together_make_invalid_runs(tmp_path):
+    """Each value is checked in the first cell; a combination the schema refuses (a log rate above the control
+    rate: 100 Hz of log at 50 Hz of control) is that run's row, status invalid, with the one line as its reason."""
+    sweep = load_sweep(_sweep(tmp_path, "grid:\n  rates.control_hz: [100.0, 50.0]\n  log_rate_hz: [50.0, 100.0]\n"))
+    runs = expand(sweep)
+    assert [r.error is None for r in runs] == [True, True, True, False]
+    assert "log_rate_hz" in runs[3].error and "\n" not in runs[3].error
