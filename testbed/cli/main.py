@@ -314,16 +314,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from testbed.flight.progress import sweep_progress
 
     out = Path(args.out) if args.out else Path("out") / "sweeps" / spec.name
-    store = SweepStore(out, resume=args.resume, name=spec.name)
-    report_dir = prepare_output_dir(args.report, "--report") if args.report else store.folder
     resume = f"`formation sweep {args.sweep} --resume{'' if args.out is None else ' --out ' + str(args.out)}`"
-    try:
+    try:  # an interruption before the runs are handed out: every row on disk stays
+        store = SweepStore(out, resume=args.resume, name=spec.name)
+        report_dir = prepare_output_dir(args.report, "--report") if args.report else store.folder
         runs = expand(sweep)
     except KeyboardInterrupt as exc:
         signum = signal_of(exc)
         print(
             f"formation sweep: interrupted by {signal.Signals(signum).name} before any run flew; the rows in "
-            f"{store.folder} stay; {resume} flies the rest",
+            f"{out} stay; {resume} flies the rest",
             file=sys.stderr,
         )
         return exit_code(signum)

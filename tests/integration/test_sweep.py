@@ -136,3 +136,104 @@ def test_an_interrupted_sweep_resumes_to_the_same_table(sweep_file, reference, t
     assert resumed.returncode == 0, resumed.stderr
     assert f"flew {6 - kept}, {kept} already done" in resumed.stdout
     assert _table(out).equals(reference)
+
+
+TINY = f"""name: tiny
+base: {(ROOT / "scenarios" / "paper_diamond.yaml").as_posix()}
+plant: simplified
+seeds: 3
+set: {{duration_s: 5.0}}
+grid:
+  controller.position_law: [paper, backstepping]
+random:
+  - {{field: "followers[*].position_m", uniform: [-0.5, 0.5], add: true}}
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, pl.DataFrame]:
+    """Six 5 s runs on the simplified plant, and their table flown here one after the other (the reference)."""
+    path = tmp_path_factory.mktemp("tiny") / "tiny.yaml"
+    path.write_text(TINY)
+    runs = expand(load_sweep(path))
+    table = results_table([fly_run(run, logs=False)["row"] for run in runs])
+    assert table.height == 6 and set(table["status"]) == {"ok"}
+    return path, _comparable(table)
+
+
+@pytest.mark.parametrize(
+    ("moment", "signum", "group"),
+    [
+        ("start", signal.SIGINT, True),  # as soon as the sweep's folder is there: before any run flew
+        ("no_row", signal.SIGTERM, False),  # 1 s later: the cluster starting or warming up, no row back yet
+        ("one_row", signal.SIGTERM, True),
+        ("most_rows", signal.SIGINT, False),
+    ],
+)
+def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(tiny, tmp_path, moment, signum, group):
+    """The sweep is stopped at one moment by SIGINT or SIGTERM, sent to its process group (as a terminal's Ctrl-C
+    reaches the workers too) or to it alone (``kill``): it exits 128 + the signal, keeps every row back, says how
+    to resume, and prints no traceback (neither its own nor a worker's).  ``--resume`` then flies the rest, and
+    the table equals the reference row for row in every column but VARYING_COLUMNS.  Every wait is bounded."""
+    path, reference = tiny
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "testbed.cli.main", "sweep", str(path), "--out", str(out), "--workers", "1"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
+    )
+    want = {"start": 0, "no_row": 0, "one_row": 1, "most_rows": 4}[moment]
+
+    def rows() -> int:
+        return len(list((out / "runs").glob("*/row.json"))) if (out / "runs").is_dir() else 0
+
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "runs").is_dir() and rows() >= want:
+            break
+        time.sleep(0.005)
+    if moment == "no_row":
+        time.sleep(1.0)
+    at_signal = rows()
+    assert proc.poll() is None, "the sweep ended before it was interrupted"
+    if group:
+        os.killpg(proc.pid, signum)
+    else:
+        proc.send_signal(signum)
+    try:
+        _, err = proc.communicate(timeout=120.0)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 128 + signum, err
+    assert "Traceback" not in err and "--resume" in err and signal.Signals(signum).name in err, err
+    kept = rows()
+    assert at_signal <= kept < 6
+    if moment == "start":
+        assert kept == 0 and not (out / "results.parquet").exists()
+    if kept:
+        assert pl.read_parquet(out / "results.parquet").height == kept  # the table of what came back
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=180, env=env)
+    assert resumed.returncode == 0, resumed.stderr
+    assert "Traceback" not in resumed.stderr
+    assert f"flew {6 - kept}, {kept} already done" in resumed.stdout
+    assert _table(out).equals(reference)
+
+
+def test_resume_over_damaged_rows_flies_them_again(tiny, tmp_path, capsys):
+    """After a whole sweep, one row torn in half and one that is a JSON list: ``--resume`` names each on its own
+    stderr line, flies those two runs again, and the table is the reference."""
+    path, reference = tiny
+    out = tmp_path / "out"
+    argv = ["sweep", str(path), "--out", str(out), "--workers", "1"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    torn, listed = sorted((out / "runs").glob("*/row.json"))[:2]
+    torn.write_text(torn.read_text()[:100])
+    listed.write_text("[]")
+    assert main([*argv, "--resume"]) == 0
+    captured = capsys.readouterr()
+    lines = [line for line in captured.err.splitlines() if "flown again" in line]
+    assert len(lines) == 2 and str(torn) in lines[0] + lines[1] and str(listed) in lines[0] + lines[1]
+    assert "Traceback" not in captured.err and "flew 2, 4 already done" in captured.out
+    assert _table(out).equals(reference)
