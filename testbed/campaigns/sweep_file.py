@@ -145,17 +145,6 @@ class SweepSpec:
     def __post_init__(self) -> None:
         if not self.name.strip():
             raise ConfigError(f"name = {self.name!r}: must not be empty")
-        if (
-            any(c in self.name for c in "/\\")
-            or self.name in (".", "..")
-            or not self.name.isprintable()
-            or self.name != self.name.strip()
-            or len(self.name.encode("utf-8", "surrogatepass")) > MAX_NAME_BYTES
-        ):
-            raise ConfigError(
-                f"name = {self.name!r}: must be a plain folder name (no '/' or '\\\\', not '.' or '..', no control "
-                f"characters or spaces at its ends, at most {MAX_NAME_BYTES} bytes): it names out/sweeps/<name>"
-            )
         if not 1 <= self.seeds <= MAX_RUNS:
             raise ConfigError(f"seeds = {self.seeds!r}: must be an integer in 1 .. {MAX_RUNS}")
         if not 0 <= self.first_seed <= 2**62:
@@ -248,6 +237,7 @@ def load_sweep(path: str | Path) -> Sweep:
     if not isinstance(data, Mapping):
         raise config_error(source, "", data, "a sweep file must hold one YAML mapping (name: ..., base: ...)")
     spec = build(SweepSpec, data, "", source)
+    _check_name(spec.name, source)
     folder = Path(path).parent
     base_path = folder / spec.base
     base_data = read_yaml_file(base_path, "base scenario file")
@@ -306,6 +296,24 @@ def _check_values(sweep: Sweep) -> float:
         return first_plan.scenario.duration_s * sweep.n_cells
     k, total = duration_axis
     return total * (sweep.n_cells // len(sweep.axes[k].values))
+
+
+def _check_name(name: str, source: str) -> None:
+    """``name`` names the folder out/sweeps/<name>: one folder name, nothing that leads elsewhere."""
+    if (
+        any(c in name for c in "/\\")
+        or name in (".", "..")
+        or not name.isprintable()
+        or name != name.strip()
+        or len(name.encode("utf-8", "surrogatepass")) > MAX_NAME_BYTES
+    ):
+        raise config_error(
+            source,
+            "name",
+            name,
+            "must be a plain folder name (no '/' or '\\', not '.' or '..', no control characters or spaces at its "
+            f"ends, at most {MAX_NAME_BYTES} bytes): it names out/sweeps/<name>",
+        )
 
 
 def _fixed(data: Any, source: str) -> list[tuple[FieldPath, Any]]:

@@ -206,3 +206,155 @@ def test_mutated_logs(tmp_path_factory, a_log, data):
     code, err = run_cli(["analyze", folder / "log.csv", "--no-plots", "--out", folder / "analysis"])
     assert_documented(code, err)
     assert code in (0, 2)
+
+
+def _schema_fields() -> list[tuple[str, object]]:
+    from testbed.scenario.schema import leaf_paths
+    from testbed.scenario.spec import Scenario
+
+    return leaf_paths(Scenario)
+
+
+FIELDS = _schema_fields()
+
+
+def _defaults() -> dict:
+    from testbed.scenario.loading import load_scenario
+    from testbed.scenario.schema import to_plain
+
+    return to_plain(load_scenario(ROOT / "scenarios" / "paper_diamond.yaml"))
+
+
+DEFAULTS = _defaults()
+
+
+def _default_of(path: str):
+    """The paper scenario's resolved value at ``path`` (None where it has none)."""
+    from testbed.scenario.field_paths import get_value, parse_path
+
+    try:
+        return get_value(DEFAULTS, parse_path(path, "fuzz"), "fuzz")
+    except Exception:  # noqa: BLE001  (an index past the list: no default)
+        return None
+
+
+def _near(value) -> st.SearchStrategy:
+    """``value`` itself or, for a number, a few percent off it (mostly valid: the success path is fuzzed too)."""
+    if isinstance(value, float):
+        return st.one_of(st.just(value), st.floats(-0.05, 0.05).map(lambda u: value * (1.0 + u)))
+    return st.just(value)
+
+
+WRONG = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**12), max_value=10**12),
+    st.floats(allow_nan=False, allow_infinity=False, width=32),
+    st.text(max_size=6),
+    st.lists(st.floats(-50, 50, allow_nan=False), max_size=3),
+    st.dictionaries(st.sampled_from(["level", "steady_mps", "x"]), st.integers(-3, 3), max_size=2),
+)
+
+
+def _values_of(tp) -> st.SearchStrategy:
+    """Values of the annotation ``tp`` (the right type, near what a scenario holds), or any value (the wrong type:
+    the loader must refuse it in one line)."""
+    import typing
+
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if tp is float:
+        right: st.SearchStrategy = st.one_of(st.floats(-100, 1000, allow_nan=False), st.integers(-5, 500))
+    elif tp is int:
+        right = st.integers(-2, 100)
+    elif tp is bool:
+        right = st.booleans()
+    elif tp is str:
+        right = st.text(max_size=8)
+    elif origin is typing.Literal:
+        right = st.sampled_from(list(args))
+    elif origin is tuple:
+        inner = args[0] if args else float
+        n = st.integers(1, 4) if len(args) == 2 and args[1] is Ellipsis else st.just(len(args))
+        right = n.flatmap(lambda k: st.lists(_values_of(inner), min_size=k, max_size=k))
+    elif args:  # X | None and other unions
+        right = st.one_of(*(st.none() if a is type(None) else _values_of(a) for a in args))
+    else:
+        right = WRONG
+    return st.one_of(right, right, right, WRONG)
+
+
+@st.composite
+def sweep_files(draw) -> dict:
+    """A sweep file over real field paths of the scenario schema: a grid of 0 to 3 axes of 1 to 3 values of the
+    field's type or another, maybe a random draw, seeds and first_seed (in range or not), maybe a metric."""
+    hostile = draw(st.booleans())  # else every top-level field valid: the grid and the draws are what varies
+
+    def pick(good, *bad):
+        return draw(st.one_of(st.just(good), *bad)) if hostile else good
+
+    doc: dict = {"name": pick("fz", st.sampled_from(["../up", "", "/abs", "a/b"])), "base": "base.yaml"}
+    doc["plant"] = pick("simplified", st.sampled_from(["jsbsim", "xplane"]))
+    doc["set"] = {"duration_s": 0.5}
+    grid: dict = {}
+    for _ in range(draw(st.integers(0, 3))):
+        path, tp = draw(st.sampled_from(FIELDS))
+        path = path.replace("[]", f"[{draw(st.integers(0, 4))}]")
+        near = _near(_default_of(path))
+        values = st.one_of(_values_of(tp), near, near) if hostile else st.one_of(near, near, _values_of(tp))
+        grid[path] = draw(st.lists(values, min_size=1, max_size=3, unique_by=repr))
+    if draw(st.booleans()):
+        plants = ["jsbsim", "simplified", "mars"] if hostile else ["jsbsim", "simplified"]
+        grid["plant"] = draw(st.lists(st.sampled_from(plants), min_size=1, max_size=2, unique=True))
+    doc["grid"] = grid
+    if draw(st.booleans()):
+        path, _ = draw(st.sampled_from([f for f in FIELDS if f[1] is float]))
+        low = draw(st.one_of(st.floats(-5, 5, allow_nan=False), st.just(-0.01)))
+        doc["random"] = [
+            {
+                "field": path.replace("[]", "[*]"),
+                "uniform": [low, low + draw(st.one_of(st.floats(-1, 2, allow_nan=False), st.just(0.02)))],
+                "add": draw(st.booleans()),
+            }
+        ]
+    doc["seeds"] = pick(draw(st.integers(1, 4)), st.integers(-1, 0), st.integers(10**5, 10**6), WRONG)
+    doc["first_seed"] = pick(draw(st.integers(0, 10)), st.integers(-3, -1), WRONG)
+    doc["metrics"] = [
+        pick(draw(st.sampled_from(["min_separation_m", "conditions.shape_error_rms_m"])), st.just("nope"))
+    ]
+    return doc
+
+
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+    derandomize=True,
+)
+@given(doc=sweep_files())
+def test_sweep_files_from_the_schema_load_or_are_refused_in_one_line(tmp_path_factory, doc):
+    """``formation sweep --dry-run`` on each: it loads (exit 0) or gives exactly one line (exit 2), never a
+    traceback.  Nothing flies: the estimate, which would fly the first run, is replaced by a stub that only
+    checks it was given a planned run (or none)."""
+    import yaml
+
+    from testbed.campaigns import dask_runs
+    from testbed.campaigns.sweep_file import RunSpec
+
+    folder = tmp_path_factory.mktemp("sweepfuzz")
+    (folder / "base.yaml").write_text(PAPER_TEXT)
+    path = folder / "sweep.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+
+    def estimate(first, flight_s, seeds, workers):
+        assert first is None or (isinstance(first, RunSpec) and first.plan is not None)
+        assert flight_s > 0 and seeds >= 1
+        return 0.0, "not flown"
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(dask_runs, "estimate_wall_s", estimate)
+        mp.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+        code, err = run_cli(["sweep", path, "--dry-run"])
+    assert code in (0, 2), (code, err)
+    assert "Traceback" not in err
+    if code == 2:
+        assert err.count("\n") == 1 and err.startswith("formation sweep: error: "), err
