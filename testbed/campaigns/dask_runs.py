@@ -7,6 +7,7 @@ Where things go, under the sweep's folder ``DIR``::
     DIR/runs/<key>/scenario.resolved.yaml   its resolved scenario (``formation run`` on it flies the same run)
     DIR/runs/<key>/log.csv                  its log, when logs are asked for
     DIR/results.parquet, DIR/results.csv    one row per run, in run order
+    DIR/sweep.json                          the sweep's name: ``--resume`` refuses another sweep's folder
 
 ``<key>`` is :func:`testbed.campaigns.sweep_file.run_key`, a hash of the plant and the resolved scenario, so
 ``--resume``

@@ -293,3 +293,26 @@ def test_a_full_disk_leaves_no_temporary_table(tmp_path):
     assert done.stdout.startswith("OutputError") and "results." in done.stdout and "File too large" in done.stdout
     assert done.stdout.count("\n") == 1
     assert sorted(p.name for p in out.iterdir()) == ["runs", "sweep.json"]
+
+
+def test_every_column_a_run_gives_is_a_known_column(tmp_path):
+    """The metric names load checks against (known_columns) are every column a run's row can have: a run with
+    each part of the conditions (wind and turbulence, jsbsim turbulence's note on the simplified plant, sensors,
+    links with loss, a fault) and one with no conditions give only known columns.  A key the summary gains
+    without known_columns knowing it fails here (a sweep naming it would be refused)."""
+    from testbed.campaigns.sweep_file import known_columns
+
+    sweep = _sweep(
+        tmp_path,
+        'set: {duration_s: 1.0}\nrandom:\n  - {field: "followers[*].position_m", uniform: [-0.1, 0.1], add: true}\n'
+        "grid:\n  disturbances: [{}, {wind: {steady_mps: [1.0, 0.0], turbulence: {level: light}},"
+        " jsbsim_turbulence: {level: light}, sensor_preset: rtk,"
+        " links: {all_edges: {delay_s: 0.02, loss: {probability: 0.2}}},"
+        " faults: [{follower: 2, kind: elevator_stuck, at_s: 0.5}]}]\n",
+    )
+    known = set(known_columns(sweep))
+    rows = [fly_run(r, logs=False)["row"] for r in expand(sweep)]
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["reason"] for r in rows]
+    assert "conditions.packets.loss_rate" in rows[1] and "conditions.turbulence.sigma_u_mps" in rows[1]
+    for row in rows:
+        assert set(row) - known == set()
