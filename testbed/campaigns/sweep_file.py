@@ -277,7 +277,7 @@ def _check_values(sweep: Sweep) -> float:
         for j, value in enumerate(axis.values):
             cell = (*first[:k], value, *first[k + 1 :])
             others = "" if len(first) == 1 else ", the other axes at their first values"
-            plan = first_plan if j == 0 else check(cell, f"{source}: grid.{axis.path.text} = {value!r}{others}")
+            plan = first_plan if j == 0 else check(cell, f"{source}: grid.{axis.path.text} = {_shown(value)}{others}")
             durations.append(plan.scenario.duration_s)
             if axis.path.text == PLANT_AXIS:
                 continue
@@ -287,7 +287,7 @@ def _check_values(sweep: Sweep) -> float:
                     source,
                     f"grid.{axis.path.text}",
                     value,
-                    f"is the same scenario as {seen[resolved]!r} once resolved: give each value once",
+                    f"is the same scenario as {_shown(seen[resolved])} once resolved: give each value once",
                 )
             seen[resolved] = value
         if axis.path.text == "duration_s":
@@ -459,8 +459,14 @@ def _check_overlaps(sweep: Sweep) -> None:
         seen[p.text] = where
 
 
+def _shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a grid value may be a whole block)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _cell_text(sweep: Sweep, cell: tuple[Any, ...]) -> str:
-    return ", ".join(f"{a.path.text} = {v!r}" for a, v in zip(sweep.axes, cell)) or "no grid"
+    return ", ".join(f"{a.path.text} = {_shown(v)}" for a, v in zip(sweep.axes, cell)) or "no grid"
 
 
 def _scenario_mapping(
