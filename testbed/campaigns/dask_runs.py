@@ -434,6 +434,9 @@ def _client(address: SchedulerAddress | None, workers: int):
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
+        # No dashboard, and the scheduler's own HTTP routes on a free port: on the default 8787, taken by any other
+        # cluster on the host, it warns on stderr ("Port 8787 is already in use").
+        scheduler_kwargs={"dashboard_address": ":0"},
         # Only critical worker logs: a worker that loses the scheduler (a Ctrl-C closes it) logs a traceback at
         # ERROR, and what a run does is its row anyway (a killed worker's run is flown again or is `crashed`).
         silence_logs=logging.CRITICAL,

@@ -150,6 +150,22 @@ random:
 """
 
 
+@pytest.fixture
+def port_8787_taken():
+    """Port 8787 (dask's default for the scheduler's HTTP routes) held, as another cluster on the host would: the
+    sweep must not warn about it on stderr.  If something holds it already, so much the better."""
+    import socket
+
+    s = socket.socket()
+    try:
+        s.bind(("0.0.0.0", 8787))
+        s.listen()
+    except OSError:
+        pass
+    yield
+    s.close()
+
+
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory) -> tuple[Path, pl.DataFrame]:
     """Six 5 s runs on the simplified plant, and their table flown here one after the other (the reference)."""
@@ -170,7 +186,9 @@ def tiny(tmp_path_factory) -> tuple[Path, pl.DataFrame]:
         ("most_rows", signal.SIGINT, False),
     ],
 )
-def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(tiny, tmp_path, moment, signum, group):
+def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(
+    tiny, tmp_path, port_8787_taken, moment, signum, group
+):
     """The sweep is stopped at one moment by SIGINT or SIGTERM, sent to its process group (as a terminal's Ctrl-C
     reaches the workers too) or to it alone (``kill``): it exits 128 + the signal, keeps every row back, says how
     to resume, and prints no traceback (neither its own nor a worker's).  ``--resume`` then flies the rest, and
@@ -207,6 +225,7 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(tiny, tmp_path,
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 128 + signum, err
     assert "Traceback" not in err and "--resume" in err and signal.Signals(signum).name in err, err
+    assert "already in use" not in err and err.count("\n") == 1, err  # the one line, nothing else
     kept = rows()
     assert at_signal <= kept < 6
     if moment == "start":
