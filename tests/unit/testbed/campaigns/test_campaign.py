@@ -88,7 +88,9 @@ def test_the_table_and_the_report(tmp_path):
     assert table.height == 4 and table["run"].to_list() == [0, 1, 2, 3]
     assert pl.read_csv(store.folder / "results.csv").columns == table.columns
     assert results_table([{"a": 1}, {"b": "x"}]).to_dicts() == [{"a": 1, "b": None}, {"a": None, "b": "x"}]
-    report = write_report(sweep, rows, store.folder, 1.0, "2 local workers").read_text()
+    assert "same scenario as an earlier run" not in write_report(sweep, rows, store.folder, 1.0, "w").read_text()
+    report = write_report(sweep, rows, store.folder, 1.0, "2 local workers", duplicates=2).read_text()
+    assert "2 run(s) resolved to the same scenario as an earlier run (the same run key): each is flown once" in report
     assert "| 1 | paper | 2 | 0 | 2 | 2/2 = 1.00 [0.34, 1.00] |" in report
     assert "| 2 | backstepping | 2 | 1 | 1 | 1/2 = 0.50 [0.09, 0.91] |" in report
     assert "No run has a number for `conditions.shape_error_rms_m`." in report  # no disturbances, no such key
