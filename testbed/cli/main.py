@@ -291,9 +291,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from fdm_bridge.jsbsim_workers import usable_cpus
     from testbed.campaigns.scheduler import probe, scheduler_address
     from testbed.campaigns.sweep_file import first_run, load_sweep
+    from testbed.flight.interrupts import signal_of
 
     address = scheduler_address(args.scheduler)  # its form at once, before the sweep is read
-    sweep = load_sweep(args.sweep)  # every refusal before anything flies
+    try:
+        sweep = load_sweep(args.sweep)  # every refusal before anything flies
+    except KeyboardInterrupt as exc:
+        signum = signal_of(exc)
+        print(
+            f"formation sweep: interrupted by {signal.Signals(signum).name} while checking {args.sweep}; nothing "
+            "was written (run the command again)",
+            file=sys.stderr,
+        )
+        return exit_code(signum)
     spec = sweep.spec
     workers = args.workers or usable_cpus()
     where = f"on {address.text}" if address else f"{workers} local worker{'s' * (workers != 1)}"
@@ -310,7 +320,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from testbed.campaigns.sweep_file import expand
     from testbed.campaigns.sweep_report import write_report
     from testbed.files.writing import prepare_output_dir
-    from testbed.flight.interrupts import exit_code, signal_of
     from testbed.flight.progress import sweep_progress
 
     out = Path(args.out) if args.out else Path("out") / "sweeps" / spec.name

@@ -308,3 +308,21 @@ def test_values_valid_alone_but_not_together_make_invalid_runs(tmp_path):
     runs = expand(sweep)
     assert [r.error is None for r in runs] == [True, True, True, False]
     assert "log_rate_hz" in runs[3].error and "\n" not in runs[3].error
+
+
+def test_an_interruption_while_the_sweep_is_checked_is_one_line(tmp_path, capsys, monkeypatch):
+    """SIGTERM (raised as the loop's interruption) while the sweep file is being checked: exit 143, one line
+    saying nothing was written, and nothing was."""
+    import signal
+
+    from testbed.campaigns import sweep_file
+    from testbed.flight.interrupts import Interrupted
+
+    def stopped(path):
+        raise Interrupted(signal.SIGTERM)
+
+    monkeypatch.setattr(sweep_file, "load_sweep", stopped)
+    code = main(["sweep", str(_sweep(tmp_path, "")), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 143 and err.count("\n") == 1 and "interrupted by SIGTERM while checking" in err
+    assert "nothing was written" in err and not (tmp_path / "out").exists()
