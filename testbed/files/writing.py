@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import json
+import math
 import os
 import secrets
 import shutil
@@ -44,6 +45,7 @@ __all__ = [
     "temporary_name",
     "write_text_atomic",
     "write_json_atomic",
+    "json_safe",
     "RUN_FILES",
 ]
 
@@ -243,7 +245,8 @@ def atomic_output(path: Path | str | os.PathLike) -> Iterator[Path]:
 
 
 def write_text_atomic(path: Path | str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all (:func:`atomic_output`).
+    """Write ``text`` to ``path`` whole or not at all (:func:`atomic_output`): the temporary file is removed
+    whatever stops the write (a full disk, a file size limit, an interruption).
 
     Raises:
         OutputError (or ConfigError for a wrong path): the file could not be written; ``path`` is then as
@@ -259,6 +262,19 @@ def write_text_atomic(path: Path | str | os.PathLike, text: str) -> None:
         raise output_error(exc, path, "write") from None
 
 
+def json_safe(data: Any) -> Any:
+    """``data`` with every float that JSON cannot hold (NaN, +-inf) replaced by None (``null``), in mappings,
+    lists and tuples at any depth; everything else as it is."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: json_safe(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [json_safe(v) for v in data]
+    return data
+
+
 def write_json_atomic(path: Path | str | os.PathLike, data: Any) -> None:
-    """:func:`write_text_atomic` of ``data`` as indented JSON with a final newline."""
-    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
+    """:func:`write_text_atomic` of ``data`` as indented JSON with a final newline; NaN and infinities are
+    written as ``null`` (:func:`json_safe`: ``NaN`` is not JSON, and strict readers refuse it)."""
+    write_text_atomic(path, json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n")
