@@ -67,7 +67,7 @@ from controller.input_channel import (
     channel_start,
     channel_step,
 )
-from controller.jit import jit, record_array
+from controller.jit import jit, jit_inline, record_array
 from controller.law_registry import (
     COMPILED_LAW_FIELDS,
     EXTERNAL_LAW,
@@ -578,17 +578,15 @@ class FlightPathLoopOutput(NamedTuple):
     e_delta: float  #: delta - target [rad]
 
 
-@jit
-def loop_inputs(i: int, primed: bool, m, K: ControllerConstants, B: ControllerBuffers) -> LoopInputs:
-    """Follower i's inputs acting now, its filtered alpha and elevator (Butterworth) and the RBF basis norm."""
-    P = K.params[0]
-    tch = B.thrust_channel[i]
-    ech = B.elevator_channel[i]
+@jit_inline
+def loop_inputs(primed: bool, m, P, rbf: RBFRecord, tch, ech, filters) -> LoopInputs:
+    """A follower's inputs acting now (its channel records ``tch``, ``ech``), its filtered alpha and elevator
+    (Butterworth, its ``filters`` row) and the RBF basis norm."""
     thrust = channel_output(tch, P.thrust_channel)
     elevator = channel_output(ech, P.elevator_channel)
-    alpha_f = _filter(primed, m["alpha"], B.filters[i, ALPHA_FILTER], P.butterworth)
-    elevator_f = _filter(primed, elevator, B.filters[i, ELEVATOR_FILTER], P.butterworth)
-    phi_sq = phi_norm_sq(m["V"], alpha_f, m["gamma"], thrust, elevator_f, m["q"], K.rbf)
+    alpha_f = _filter(primed, m["alpha"], filters[ALPHA_FILTER], P.butterworth)
+    elevator_f = _filter(primed, elevator, filters[ELEVATOR_FILTER], P.butterworth)
+    phi_sq = phi_norm_sq(m["V"], alpha_f, m["gamma"], thrust, elevator_f, m["q"], rbf)
     return LoopInputs(
         thrust,
         elevator,
@@ -598,15 +596,13 @@ def loop_inputs(i: int, primed: bool, m, K: ControllerConstants, B: ControllerBu
     )
 
 
-@jit
+@jit_inline
 def velocity_subsystem(
-    i: int, primed: bool, speed_cmd: float, m, u: LoopInputs, va: VelocityAdaptation, K: ControllerConstants, B
+    primed: bool, speed_cmd: float, m, u: LoopInputs, va: VelocityAdaptation, P, nom, diff
 ) -> VelocityLoopOutput:
     """(24)-(28) for follower i.  The law's command is T_bar = desired - zeta_1 (IDSBC); ASBC compensates the
-    speed error instead (e2 - zeta); DSBC and none have no compensation."""
-    P = K.params[0]
-    nom = K.nominal[0]
-    diff = B.differentiators[i]
+    speed error instead (e2 - zeta); DSBC and none have no compensation.  ``P``, ``nom``: the parameter and
+    nominal-model records; ``diff``: the follower's row of differentiator states."""
     V, gamma, alpha = m["V"], m["gamma"], m["alpha"]
     e2 = V - speed_cmd
     e2_law = e2 - u.zeta_1 if P.thrust_channel.compensates_error else e2
@@ -624,14 +620,12 @@ def velocity_subsystem(
     return VelocityLoopOutput(e2, thrust_desired, thrust_target, thrust_target_rate, g_V, u.thrust - thrust_target)
 
 
-@jit
+@jit_inline
 def flight_path_subsystem(
-    i: int, primed: bool, gamma_cmd: float, m, u: LoopInputs, fa: FlightPathAdaptation, K: ControllerConstants, B
+    primed: bool, gamma_cmd: float, m, u: LoopInputs, fa: FlightPathAdaptation, P, nom, diff
 ) -> FlightPathLoopOutput:
-    """(29)-(36) for follower i: the flight-path angle, angle of attack and pitch-rate backstepping."""
-    P = K.params[0]
-    nom = K.nominal[0]
-    diff = B.differentiators[i]
+    """(29)-(36): the flight-path angle, angle of attack and pitch-rate backstepping (arguments as
+    :func:`velocity_subsystem`'s)."""
     D = P.differentiators
     r = P.r
     V, gamma, alpha, q = m["V"], m["gamma"], m["alpha"], m["q"]
@@ -668,24 +662,16 @@ def flight_path_subsystem(
     )
 
 
-@jit
+@jit_inline
 def advance_inner_states(
-    i: int,
-    vel: VelocityLoopOutput,
-    fp: FlightPathLoopOutput,
-    u: LoopInputs,
-    va: VelocityAdaptation,
-    fa: FlightPathAdaptation,
-    K: ControllerConstants,
-    B: ControllerBuffers,
+    vel: VelocityLoopOutput, fp: FlightPathLoopOutput, u: LoopInputs, va, fa, P, tch, ech, ad
 ) -> None:
-    """Every state of follower i's inner loops one period on (explicit Euler): the two input channels (IDSBC
-    (26)-(28), (34)-(36) or a variant) and the adaptive laws."""
-    P = K.params[0]
+    """Every state of a follower's inner loops one period on (explicit Euler): its two input channels ``tch``,
+    ``ech`` (IDSBC (26)-(28), (34)-(36) or a variant) and its adaptive laws (``ad``, from ``va``, ``fa``)."""
     dt = P.dt
-    channel_step(B.thrust_channel[i], vel.thrust_target, vel.thrust_target_rate, vel.e2, vel.g_V, dt, P.thrust_channel)
+    channel_step(tch, vel.thrust_target, vel.thrust_target_rate, vel.e2, vel.g_V, dt, P.thrust_channel)
     channel_step(
-        B.elevator_channel[i],
+        ech,
         fp.elevator_target,
         fp.elevator_target_rate,
         P.flight_path.cross_coupling * fp.e6,
@@ -695,7 +681,6 @@ def advance_inner_states(
     )
     va = step_velocity_adaptation(va, vel.e2, u.phi_sq, dt, P.velocity)
     fa = step_flight_path_adaptation(fa, fp.e4, fp.e5, fp.e6, u.phi_sq, dt, P.flight_path)
-    ad = B.adaptation[i]
     ad["chi_hat_1"] = va.chi_hat_1
     ad["chi_hat_2"] = va.chi_hat_2
     ad["chi_hat_4"] = fa.chi_hat_4
@@ -713,7 +698,9 @@ def inner_loops(
     """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
     state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
     P = K.params[0]
-    u = loop_inputs(i, primed, m, K, B)
+    nom = K.nominal[0]
+    tch, ech, diff = B.thrust_channel[i], B.elevator_channel[i], B.differentiators[i]
+    u = loop_inputs(primed, m, P, K.rbf, tch, ech, B.filters[i])
     ad = B.adaptation[i]
     va = VelocityAdaptation(ad["chi_hat_1"], ad["chi_hat_2"])
     fa = FlightPathAdaptation(
@@ -721,17 +708,17 @@ def inner_loops(
     )
     d["chi_hat_1"] = va.chi_hat_1
     d["chi_hat_2"] = va.chi_hat_2
-    d["chi_hat_3"] = B.thrust_channel[i]["idsbc_chi_hat"]
+    d["chi_hat_3"] = tch["idsbc_chi_hat"]
     d["chi_hat_4"] = fa.chi_hat_4
     d["chi_hat_5"] = fa.chi_hat_5
     d["chi_hat_6"] = fa.chi_hat_6
     d["chi_hat_7"] = fa.chi_hat_7
     d["chi_hat_8"] = fa.chi_hat_8
     d["chi_hat_9"] = fa.chi_hat_9
-    d["chi_hat_10"] = B.elevator_channel[i]["idsbc_chi_hat"]
+    d["chi_hat_10"] = ech["idsbc_chi_hat"]
 
-    vel = velocity_subsystem(i, primed, speed_cmd, m, u, va, K, B)
-    fp = flight_path_subsystem(i, primed, gamma_cmd, m, u, fa, K, B)
+    vel = velocity_subsystem(primed, speed_cmd, m, u, va, P, nom, diff)
+    fp = flight_path_subsystem(primed, gamma_cmd, m, u, fa, P, nom, diff)
     d["V_cmd"] = speed_cmd
     d["gamma_cmd"] = gamma_cmd
     d["alpha_cmd"] = fp.alpha_cmd
@@ -749,11 +736,11 @@ def inner_loops(
     d["e_q"] = fp.e6
     d["e_delta"] = fp.e_delta
 
-    advance_inner_states(i, vel, fp, u, va, fa, K, B)
-    d["zeta_1"] = channel_compensation(B.thrust_channel[i], P.thrust_channel)
-    d["zeta_2"] = channel_compensation(B.elevator_channel[i], P.elevator_channel)
-    d["thrust_cmd_n"] = channel_output(B.thrust_channel[i], P.thrust_channel)
-    d["elevator_cmd_rad"] = channel_output(B.elevator_channel[i], P.elevator_channel)
+    advance_inner_states(vel, fp, u, va, fa, P, tch, ech, ad)
+    d["zeta_1"] = channel_compensation(tch, P.thrust_channel)
+    d["zeta_2"] = channel_compensation(ech, P.elevator_channel)
+    d["thrust_cmd_n"] = channel_output(tch, P.thrust_channel)
+    d["elevator_cmd_rad"] = channel_output(ech, P.elevator_channel)
 
 
 @jit

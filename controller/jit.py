@@ -26,7 +26,7 @@ from typing import TypeVar
 import numba
 import numpy as np
 
-__all__ = ["jit", "jit_uncached", "JIT_ENABLED", "compiled_entry", "record_array"]
+__all__ = ["jit", "jit_inline", "jit_uncached", "JIT_ENABLED", "compiled_entry", "record_array"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -34,6 +34,7 @@ JIT_ENABLED: bool = not numba.config.DISABLE_JIT  # type: ignore[attr-defined]  
 """False when ``NUMBA_DISABLE_JIT=1``: every kernel is then plain Python."""
 
 _njit = numba.njit(cache=True, error_model="numpy")
+_njit_inline = numba.njit(cache=True, error_model="numpy", inline="always")
 
 
 def jit_uncached(function: F) -> F:
@@ -48,6 +49,16 @@ def jit_uncached(function: F) -> F:
 def jit(function: F) -> F:
     """Compile ``function`` with the project's numba options (module docstring)."""
     return _njit(function)  # type: ignore[return-value]  # a Dispatcher calls like the function it wraps
+
+
+def jit_inline(function: F) -> F:
+    """:func:`jit`, and the function's body is inlined into every compiled caller (numba's ``inline="always"``).
+
+    For the parts of one per-tick kernel that are split out to be read one equation group at a time (the
+    controller's inner loops): numba compiles and links each jitted function on its own, so a call between two of
+    them is a real call that LLVM cannot inline, and split into parts the inner loops cost about half as much again
+    per tick (``formation bench``, the controller's share)."""
+    return _njit_inline(function)  # type: ignore[return-value]  # a Dispatcher calls like the function it wraps
 
 
 def compiled_entry(kernel: Callable[..., object], *example_args: object) -> Callable[..., object]:
