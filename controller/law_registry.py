@@ -160,10 +160,18 @@ _ENTRY_POINTS_LOADED = False
 def register_position_law(spec: PositionLawSpec) -> PositionLawSpec:
     """Register ``spec`` under its name (a second registration of the same name must be the same law)."""
     known = _LAWS.get(spec.name)
-    if known is not None and known != spec:
+    same_module = _source(known) == _source(spec) and known.description == spec.description if known else False
+    if known is not None and known != spec and not same_module:
         raise ConfigError(f"position law {spec.name!r} is registered already ({known.description})")
     _LAWS[spec.name] = spec
     return spec
+
+
+def _source(spec: PositionLawSpec) -> tuple[str, str] | None:
+    """Where a per-tick law's command is defined (file, qualified name): one module imported twice, by name and
+    by its file in ``FORMATION_LAWS``, registers the same law twice."""
+    code = getattr(spec.command, "__code__", None)
+    return None if code is None else (code.co_filename, getattr(spec.command, "__qualname__", ""))
 
 
 def unregister_position_law(name: str) -> None:

@@ -52,3 +52,30 @@ def test_the_consensus_example_flies_with_the_paper_laws_log_and_summary(consens
     last = result.log[result.log["t"] == result.log["t"].max()]
     assert (last["leader_error_m"] < 0.5).all() and (last["disagreement_m"] < 1.0).all()
     assert result.log["V_cmd"].notna().all()
+
+
+@pytest.mark.slow
+def test_a_sweep_flies_the_example_law_in_its_worker_processes(tmp_path, monkeypatch):
+    """A grid over ``controller.position_law: [paper, consensus]`` on a local cluster: the worker process learns
+    the law from ``FORMATION_LAWS`` (it inherits the environment), and each row is the run flown here."""
+    import polars as pl
+
+    from testbed.campaigns.dask_runs import VARYING_COLUMNS, fly_run, results_table
+    from testbed.campaigns.sweep_file import expand, load_sweep
+    from testbed.cli.main import main
+
+    monkeypatch.setenv("FORMATION_LAWS", str(ROOT / "examples" / "consensus_law.py"))
+    sweep = tmp_path / "laws.yaml"
+    sweep.write_text(
+        f"name: laws\nbase: {(ROOT / 'scenarios' / 'paper_diamond.yaml').as_posix()}\nplant: simplified\n"
+        "seeds: 1\nset: {duration_s: 15.0}\ngrid:\n  controller.position_law: [paper, consensus]\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "1"]) == 0
+    table = pl.read_parquet(out / "results.parquet").sort("run")
+    assert table["status"].to_list() == ["ok", "ok"]
+    assert table["controller.position_law"].to_list() == ["paper", "consensus"]
+    here = results_table([fly_run(run, logs=False)["row"] for run in expand(load_sweep(sweep))]).sort("run")
+    keep = [c for c in table.columns if c not in VARYING_COLUMNS]
+    assert table.select(keep).equals(here.select(keep))

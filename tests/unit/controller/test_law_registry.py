@@ -96,3 +96,14 @@ def test_the_consensus_example_is_the_printed_formula_and_reads_only_its_neighbo
     again = law.consensus_command(moved, params)
     np.testing.assert_array_equal(again.speed_mps[:3], got.speed_mps[:3])
     np.testing.assert_array_equal(again.flight_path_rad[:3], got.flight_path_rad[:3])
+
+
+def test_one_law_module_imported_by_name_and_by_file_registers_once():
+    from pathlib import Path
+
+    from controller.law_registry import _load_module
+
+    importlib.import_module("examples.consensus_law")
+    path = Path(__file__).resolve().parents[3] / "examples" / "consensus_law.py"
+    _load_module(str(path))  # as FORMATION_LAWS would: the same file as another module
+    assert position_law("consensus").command.__code__.co_filename == str(path)
