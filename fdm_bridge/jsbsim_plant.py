@@ -281,22 +281,14 @@ def trim_jsbsim(
     except TrimError:
         guess = DEFAULT_GUESS
     alpha, elevator, thrust = solve_trim(residual, V, airframe, realism, "jsbsim", guess)
-    V_dot, gamma_dot, q_dot = accelerations((alpha, elevator, thrust))
-    env = follower.environment()
-    return TrimResult(
-        plant="jsbsim",
-        airspeed_mps=V,
-        altitude_m=altitude_m,
-        gamma_rad=gamma,
-        density_kg_m3=env.density_kg_m3,
-        gravity_mps2=env.gravity_mps2,
-        alpha_rad=float(alpha),
-        elevator_rad=float(elevator),
-        thrust_n=float(thrust),
-        theta_rad=float(follower.theta_rad()),
-        residual_V_dot_mps2=float(V_dot),
-        residual_gamma_dot_rad_s=float(gamma_dot),
-        residual_q_dot_rad_s2=float(q_dot),
+    residuals = accelerations((alpha, elevator, thrust))
+    return TrimResult.solved(
+        "jsbsim",
+        (V, altitude_m, gamma),
+        follower.environment(),
+        (alpha, elevator, thrust),
+        follower.theta_rad(),
+        residuals,
     )
 
 

@@ -103,21 +103,9 @@ def trim_simplified(
         return np.array([V_dot, V * gamma_dot, q_dot])
 
     alpha, elevator, thrust = solve_trim(residual, V, airframe, realism, "simplified")
-    V_dot, gamma_dot, q_dot = simplified_accelerations(_trim_state((alpha, elevator, thrust), V, gamma), record)
-    return TrimResult(
-        plant="simplified",
-        airspeed_mps=V,
-        altitude_m=altitude_m,
-        gamma_rad=gamma,
-        density_kg_m3=environment.density_kg_m3,
-        gravity_mps2=environment.gravity_mps2,
-        alpha_rad=float(alpha),
-        elevator_rad=float(elevator),
-        thrust_n=float(thrust),
-        theta_rad=float(alpha + gamma),
-        residual_V_dot_mps2=float(V_dot),
-        residual_gamma_dot_rad_s=float(gamma_dot),
-        residual_q_dot_rad_s2=float(q_dot),
+    residuals = simplified_accelerations(_trim_state((alpha, elevator, thrust), V, gamma), record)
+    return TrimResult.solved(
+        "simplified", (V, altitude_m, gamma), environment, (alpha, elevator, thrust), alpha + gamma, residuals
     )
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import root
 
 from controller.errors import ConfigError
-from fdm_bridge.airframe import Airframe
+from fdm_bridge.airframe import Airframe, Environment
 from fdm_bridge.errors import TrimError
 from fdm_bridge.options import RealismOptions
 
@@ -50,6 +50,35 @@ class TrimResult:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def solved(
+        cls,
+        plant: str,
+        flight: tuple[float, float, float],
+        environment: Environment,
+        inputs: tuple[float, float, float],
+        theta_rad: float,
+        residuals: tuple[float, float, float],
+    ) -> TrimResult:
+        """The result of a solved trim: ``flight`` (V [m/s], altitude [m], gamma [rad]), ``inputs`` (alpha [rad],
+        elevator [rad], thrust [N]) and the accelerations left at them (V_dot, gamma_dot, q_dot)."""
+        (V, altitude_m, gamma), (alpha, elevator, thrust), (V_dot, gamma_dot, q_dot) = flight, inputs, residuals
+        return cls(
+            plant=plant,
+            airspeed_mps=float(V),
+            altitude_m=float(altitude_m),
+            gamma_rad=float(gamma),
+            density_kg_m3=environment.density_kg_m3,
+            gravity_mps2=environment.gravity_mps2,
+            alpha_rad=float(alpha),
+            elevator_rad=float(elevator),
+            thrust_n=float(thrust),
+            theta_rad=float(theta_rad),
+            residual_V_dot_mps2=float(V_dot),
+            residual_gamma_dot_rad_s=float(gamma_dot),
+            residual_q_dot_rad_s2=float(q_dot),
+        )
 
 
 MAX_TRIM_AIRSPEED_MPS = 150.0
