@@ -1,0 +1,399 @@
+"""The simplified plant in 3-D: the paper's eqs. (2)-(7) with y, course chi, bank phi and a roll response.
+
+A FOUNDATION: no plant, scenario or log uses this module yet (docs/three-d.md, "The simplified model in 3-D").
+
+Frame and signs are docs/three-d.md's: x forward, y to the LEFT, z up; the course chi is counter-clockwise seen
+from above (from +x towards +y); the bank phi is positive right wing down.  For one follower:
+
+    x_dot     = V cos(gamma) cos(chi)                                        (2')
+    y_dot     = V cos(gamma) sin(chi)                                        (2'')
+    z_dot     = V sin(gamma)                                                 (4)
+    V_dot     = (T cos(alpha) - D)/m - g sin(gamma)                          (3)
+    gamma_dot = ((L + T sin(alpha)) cos(phi) - m g cos(gamma)) / (m V)       (5')
+    chi_dot   = -(L + T sin(alpha)) sin(phi) / (m V cos(gamma))              (5'')
+    alpha_dot = q - gamma_dot                                                (6)
+    q_dot     = M / Iyy                                                      (7)
+    phi_dot   = (clip(phi_c, +-phi_max) - phi) / tau_phi                     (roll)
+
+The standard point-mass model with the autopilot's roll loop closed (Giulietti and Mengali, formation flight,
+2004; Beard and McLain, *Small Unmanned Aircraft*, 2012, ch. 9: phi_dot = b_phi (phi_c - phi) with
+b_phi = 1 / tau_phi, and ch. 5 for the roll mode), sideslip zero (a coordinated turn; no rudder state).
+
+**The sign of (5'').**  The force normal to the velocity in the plane of symmetry, N = L + T sin(alpha), is tilted
+by phi about the velocity.  Right wing down (phi > 0) tilts it to the RIGHT of the track, i.e. towards
+(sin(chi), -cos(chi), 0) = minus the track's left normal n_left = (-sin(chi), cos(chi), 0).  The horizontal
+velocity V_h (cos(chi), sin(chi)) turns at V_h chi_dot = (its acceleration) . n_left = -N sin(phi) / m, hence the
+minus: a right turn (phi > 0) decreases chi, chi_dot = -g tan(phi) / V in a level turn, as docs/three-d.md fixes.
+(In NED, chi clockwise, the same physics reads chi_NED_dot = +N sin(phi) / (m V cos(gamma)), Beard and McLain's.)
+
+**One source per equation.**  Eqs. (2) (the horizontal speed V cos(gamma)), (3), (4), (7) and the realism rows
+(servo, thrust lag) are the 2-D kernel's :func:`fdm_bridge.simplified_kernel.derivatives`, called on the
+x-z-plane part of the state; the lift, drag and moment are :func:`fdm_bridge.aero.longitudinal_forces` (the
+function that kernel calls) at the same acting thrust and elevator (the clipped commands, or the lag's and the
+servo's states, chosen as the 2-D kernel chooses them: a test checks the two agree bit for bit).  Only (2'),
+(2''), (5'), (5''), (6) with the 3-D gamma_dot, and the roll row are written here.  The price is one second
+evaluation of the forces per call (the 2-D kernel does not return them).
+
+With phi = 0 every x-z-plane derivative is the 2-D kernel's bit for bit: cos(0) = 1 and sin(0) = 0 exactly, and
+(5') is evaluated in the 2-D kernel's order of operations, (L cos(phi) - m g cos(gamma)) + T sin(alpha) cos(phi),
+so that multiplying by cos(phi) = 1 changes no rounding; x_dot and y_dot are the 2-D x_dot times cos(chi) and
+sin(chi).
+
+Everything here is ``@jit`` (:func:`controller.jit.jit`; ``NUMBA_DISABLE_JIT=1`` runs the same source as Python).
+:func:`trim_coordinated_turn` trims a steady coordinated turn (or helix) on these derivatives with the project's
+solver (:func:`fdm_bridge.trim.solve_trim`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import brentq
+
+from aircraft import DEFAULT_AIRCRAFT
+from controller.errors import ConfigError
+from controller.jit import jit
+from controller.saturation_none import clip_to_interval
+from fdm_bridge.aero import longitudinal_forces
+from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
+from fdm_bridge.errors import TrimError
+from fdm_bridge.options import RealismOptions
+from fdm_bridge.simplified_kernel import FollowerState, SimplifiedPlantRecord, derivatives, simplified_record
+from fdm_bridge.trim import check_trim_request, solve_trim
+
+__all__ = [
+    "DEFAULT_ROLL_TAU_S",
+    "DEFAULT_BANK_LIMIT_RAD",
+    "FollowerState3D",
+    "Inputs3D",
+    "Simplified3DRecord",
+    "simplified_3d_record",
+    "acting_inputs",
+    "planar_state",
+    "derivatives_3d",
+    "rk4_step_3d",
+    "TurnTrim",
+    "min_turn_radius",
+    "trim_coordinated_turn",
+]
+
+DEFAULT_ROLL_TAU_S = 0.3
+"""tau_phi [s], the closed roll loop's time constant (docs/three-d.md, "The roll response"): the Aerosonde's roll
+subsidence is about 0.08 s at 30 m/s and its aileron-limited roll loop about 8.5 rad/s (Beard and McLain ch. 5-6);
+0.3 s (3.3 rad/s) is attainable with margin and leaves the course loop, 5-10 times slower (ch. 6), well above the
+turn rates flown (0.12 rad/s at 30 m/s on 250 m)."""
+
+DEFAULT_BANK_LIMIT_RAD = math.radians(35.0)
+"""|phi_c| <= 35 deg: the leader path's ``max_bank_rad`` (0.6109 rad, docs/three-d.md) and Beard and McLain's
+small-UAV course loop's bank limit (ch. 6, about 30-45 deg)."""
+
+
+class FollowerState3D(NamedTuple):
+    """One follower's 3-D state (or its time derivative), SI, the frame of docs/three-d.md."""
+
+    x: float  #: forward position [m]
+    y: float  #: position to the left [m]
+    z: float  #: altitude above the scenario origin [m]
+    V: float  #: airspeed [m/s]
+    gamma: float  #: flight-path angle [rad]
+    chi: float  #: course, counter-clockwise from +x seen from above [rad]
+    alpha: float  #: angle of attack [rad]
+    q: float  #: pitch rate [rad/s]
+    phi: float  #: bank, + right wing down [rad] (the roll response's state)
+    thrust: float  #: lagged thrust [N] (the thrust lag's state)
+    elevator: float  #: servo's elevator [rad], + trailing edge down (the servo's state)
+
+
+class Inputs3D(NamedTuple):
+    """The commands held over a step: thrust [N], elevator [rad] (+ trailing edge down), bank [rad] (+ right)."""
+
+    thrust: float
+    elevator: float
+    bank: float  #: phi_c, clipped to +-bank_limit_rad by the roll response
+
+
+class Simplified3DRecord(NamedTuple):
+    """The 3-D model's constants: the 2-D plant's record and the roll response's."""
+
+    plant: SimplifiedPlantRecord  #: airframe, stall, density, gravity, servo, thrust lag (the 2-D kernel's record)
+    roll_tau_s: float  #: tau_phi [s]
+    bank_limit_rad: float  #: |phi_c| is clipped to this [rad]
+
+
+def simplified_3d_record(
+    airframe: Airframe,
+    environment: Environment,
+    realism: RealismOptions,
+    roll_tau_s: float = DEFAULT_ROLL_TAU_S,
+    bank_limit_rad: float = DEFAULT_BANK_LIMIT_RAD,
+) -> Simplified3DRecord:
+    """The record of the 3-D model flying ``airframe`` in ``environment`` with ``realism`` (no wind)."""
+    if not (math.isfinite(roll_tau_s) and roll_tau_s > 0.0):
+        raise ConfigError(f"roll_tau_s = {roll_tau_s!r}: must be a number > 0 s")
+    if not (math.isfinite(bank_limit_rad) and 0.0 < bank_limit_rad < 0.5 * math.pi):
+        raise ConfigError(f"bank_limit_rad = {bank_limit_rad!r}: must be in (0, pi/2)")
+    return Simplified3DRecord(
+        simplified_record(airframe, environment, realism), float(roll_tau_s), float(bank_limit_rad)
+    )
+
+
+@jit
+def planar_state(s: FollowerState3D) -> FollowerState:
+    """The x-z-plane part of ``s`` as the 2-D kernel's state (x, z, V, gamma, alpha, q, thrust, elevator)."""
+    return FollowerState(s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust, s.elevator)
+
+
+@jit
+def acting_inputs(s: FollowerState3D, u: Inputs3D, P: SimplifiedPlantRecord) -> tuple[float, float]:
+    """(thrust [N], elevator [rad]) acting: the lag's and the servo's states when on, else the commands clipped to
+    the airframe's limits (as :func:`fdm_bridge.simplified_kernel.derivatives` chooses them)."""
+    af = P.airframe
+    thrust = s.thrust if P.thrust_lag else clip_to_interval(u.thrust, af.thrust_min_n, af.thrust_max_n)
+    elevator = s.elevator if P.servo else clip_to_interval(u.elevator, -af.elevator_limit_rad, af.elevator_limit_rad)
+    return thrust, elevator
+
+
+@jit
+def derivatives_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> FollowerState3D:
+    """d/dt of one follower's 3-D state ``s`` under the held commands ``u`` (module docstring's equations)."""
+    p = P.plant
+    planar = derivatives(planar_state(s), u.thrust, u.elevator, p)  # (2) as V cos(gamma), (3), (4), (7), realism
+    thrust, elevator = acting_inputs(s, u, p)
+    lift, _, _ = longitudinal_forces(s.V, s.alpha, s.q, elevator, p.density_kg_m3, p.airframe, p.stall)
+    m, g, V, gamma = p.airframe.mass_kg, p.gravity_mps2, s.V, s.gamma
+    cos_phi, sin_phi = math.cos(s.phi), math.sin(s.phi)
+    thrust_normal = thrust * math.sin(s.alpha)
+    # (5'), in the 2-D kernel's order of operations (module docstring: bit for bit at phi = 0)
+    gamma_dot = (lift * cos_phi - m * g * math.cos(gamma) + thrust_normal * cos_phi) / (m * V)
+    chi_dot = -(lift + thrust_normal) * sin_phi / (m * V * math.cos(gamma))  # (5''), the sign: module docstring
+    bank_cmd = clip_to_interval(u.bank, -P.bank_limit_rad, P.bank_limit_rad)
+    return FollowerState3D(
+        planar.x * math.cos(s.chi),  # (2')
+        planar.x * math.sin(s.chi),  # (2'')
+        planar.z,  # (4)
+        planar.V,  # (3)
+        gamma_dot,
+        chi_dot,
+        s.q - gamma_dot,  # (6)
+        planar.q,  # (7)
+        (bank_cmd - s.phi) / P.roll_tau_s,  # the roll response
+        planar.thrust,
+        planar.elevator,
+    )
+
+
+@jit
+def _plus(s: FollowerState3D, a: float, k: FollowerState3D) -> FollowerState3D:
+    """s + a k, field by field."""
+    return FollowerState3D(
+        s.x + a * k.x,
+        s.y + a * k.y,
+        s.z + a * k.z,
+        s.V + a * k.V,
+        s.gamma + a * k.gamma,
+        s.chi + a * k.chi,
+        s.alpha + a * k.alpha,
+        s.q + a * k.q,
+        s.phi + a * k.phi,
+        s.thrust + a * k.thrust,
+        s.elevator + a * k.elevator,
+    )
+
+
+@jit
+def _rk4_sum(k1: FollowerState3D, k2: FollowerState3D, k3: FollowerState3D, k4: FollowerState3D) -> FollowerState3D:
+    """k1 + 2 k2 + 2 k3 + k4, field by field (the 2-D kernel's sum)."""
+    return FollowerState3D(
+        k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x,
+        k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y,
+        k1.z + 2.0 * k2.z + 2.0 * k3.z + k4.z,
+        k1.V + 2.0 * k2.V + 2.0 * k3.V + k4.V,
+        k1.gamma + 2.0 * k2.gamma + 2.0 * k3.gamma + k4.gamma,
+        k1.chi + 2.0 * k2.chi + 2.0 * k3.chi + k4.chi,
+        k1.alpha + 2.0 * k2.alpha + 2.0 * k3.alpha + k4.alpha,
+        k1.q + 2.0 * k2.q + 2.0 * k3.q + k4.q,
+        k1.phi + 2.0 * k2.phi + 2.0 * k3.phi + k4.phi,
+        k1.thrust + 2.0 * k2.thrust + 2.0 * k3.thrust + k4.thrust,
+        k1.elevator + 2.0 * k2.elevator + 2.0 * k3.elevator + k4.elevator,
+    )
+
+
+@jit
+def rk4_step_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord, h: float) -> FollowerState3D:
+    """One classic RK4 step of h [s] from ``s``, commands ``u`` held: the 2-D kernel's
+    :func:`~fdm_bridge.simplified_kernel.rk4_step` in the same order of operations, so that wings level on course
+    0 it flies the 2-D trajectory bit for bit (tested)."""
+    k1 = derivatives_3d(s, u, P)
+    k2 = derivatives_3d(_plus(s, 0.5 * h, k1), u, P)
+    k3 = derivatives_3d(_plus(s, 0.5 * h, k2), u, P)
+    k4 = derivatives_3d(_plus(s, h, k3), u, P)
+    return _plus(s, h / 6.0, _rk4_sum(k1, k2, k3, k4))
+
+
+# -- the coordinated turn's trim ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TurnTrim:
+    """A trimmed steady coordinated turn (a helix when climbing) of the 3-D simplified model, SI.
+
+    Load factor: n = (L + T sin(alpha)) / (m g), the force normal to the velocity in the plane of symmetry per
+    weight (the thrust's normal part included, as in eq. (5')); n cos(phi) = cos(gamma) in the turn."""
+
+    airspeed_mps: float
+    altitude_m: float
+    gamma_rad: float
+    climb_rate_mps: float
+    direction: str  #: "left" or "right"
+    radius_m: float  #: of the ground track, V cos(gamma) / |chi_dot|
+    bank_rad: float  #: + right wing down (a right turn)
+    course_rate_rad_s: float  #: chi_dot, < 0 in a right turn
+    alpha_rad: float
+    elevator_rad: float
+    thrust_n: float
+    lift_n: float
+    load_factor: float
+    density_kg_m3: float
+    gravity_mps2: float
+    residual_V_dot_mps2: float
+    residual_gamma_dot_rad_s: float
+    residual_q_dot_rad_s2: float
+    residual_chi_dot_rad_s: float  #: chi_dot minus the turn's rate (0 for a turn asked by its bank)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def state(self, x: float = 0.0, y: float = 0.0, z: float = 0.0, chi: float = 0.0) -> FollowerState3D:
+        """The trimmed state at position (x, y, z) [m] and course chi [rad] (q = 0, thrust and elevator acting)."""
+        return FollowerState3D(
+            x, y, z, self.airspeed_mps, self.gamma_rad, chi, self.alpha_rad, 0.0, self.bank_rad, self.thrust_n,
+            self.elevator_rad,
+        )  # fmt: skip
+
+    def inputs(self) -> Inputs3D:
+        """The commands that hold the turn."""
+        return Inputs3D(self.thrust_n, self.elevator_rad, self.bank_rad)
+
+
+def min_turn_radius(V: float, gamma: float, gravity_mps2: float, bank_limit_rad: float) -> float:
+    """R_min = V V_h / (g tan(phi_max)) [m], V_h = V cos(gamma); level: V^2 / (g tan(phi_max))."""
+    return V * V * math.cos(gamma) / (gravity_mps2 * math.tan(bank_limit_rad))
+
+
+_DIRECTION_SIGN = {"right": 1.0, "left": -1.0}  # the sign of the bank (docs/three-d.md)
+
+
+def trim_coordinated_turn(
+    V: float,
+    radius_m: float | None = None,
+    bank_rad: float | None = None,
+    direction: str = "right",
+    climb_rate_mps: float = 0.0,
+    altitude_m: float = 300.0,
+    *,
+    airframe: Airframe | None = None,
+    environment: Environment | None = None,
+    realism: RealismOptions = RealismOptions.off(),
+    aircraft: str = DEFAULT_AIRCRAFT,
+    bank_limit_rad: float = DEFAULT_BANK_LIMIT_RAD,
+) -> TurnTrim:
+    """Trim a steady coordinated turn of the 3-D model at airspeed V [m/s], asked by its ground-track radius
+    ``radius_m`` [m] or by its bank magnitude ``bank_rad`` [rad] (one of the two), ``direction`` "right" or "left",
+    climbing at ``climb_rate_mps`` [m/s] (gamma = asin(climb / V)) at ``altitude_m`` [m].
+
+    Residuals: V_dot = 0, V gamma_dot = 0 at the climb's gamma and q_dot = 0 by the project's solver
+    (:func:`fdm_bridge.trim.solve_trim`, for alpha, elevator, thrust at a bank), and, for a radius, chi_dot = the
+    turn's rate -+V cos(gamma) / R by a root in the bank (:func:`scipy.optimize.brentq` to 1e-15 rad).
+    A ConfigError (one line, with the R_min that flies) for a turn beyond ``bank_limit_rad``: a radius below
+    R_min = V V_h / (g tan(phi_max)) (the model's own: with gamma_dot = 0, (5') and (5'') give
+    tan(phi) = -V chi_dot / g exactly), or a bank beyond the limit; a TrimError from the solver (stall, elevator,
+    thrust) if the airframe cannot hold it."""
+    V, climb_rate_mps, altitude_m = float(V), float(climb_rate_mps), float(altitude_m)
+    check_trim_request(V, 0.0, altitude_m)
+    if direction not in _DIRECTION_SIGN:
+        raise ConfigError(f"direction = {direction!r}: must be 'left' or 'right'")
+    if (radius_m is None) == (bank_rad is None):
+        raise ConfigError("a coordinated turn takes exactly one of radius_m and bank_rad")
+    if not (math.isfinite(climb_rate_mps) and abs(climb_rate_mps) < V):
+        raise ConfigError(f"climb_rate_mps = {climb_rate_mps!r}: must be finite with |climb| < V = {V:g} m/s")
+    gamma = math.asin(climb_rate_mps / V)
+    check_trim_request(V, gamma, altitude_m)
+    airframe = airframe if airframe is not None else load_airframe(aircraft)
+    environment = environment if environment is not None else environment_at(altitude_m, aircraft)
+    # servo and thrust lag on: the kernel reads the acting thrust and elevator from the state, unclipped
+    # (the solver judges the limits itself), as fdm_bridge.simplified.trim_record does for the 2-D trim
+    record = simplified_3d_record(airframe, environment, realism, bank_limit_rad=bank_limit_rad)
+    record = record._replace(plant=record.plant._replace(servo=True, thrust_lag=True))
+    g, sign = environment.gravity_mps2, _DIRECTION_SIGN[direction]
+    r_min = min_turn_radius(V, gamma, g, bank_limit_rad)
+    deg = math.degrees(bank_limit_rad)
+    flies = f"at {V:g} m/s the bank limit {deg:g} deg flies R_min = V V_h / (g tan(phi_max)) = {r_min:.1f} m"
+    if radius_m is not None:
+        radius_m = float(radius_m)
+        if not (math.isfinite(radius_m) and radius_m >= r_min):
+            raise ConfigError(f"radius_m = {radius_m!r}: tighter than the airframe turns: {flies}")
+    else:
+        bank_rad = float(bank_rad)  # type: ignore[arg-type]  # one of the two is given (checked above)
+        if not (math.isfinite(bank_rad) and 0.0 < bank_rad <= bank_limit_rad):
+            raise ConfigError(f"bank_rad = {bank_rad!r}: beyond the bank limit {deg:g} deg: {flies}")
+
+    def state(u, phi: float) -> FollowerState3D:
+        return FollowerState3D(0.0, 0.0, 0.0, V, gamma, 0.0, float(u[0]), 0.0, phi, float(u[2]), float(u[1]))
+
+    def rates(u, phi: float) -> FollowerState3D:
+        s = state(u, phi)
+        return derivatives_3d(s, Inputs3D(s.thrust, s.elevator, phi), record)
+
+    def trim_at(phi: float) -> np.ndarray:
+        def residual(u):
+            d = rates(u, phi)
+            return np.array([d.V, V * d.gamma, d.q])
+
+        return solve_trim(residual, V, airframe, realism, "simplified 3-D")
+
+    if radius_m is not None:
+        target = -sign * V * math.cos(gamma) / radius_m
+        # The bank that flies it: brentq on the kernel's chi_dot, bracketed by [0, phi_R + 0.02 rad] around the
+        # model's closed form phi_R = atan(V V_h / (g R)) (the root is the kernel's; a bracket far beyond the limit
+        # could ask the inner trims for more thrust than the airframe has).
+        phi_closed = math.atan(V * V * math.cos(gamma) / (g * radius_m))
+        hi = min(phi_closed + 0.02, 0.5 * (bank_limit_rad + 0.5 * math.pi))
+        try:
+            magnitude = brentq(lambda b: sign * (rates(trim_at(sign * b), sign * b).chi - target), 0.0, hi, xtol=1e-15)
+        except ValueError as exc:  # no sign change: the kernel's chi_dot misses the closed form by 0.02 rad
+            raise TrimError(f"no coordinated turn at V = {V:g} m/s on R = {radius_m:g} m: {exc}") from None
+        phi = sign * magnitude
+    else:
+        target = math.nan
+        phi = sign * bank_rad  # type: ignore[operator]
+    u = trim_at(phi)
+    d = rates(u, phi)
+    alpha, elevator, thrust = (float(v) for v in u)
+    p = record.plant
+    lift, _, _ = longitudinal_forces(V, alpha, 0.0, elevator, p.density_kg_m3, p.airframe, p.stall)
+    if d.chi == 0.0:
+        raise TrimError(f"no coordinated turn at V = {V:g} m/s and bank {phi!r} rad: the course does not change")
+    return TurnTrim(
+        airspeed_mps=V,
+        altitude_m=altitude_m,
+        gamma_rad=gamma,
+        climb_rate_mps=climb_rate_mps,
+        direction=direction,
+        radius_m=V * math.cos(gamma) / abs(d.chi),
+        bank_rad=phi,
+        course_rate_rad_s=d.chi,
+        alpha_rad=alpha,
+        elevator_rad=elevator,
+        thrust_n=thrust,
+        lift_n=float(lift),
+        load_factor=float((lift + thrust * math.sin(alpha)) / (airframe.mass_kg * g)),
+        density_kg_m3=environment.density_kg_m3,
+        gravity_mps2=g,
+        residual_V_dot_mps2=d.V,
+        residual_gamma_dot_rad_s=d.gamma,
+        residual_q_dot_rad_s2=d.q,
+        residual_chi_dot_rad_s=0.0 if radius_m is None else d.chi - target,
+    )
