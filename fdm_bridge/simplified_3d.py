@@ -337,7 +337,9 @@ def trim_coordinated_turn(
             raise ConfigError(f"radius_m = {radius_m!r}: tighter than the airframe turns: {flies}")
     else:
         bank_rad = float(bank_rad)  # type: ignore[arg-type]  # one of the two is given (checked above)
-        if not (math.isfinite(bank_rad) and 0.0 < bank_rad <= bank_limit_rad):
+        if not (math.isfinite(bank_rad) and bank_rad > 0.0):
+            raise ConfigError(f"bank_rad = {bank_rad!r}: must be a number > 0 (the magnitude; direction says the side)")
+        if bank_rad > bank_limit_rad:
             raise ConfigError(f"bank_rad = {bank_rad!r}: beyond the bank limit {deg:g} deg: {flies}")
 
     def state(u, phi: float) -> FollowerState3D:

@@ -124,6 +124,8 @@ def test_too_tight_a_turn_is_refused_in_one_line(xml_airframe, isa_300m):
     assert turn(xml_airframe, isa_300m, radius_m=1.0001 * r_min).bank_rad < DEFAULT_BANK_LIMIT_RAD
     with pytest.raises(ConfigError, match=f"bank_rad = 0.62: beyond the bank limit 35 deg.*{r_min:.1f} m"):
         turn(xml_airframe, isa_300m, bank_rad=0.62)
+    with pytest.raises(ConfigError, match=r"bank_rad = -0.3: must be a number > 0 \(the magnitude"):
+        turn(xml_airframe, isa_300m, bank_rad=-0.3)
 
 
 def _rk4_flight(s, u, P, duration, steps):
