@@ -127,6 +127,105 @@
     <property value="0.0">      propulsion/thrust-cmd-n </property>
   </system>
 
+  <!-- The inner lateral-directional loops (Beard and McLain ch. 6, successive loop closure), flown
+       when fcs/lateral-hold-on = 0; gains and their derivation: docs/flight-models.md, "The lateral
+       axes".  JSBSim's sign conventions throughout: phi > 0 right wing down, p > 0 rolling right,
+       r > 0 nose right, beta > 0 wind from the right; aileron > 0 rolls right (Cl_da > 0), rudder
+       > 0 yaws the nose left (Cn_dr < 0).  The FCS runs every system's channels before the
+       flight_control's, so the "Lateral hold" channel reads this frame's commands. -->
+  <system name="lateral-loops">
+    <property value="1">        fcs/lateral-hold-on </property>
+    <property value="0.0">      fcs/bank-cmd-rad </property>
+    <property value="0.6109">   fcs/bank-limit-rad </property>
+    <property value="1.4324">   fcs/lateral-loops/kp-phi </property>
+    <property value="0.0815">   fcs/lateral-loops/kd-phi </property>
+    <property value="0.5">      fcs/lateral-loops/kp-beta </property>
+    <property value="2.0">      fcs/lateral-loops/ki-beta </property>
+    <property value="0.2">      fcs/lateral-loops/k-r </property>
+    <property value="1.0">      fcs/lateral-loops/washout-tau-s </property>
+
+    <channel name="Bank hold">
+      <!-- -1 while the hold is on and during run_ic (the only time simulation/dt is 0): the
+           integrator is held at zero (FGPID's trigger < 0 resets it), so the loops start clean
+           whenever the hold is switched off and at every new start, whatever an earlier flight
+           left in them. -->
+      <fcs_function name="fcs/lateral-loops/reset">
+        <function>
+          <ifthen> <eq> <property>simulation/dt</property> <value>0</value> </eq>
+            <value>-1</value>
+            <property>-fcs/lateral-hold-on</property>
+          </ifthen>
+        </function>
+      </fcs_function>
+      <fcs_function name="fcs/lateral-loops/bank-cmd-clipped-rad">
+        <function> <property>fcs/bank-cmd-rad</property> </function>
+        <clipto> <min>-fcs/bank-limit-rad</min> <max>fcs/bank-limit-rad</max> </clipto>
+      </fcs_function>
+      <summer name="fcs/lateral-loops/bank-error-rad">
+        <input>fcs/lateral-loops/bank-cmd-clipped-rad</input>
+        <input>-attitude/phi-rad</input>
+      </summer>
+      <!-- Roll attitude from aileron: PD with the roll rate, delta_a = kp (phi_c - phi) - kd p. -->
+      <pure_gain name="fcs/lateral-loops/bank-p-term-rad">
+        <input>fcs/lateral-loops/bank-error-rad</input>
+        <gain>fcs/lateral-loops/kp-phi</gain>
+      </pure_gain>
+      <pure_gain name="fcs/lateral-loops/roll-damping-rad">
+        <input>velocities/p-rad_sec</input>
+        <gain>fcs/lateral-loops/kd-phi</gain>
+      </pure_gain>
+      <summer name="fcs/aileron-cmd-rad">
+        <input>fcs/lateral-loops/bank-p-term-rad</input>
+        <input>-fcs/lateral-loops/roll-damping-rad</input>
+        <clipto> <min>-0.5</min> <max>0.5</max> </clipto>
+      </summer>
+    </channel>
+
+    <channel name="Turn coordinator">
+      <!-- Sideslip to zero: PI on -beta, plus a yaw damper on the washed-out yaw rate (corner
+           1 rad/s, a decade below the Dutch roll, so a steady turn's r is not opposed). -->
+      <pid name="fcs/lateral-loops/sideslip-pi-rad">
+        <input>-aero/beta-rad</input>
+        <kp>fcs/lateral-loops/kp-beta</kp>
+        <ki>fcs/lateral-loops/ki-beta</ki>
+        <trigger>fcs/lateral-loops/reset</trigger>
+      </pid>
+      <!-- The washout s / (s + 1/tau) as r minus its first-order low-pass, the low-pass updated
+           exactly per FDM step h like the servo (lp += (r - lp)(1 - exp(-h/tau))) and set to r
+           during run_ic (h = 0), so its state is this property and every start begins with zero
+           washed-out rate; a <washout_filter> keeps its state through run_ic. -->
+      <fcs_function name="fcs/lateral-loops/r-lowpass-rad_sec">
+        <function>
+          <ifthen> <eq> <property>simulation/dt</property> <value>0</value> </eq>
+            <property>velocities/r-rad_sec</property>
+            <sum>
+              <property>fcs/lateral-loops/r-lowpass-rad_sec</property>
+              <product>
+                <difference> <property>velocities/r-rad_sec</property> <property>fcs/lateral-loops/r-lowpass-rad_sec</property> </difference>
+                <difference> <value>1</value>
+                  <exp> <quotient> <property>-simulation/dt</property> <property>fcs/lateral-loops/washout-tau-s</property> </quotient> </exp>
+                </difference>
+              </product>
+            </sum>
+          </ifthen>
+        </function>
+      </fcs_function>
+      <summer name="fcs/lateral-loops/r-washout-rad_sec">
+        <input>velocities/r-rad_sec</input>
+        <input>-fcs/lateral-loops/r-lowpass-rad_sec</input>
+      </summer>
+      <pure_gain name="fcs/lateral-loops/yaw-damping-rad">
+        <input>fcs/lateral-loops/r-washout-rad_sec</input>
+        <gain>fcs/lateral-loops/k-r</gain>
+      </pure_gain>
+      <summer name="fcs/rudder-cmd-rad">
+        <input>fcs/lateral-loops/sideslip-pi-rad</input>
+        <input>fcs/lateral-loops/yaw-damping-rad</input>
+        <clipto> <min>-0.5</min> <max>0.5</max> </clipto>
+      </summer>
+    </channel>
+  </system>
+
   <flight_control name="FCS">
     <!-- Each component is one JSBSim step's work of reading its inputs and writing its
          output property, so the chains below are kept short: one <fcs_function> does what
@@ -210,22 +309,32 @@
     </channel>
 
     <channel name="Lateral hold">
-      <!-- Wings level and zero sideslip, so a longitudinal flight stays in the vertical plane. -->
+      <!-- Wings level and zero sideslip, so a longitudinal flight stays in the vertical plane, while
+           fcs/lateral-hold-on = 1 (the default); at 0 the surfaces take the commands of the
+           lateral loops (system "lateral-loops" above).  The hold's expressions are the ones this
+           channel always had, in the same order, and <ifthen> evaluates only the branch taken, so
+           with the hold on every number is bit-identical to before the switch existed. -->
       <fcs_function name="fcs/aileron-pos-rad">
         <function>
-          <difference>
-            <product> <property>-fcs/lateral-hold/k-phi</property> <property>attitude/phi-rad</property> </product>
-            <product> <property>fcs/lateral-hold/k-p</property> <property>velocities/p-aero-rad_sec</property> </product>
-          </difference>
+          <ifthen> <eq> <property>fcs/lateral-hold-on</property> <value>1</value> </eq>
+            <difference>
+              <product> <property>-fcs/lateral-hold/k-phi</property> <property>attitude/phi-rad</property> </product>
+              <product> <property>fcs/lateral-hold/k-p</property> <property>velocities/p-aero-rad_sec</property> </product>
+            </difference>
+            <property>fcs/aileron-cmd-rad</property>
+          </ifthen>
         </function>
         <clipto> <min>-0.5</min> <max>0.5</max> </clipto>
       </fcs_function>
       <fcs_function name="fcs/rudder-pos-rad">
         <function>
-          <difference>
-            <product> <property>fcs/lateral-hold/k-r</property> <property>velocities/r-aero-rad_sec</property> </product>
-            <product> <property>fcs/lateral-hold/k-beta</property> <property>aero/beta-rad</property> </product>
-          </difference>
+          <ifthen> <eq> <property>fcs/lateral-hold-on</property> <value>1</value> </eq>
+            <difference>
+              <product> <property>fcs/lateral-hold/k-r</property> <property>velocities/r-aero-rad_sec</property> </product>
+              <product> <property>fcs/lateral-hold/k-beta</property> <property>aero/beta-rad</property> </product>
+            </difference>
+            <property>fcs/rudder-cmd-rad</property>
+          </ifthen>
         </function>
         <clipto> <min>-0.5</min> <max>0.5</max> </clipto>
       </fcs_function>
