@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from time import perf_counter
+from typing import NamedTuple
 
 import numpy as np
 
@@ -44,6 +45,7 @@ from controller.errors import ConfigError
 from controller.jit import jit
 from fdm_bridge import properties as P
 from fdm_bridge.airframe import EARTH_ROTATION_RAD_S, Environment, load_airframe
+from fdm_bridge.conventions import BANK_SIGN, course_from_ned, y_from_east
 from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_session import JSBSimSession
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
@@ -64,6 +66,28 @@ _GAMMA_GETTER = 3  # gamma's place among JSBSimFollower._state_nodes
 WGS84_A_M = 6378137.0
 WGS84_B_M = 6356752.314245
 MERIDIAN_RADIUS_EQUATOR_M = WGS84_B_M**2 / WGS84_A_M  # a (1 - e^2)
+
+
+class LateralState(NamedTuple):
+    """One follower's lateral-directional state in SI, in the testbed's frame (docs/three-d.md: y to the left,
+    heading and course counter-clockwise from +x seen from above, bank > 0 right wing down).  The body rates
+    and the sideslip stay in the aircraft's body axes (x forward, y right, z down), JSBSim's and every
+    flight-dynamics text's: p > 0 rolls the right wing down, r > 0 yaws the nose right (so a level right
+    turn has r > 0 and a decreasing course), beta > 0 is the relative wind from the right."""
+
+    y_m: float  #: lateral position [m], positive to the left of x
+    phi_rad: float  #: bank, right wing down > 0
+    p_rad_s: float  #: body roll rate
+    r_rad_s: float  #: body yaw rate
+    beta_rad: float  #: sideslip
+    heading_rad: float  #: the nose's direction, counter-clockwise from +x, in (-pi, pi]
+    course_rad: float  #: the ground track's chi, counter-clockwise from +x, in (-pi, pi]
+    aileron_rad: float  #: deflection flown (> 0 rolls right)
+    rudder_rad: float  #: deflection flown (> 0 yaws the nose left, Cn_dr < 0)
+
+
+#: True heading of the scenario's x axis in the JSBSim plant (the IC's ``ic/psi-true-deg``: due north).
+X_AXIS_HEADING_RAD = 0.0
 
 
 @jit
@@ -236,6 +260,36 @@ class JSBSimFollower:
     def command(self, thrust_n: float, elevator_rad: float) -> None:
         self._n_thrust_cmd.set_double_value(thrust_n)
         self._n_elevator_cmd.set_double_value(elevator_rad)
+
+    def set_lateral(self, bank_rad: float | None) -> None:
+        """The lateral axes' one input.  ``None``: the wings-level / zero-sideslip hold (the aircraft's
+        default, every 2-D flight's); a number: the hold off and the inner lateral loops flying the bank
+        command ``bank_rad`` [rad], testbed sign (right wing down > 0), clipped by the aircraft to its bank
+        limit (+-35 deg).  The loops' integrators start from zero at the switch."""
+        s = self.session
+        if bank_rad is None:
+            s.set(P.BANK_CMD_RAD, 0.0)
+            s.set(P.LATERAL_HOLD_ON, 1.0)
+            return
+        s.set(P.BANK_CMD_RAD, BANK_SIGN * float(bank_rad))
+        s.set(P.LATERAL_HOLD_ON, 0.0)
+
+    def read_lateral(self, origin_altitude_m: float) -> LateralState:
+        """The lateral-directional state (:class:`LateralState`), SI, testbed frame.  y from the longitude: on
+        the equator the parallel's radius is the WGS84 semi-major axis, at the origin's altitude as for x."""
+        s = self.session
+        east_m = (WGS84_A_M + origin_altitude_m) * s.get(P.LONGITUDE_RAD)
+        return LateralState(
+            y_m=y_from_east(east_m, 0.0, X_AXIS_HEADING_RAD),
+            phi_rad=BANK_SIGN * s.get(P.PHI_RAD),
+            p_rad_s=s.get(P.P_RAD_S),
+            r_rad_s=s.get(P.R_RAD_S),
+            beta_rad=s.get(P.BETA_RAD),
+            heading_rad=course_from_ned(s.get(P.HEADING_RAD), X_AXIS_HEADING_RAD),
+            course_rad=course_from_ned(s.get(P.COURSE_NED_RAD), X_AXIS_HEADING_RAD),
+            aileron_rad=s.get(P.AILERON_POS_RAD),
+            rudder_rad=s.get(P.RUDDER_POS_RAD),
+        )
 
     def read(self, origin_altitude_m: float, air_relative: bool = False) -> tuple[float, ...]:
         """(x, z, V, gamma, alpha, q, thrust_n, elevator_rad) in SI, scenario frame (``air_relative``:

@@ -25,6 +25,17 @@ IC_R_RAD_S = "ic/r-rad_sec"
 ELEVATOR_CMD_RAD = "fcs/elevator-cmd-rad"
 THRUST_CMD_N = "propulsion/thrust-cmd-n"
 
+# The lateral-directional axes (aircraft XML, system "lateral-loops"; docs/flight-models.md, "The lateral
+# axes").  JSBSim's signs: phi > 0 right wing down, p > 0 rolling right, r > 0 nose right, beta > 0 wind
+# from the right, headings clockwise from north; aileron > 0 rolls right, rudder > 0 yaws the nose left.
+LATERAL_HOLD_ON = "fcs/lateral-hold-on"  # 1 (default): wings level, zero sideslip; 0: the loops fly
+BANK_CMD_RAD = "fcs/bank-cmd-rad"  # the bank-angle hold's command [rad], clipped to the bank limit
+BANK_LIMIT_RAD = "fcs/bank-limit-rad"  # [rad]
+AILERON_CMD_RAD = "fcs/aileron-cmd-rad"  # the loops' aileron command [rad]
+RUDDER_CMD_RAD = "fcs/rudder-cmd-rad"  # the loops' rudder command [rad]
+AILERON_POS_RAD = "fcs/aileron-pos-rad"  # the deflection flown [rad] (hold or loops)
+RUDDER_POS_RAD = "fcs/rudder-pos-rad"  # [rad]
+
 # Actuator states and options.
 ELEVATOR_POS_RAD = "fcs/elevator-pos-rad"
 ELEVATOR_LIMIT_RAD = "fcs/elevator-limit-rad"
@@ -44,6 +55,7 @@ STALL_ALPHA0_RAD = "aero/stall/alpha0-rad"
 
 # State (read every control tick).
 LATITUDE_GEOD_RAD = "position/lat-geod-rad"
+LONGITUDE_RAD = "position/long-gc-rad"
 ALTITUDE_FT = "position/h-sl-ft"
 AIRSPEED_FPS = "velocities/vt-fps"
 GAMMA_RAD = "flight-path/gamma-rad"
@@ -52,6 +64,10 @@ BETA_RAD = "aero/beta-rad"
 Q_RAD_S = "velocities/q-rad_sec"
 THETA_RAD = "attitude/theta-rad"
 PHI_RAD = "attitude/phi-rad"
+P_RAD_S = "velocities/p-rad_sec"  # body rates relative to the Earth [rad/s]
+R_RAD_S = "velocities/r-rad_sec"
+HEADING_RAD = "attitude/psi-rad"  # true heading, clockwise from north, [0, 2 pi)
+COURSE_NED_RAD = "flight-path/psi-gt-rad"  # ground track, clockwise from north
 QBAR_PSF = "aero/qbar-psf"
 
 # Wind (local NED frame).  The bridge's wind goes in through the gust vector only: JSBSim's models
