@@ -265,12 +265,15 @@ class JSBSimFollower:
         """The lateral axes' one input.  ``None``: the wings-level / zero-sideslip hold (the aircraft's
         default, every 2-D flight's); a number: the hold off and the inner lateral loops flying the bank
         command ``bank_rad`` [rad], testbed sign (right wing down > 0), clipped by the aircraft to its bank
-        limit (+-35 deg).  The loops' integrators start from zero at the switch."""
+        limit (+-35 deg).  The loops' states (the sideslip integral, the washout) start from zero at the switch
+        and at every :meth:`set_initial_state` (call this first: the start evaluates the surfaces with it)."""
         s = self.session
         if bank_rad is None:
             s.set(P.BANK_CMD_RAD, 0.0)
             s.set(P.LATERAL_HOLD_ON, 1.0)
             return
+        if s.get(P.LATERAL_HOLD_ON) != 0.0:  # switching the loops on: they start from zero
+            s.set(P.LATERAL_LOOPS_RESET, -1.0)
         s.set(P.BANK_CMD_RAD, BANK_SIGN * float(bank_rad))
         s.set(P.LATERAL_HOLD_ON, 0.0)
 

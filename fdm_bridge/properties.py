@@ -35,6 +35,7 @@ AILERON_CMD_RAD = "fcs/aileron-cmd-rad"  # the loops' aileron command [rad]
 RUDDER_CMD_RAD = "fcs/rudder-cmd-rad"  # the loops' rudder command [rad]
 AILERON_POS_RAD = "fcs/aileron-pos-rad"  # the deflection flown [rad] (hold or loops)
 RUDDER_POS_RAD = "fcs/rudder-pos-rad"  # [rad]
+LATERAL_LOOPS_RESET = "fcs/lateral-loops/reset-request"  # -1: the loops start clean in the next frame
 
 # Actuator states and options.
 ELEVATOR_POS_RAD = "fcs/elevator-pos-rad"

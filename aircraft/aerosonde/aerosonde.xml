@@ -143,17 +143,27 @@
     <property value="2.0">      fcs/lateral-loops/ki-beta </property>
     <property value="0.2">      fcs/lateral-loops/k-r </property>
     <property value="1.0">      fcs/lateral-loops/washout-tau-s </property>
+    <property value="0">        fcs/lateral-loops/reset-request </property>
 
-    <channel name="Bank hold">
-      <!-- -1 while the hold is on and during run_ic (the only time simulation/dt is 0): the
-           integrator is held at zero (FGPID's trigger < 0 resets it), so the loops start clean
-           whenever the hold is switched off and at every new start, whatever an earlier flight
-           left in them. -->
+    <!-- The loops' channels execute only while the hold is off (FGFCSChannel's execute property),
+         so that a 2-D flight does not pay for them. -->
+    <channel name="Loops switch">
+      <fcs_function name="fcs/lateral-loops/on">
+        <function> <difference> <value>1</value> <property>fcs/lateral-hold-on</property> </difference> </function>
+      </fcs_function>
+    </channel>
+
+    <channel name="Bank hold" execute="fcs/lateral-loops/on">
+      <!-- -1 during run_ic (the only time simulation/dt is 0) and in the first frame after the
+           bridge switches the hold off (it writes fcs/lateral-loops/reset-request = -1; the last
+           component below clears it): the sideslip integrator is reset (FGPID's trigger < 0) and
+           the washout's low-pass set to r, so every start and every switch begins clean, whatever
+           an earlier flight left in them. -->
       <fcs_function name="fcs/lateral-loops/reset">
         <function>
           <ifthen> <eq> <property>simulation/dt</property> <value>0</value> </eq>
             <value>-1</value>
-            <property>-fcs/lateral-hold-on</property>
+            <property>fcs/lateral-loops/reset-request</property>
           </ifthen>
         </function>
       </fcs_function>
@@ -181,7 +191,7 @@
       </summer>
     </channel>
 
-    <channel name="Turn coordinator">
+    <channel name="Turn coordinator" execute="fcs/lateral-loops/on">
       <!-- Sideslip to zero: PI on -beta, plus a yaw damper on the washed-out yaw rate (corner
            1 rad/s, a decade below the Dutch roll, so a steady turn's r is not opposed). -->
       <pid name="fcs/lateral-loops/sideslip-pi-rad">
@@ -192,11 +202,11 @@
       </pid>
       <!-- The washout s / (s + 1/tau) as r minus its first-order low-pass, the low-pass updated
            exactly per FDM step h like the servo (lp += (r - lp)(1 - exp(-h/tau))) and set to r
-           during run_ic (h = 0), so its state is this property and every start begins with zero
-           washed-out rate; a <washout_filter> keeps its state through run_ic. -->
+           at a reset, so its state is this property and every start begins with zero washed-out
+           rate; a <washout_filter> keeps its state through run_ic. -->
       <fcs_function name="fcs/lateral-loops/r-lowpass-rad_sec">
         <function>
-          <ifthen> <eq> <property>simulation/dt</property> <value>0</value> </eq>
+          <ifthen> <lt> <property>fcs/lateral-loops/reset</property> <value>0</value> </lt>
             <property>velocities/r-rad_sec</property>
             <sum>
               <property>fcs/lateral-loops/r-lowpass-rad_sec</property>
@@ -223,6 +233,9 @@
         <input>fcs/lateral-loops/yaw-damping-rad</input>
         <clipto> <min>-0.5</min> <max>0.5</max> </clipto>
       </summer>
+      <fcs_function name="fcs/lateral-loops/reset-request">
+        <function> <value>0</value> </function>
+      </fcs_function>
     </channel>
   </system>
 

@@ -199,3 +199,22 @@ def test_the_bank_is_limited_to_35_degrees():
     late = float(phi[t >= 5.0].mean())
     print(f"command 50 deg: steady {math.degrees(late):.3f} deg, peak {math.degrees(phi.max()):.3f} deg")
     assert limit - math.radians(1.5) < late <= limit and phi.max() < 1.1 * limit
+
+
+def test_switching_the_loops_on_in_flight_starts_them_clean():
+    """The loops keep their states (the sideslip integral, the washout's low-pass) while the hold flies, so a
+    switch must reset them: after a 20 deg turn (whose sideslip integral holds the turn's steady rudder,
+    -0.022 rad), the hold back on for 3 s (wings level again), then a 0 deg bank command in flight, the
+    rudder of the first tick is the loops' fresh one, kp_beta (-beta) + k_r (r - r) ~ 0: below 0.005 rad, a
+    fraction of what the stale states give (measured: without the reset the first rudder is -0.043 rad)."""
+    f, trim = trimmed_follower()
+    _, _, turn = fly(f, trim, 6.0, bank_rad=math.radians(20.0))
+    f.set_lateral(None)  # in flight: the hold levels the wings
+    for _ in range(round(3.0 / CONTROL_DT_S) * SUBSTEPS):
+        f.session.run()
+    f.set_lateral(0.0)
+    for _ in range(SUBSTEPS):
+        f.session.run()
+    rudder = f.read_lateral(ORIGIN_M).rudder_rad
+    print(f"turn's steady rudder {turn[-1, 8]:+.4f} rad, first rudder of the loops switched on {rudder:+.5f} rad")
+    assert turn[-1, 8] < -0.01 and abs(rudder) < 0.005
