@@ -111,9 +111,10 @@ def roll_in(t, phi, command):
 def test_a_bank_step_turns_right_and_its_mirror_left():
     """Hold off, bank command +20 deg, then -20 deg, 12 s each, altitude and speed held.
 
-    * the bank reaches 90 % of the command within 0.5 s (the design, omega_n = 11.2 rad/s at zeta = 0.9,
-      predicts 0.27 s; twice that catches a loop half as fast) and overshoots it by less than 10 % (the
-      aileron saturates at the step and the roll couples with the Dutch roll: 7 % measured);
+    * the bank reaches 90 % of the command within 0.5 s (the second-order design, omega_n = 11.2 rad/s at
+      zeta = 0.9, predicts 0.30 s, 0.21 s measured: the real loop has the roll mode's pole and the sideslip's
+      coupling; 0.5 s catches a loop markedly slower than designed) and overshoots it by less than 10 % (the
+      design's 0.15 % plus the saturated aileron at the step and the Dutch roll's coupling: 6.7 % measured);
     * it settles within 1 deg of the command over the last 5 s: the roll loop is a PD, whose steady error is
       the turn's steady aileron over kp_phi (0.019 rad / 1.43 = 0.77 deg measured);
     * +20 deg: the course decreases at every tick after the roll-in (a right turn in the testbed's frame), y
