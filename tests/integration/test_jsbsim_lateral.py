@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 from fdm_bridge import properties as P
-from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN
+from fdm_bridge.conventions import NOSE_UP_ELEVATOR_SIGN, course_from_ned, y_from_east
 from fdm_bridge.jsbsim_plant import JSBSimFollower, trim_jsbsim
 from fdm_bridge.units import M_TO_FT
+from testbed.scenario.leader_path import ned_course, to_ned
 
 pytestmark = pytest.mark.slow
 
@@ -219,3 +220,18 @@ def test_switching_the_loops_on_in_flight_starts_them_clean():
     rudder = f.read_lateral(ORIGIN_M).rudder_rad
     print(f"turn's steady rudder {turn[-1, 8]:+.4f} rad, first rudder of the loops switched on {rudder:+.5f} rad")
     assert turn[-1, 8] < -0.01 and abs(rudder) < 0.005
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, 237.0])
+def test_the_bridge_converts_as_the_3d_frame_maps_to_ned(heading_deg):
+    """The bridge's conversions invert docs/three-d.md's map to NED (testbed.scenario.leader_path's to_ned and
+    ned_course) at three headings of the x axis: the course to 1e-12 rad (wrapped to (-pi, pi]), y to 1e-9 m
+    (rounding of positions up to 1 km)."""
+    rng = np.random.default_rng(3)
+    psi0 = math.radians(heading_deg)
+    for chi in np.concatenate([rng.uniform(-math.pi, math.pi, 20), [0.0, math.pi, -math.pi / 2]]):
+        back = course_from_ned(float(ned_course(chi, heading_deg)), psi0)
+        assert -math.pi < back <= math.pi and math.remainder(back - chi, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    for x, y, z in rng.uniform(-1000.0, 1000.0, (20, 3)):
+        north, east, _ = to_ned(np.array([x, y, z]), heading_deg)
+        assert y_from_east(float(east), float(north), psi0) == pytest.approx(y, abs=1e-9)
