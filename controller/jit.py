@@ -56,8 +56,8 @@ def jit_inline(function: F) -> F:
 
     For the parts of one per-tick kernel that are split out to be read one equation group at a time (the
     controller's inner loops): numba compiles and links each jitted function on its own, so a call between two of
-    them is a real call that LLVM cannot inline, and split into parts the inner loops cost about half as much again
-    per tick (``formation bench``, the controller's share)."""
+    them is a real call that LLVM cannot inline (docs/performance.md gives what the split inner loops cost
+    without it)."""
     return _njit_inline(function)  # type: ignore[return-value]  # a Dispatcher calls like the function it wraps
 
 

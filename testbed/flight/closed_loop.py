@@ -484,7 +484,8 @@ def run_closed_loop(
     plant.read_state(rows_view)
     diagnostics = controller.buffers.diagnostics
     # A per-tick law runs in Python before every tick, so the plant is advanced one tick per call.
-    plant_step = plant.compiled_step() if not controller.per_tick else None
+    per_tick = controller.per_tick
+    plant_step = plant.compiled_step() if not per_tick else None
     columns: tuple[str, ...] = ()
     parts = ConditionsParts(wind=None, sensors=None, links=None, faults=None)
     extras = np.zeros((n, 1))
@@ -548,7 +549,7 @@ def run_closed_loop(
         while True:
             k0 = k
             c0 = clock()
-            if controller.per_tick and law_tick != k:
+            if per_tick and law_tick != k:
                 controller.supply_law_commands(k * dt + controller.t0, state)
                 law_tick = k
             try:

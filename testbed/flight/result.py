@@ -18,6 +18,7 @@ from typing import Any, TypedDict
 
 import pandas as pd
 
+from testbed.files.writing import json_safe
 from testbed.plan.flight_plan import FlightPlan
 
 __all__ = [
@@ -261,7 +262,7 @@ class FlightResult:
     def to_json(self) -> str:
         """``summary.json``'s text for this flight (its ``files`` list aside): the summary and the findings."""
         data = {**self.summary.as_dict(), "preflight": [f.as_dict() for f in self.plan.findings]}
-        return json.dumps(data, indent=2)
+        return json.dumps(json_safe(data), indent=2, allow_nan=False)  # NaN as null, as summary.json has it
 
     def plot(self, out_dir: str | Path) -> list[Path]:
         """Draw the run's figures (as ``formation run`` does into ``plots/``) into ``out_dir``; their paths."""

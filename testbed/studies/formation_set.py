@@ -678,7 +678,7 @@ def random_formation(k: int, mixing: str = "light") -> Scenario:
     while not trimmable(math.hypot(V, vz), math.atan2(vz, V), RANDOM_ALTITUDE_M):  # the leader's climb or descent
         tries += 1
         if tries > REDRAWS:
-            vz = 0.0  # level flight at 21-42 m/s trims (tests/unit/testbed/studies/test_formation_set.py)
+            vz = 0.0  # level flight; a leader that still does not trim fails test_every_random_start_and_leader_trims
             break
         vz *= float(redraw.uniform(0.0, 1.0))
     speeds = V * math.hypot(1, vz / V) + spread(speed_spread)

@@ -48,7 +48,9 @@ def test_the_consensus_example_flies_with_the_paper_laws_log_and_summary(consens
     # (scenario's convergence_threshold_m) by the end, and no pair ever within the 1 m collision radius
     assert s.converged and s.final_position_error_m is not None and s.final_position_error_m < 0.5
     assert not s.collided and s.min_separation_m is not None and s.min_separation_m > 1.0
-    # its own columns hold what it computed: at the end every follower is on its slot, so both are small
+    # its own columns hold what it computed.  Converged, every |e| <= 0.5 m (the scenario's threshold); the own
+    # estimate differs from the leader by the observer's error (millimetres), and on the diamond's graph every
+    # follower hears one other, so |disagreement| <= |e_i| + |e_j| <= 1 m
     last = result.log[result.log["t"] == result.log["t"].max()]
     assert (last["leader_error_m"] < 0.5).all() and (last["disagreement_m"] < 1.0).all()
     assert result.log["V_cmd"].notna().all()
