@@ -67,7 +67,25 @@ from controller.input_channel import (
     channel_start,
     channel_step,
 )
-from controller.jit import jit, jit_inline, record_array
+from controller.jit import jit, jit_inline, optional_field, record_array
+from controller.lateral_guidance import (
+    LATERAL_STATE_DTYPE,
+    NO_LATERAL,
+    PPC,
+    LateralParams,
+    LateralRecord,
+    coordinated_bank,
+    course_offset,
+    course_rate_command,
+    cross_track_envelope,
+    lateral_law,
+    no_lateral_record,
+    ppc_cross_track_rate,
+    step_drift_estimate,
+    step_lateral_adaptation,
+    vector_field_offset,
+    wrap_angle,
+)
 from controller.law_registry import (
     COMPILED_LAW_FIELDS,
     EXTERNAL_LAW,
@@ -87,6 +105,7 @@ from controller.nominal_model import (
     thrust_gain,
 )
 from controller.observer import (
+    AXIS_Y,
     CommunicationGraph,
     GraphRecord,
     Inbox,
@@ -106,6 +125,7 @@ from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
 from controller.saturation_asbc import AsbcParams
 from controller.saturation_dsbc import DsbcParams
 from controller.saturation_none import clip_to_interval
+from controller.slot_track import SlotTrack, slot_track
 from controller.velocity_loop import (
     VelocityAdaptation,
     VelocityLoopParams,
@@ -126,6 +146,7 @@ __all__ = [
     "DIAGNOSTIC_FIELDS",
     "DIAGNOSTICS_DTYPE",
     "MEASUREMENT_FIELDS",
+    "ThreeDSetup",
     "controller_tick",
 ]
 
@@ -198,6 +219,8 @@ class DifferentiatorSetRecord(NamedTuple):
 # Columns of the (n, 6) differentiator state and of the (n, 2) filter state.
 SPEED, THRUST, FLIGHT_PATH, ALPHA, PITCH_RATE, ELEVATOR = range(6)
 ALPHA_FILTER, ELEVATOR_FILTER = range(2)
+# Columns of the (n, 4) lateral differentiator state.
+LEADER_VX, LEADER_VY, OFFSET, BANK = range(4)
 
 
 @dataclass(frozen=True)
@@ -347,6 +370,61 @@ class ControllerConstants(NamedTuple):
     external_links: bool
     """False: perfect links, `controller_tick` fills ``ControllerBuffers.inbox`` itself from this tick's
     broadcasts; True: a link model fills them before each tick (testbed/conditions/links.py)."""
+    lateral: np.ndarray
+    """(1,) record array of :class:`LateralConstants`: the lateral channel of a 3-D flight (``guidance.law`` is
+    NO_LATERAL in a 2-D flight, and the kernel reads nothing else of it)."""
+    slots: np.ndarray  #: (n, 3) [m] each slot [d_x, d_y, d_z] in the leader's frame (3-D; (n, 3) zeros in 2-D)
+    lateral_bounds: np.ndarray  #: (n, 2) [m] rho_0, rho_inf of each cross-track envelope (3-D)
+
+
+class LateralConstants(NamedTuple):
+    """The lateral channel's records (:mod:`controller.lateral_guidance`)."""
+
+    guidance: LateralRecord
+    bank_channel: ChannelRecord  #: the bank's input channel: the improved dynamic system (ppc) or a clip
+    leader_acceleration: DifferentiatorRecord  #: differentiates the leader's horizontal velocity estimate
+    offset_rate: DifferentiatorRecord  #: differentiates the course offset delta (ppc)
+    bank_rate: DifferentiatorRecord  #: differentiates the desired bank (the channel's u_d_dot)
+    bank_feasible_limit: float  #: |phi_d| held below this when the channel holds it feasible (IDSBC) [rad]
+
+
+@dataclass(frozen=True)
+class ThreeDSetup:
+    """What a 3-D flight adds to the controller (docs/three-d.md).
+
+    Attributes:
+        params: the lateral law and its gains.
+        slots: (n, 3) [m] each follower's slot [d_x, d_y, d_z] in the leader's frame.
+        rotating: the slots turn with the leader's course (False: fixed in the inertial frame).
+        lateral_bound: (n,) [m] rho_0, the cross-track envelope's initial half-width.
+        lateral_bound_final: (n,) [m] rho_inf, its final half-width.
+        envelope_decay: kappa [1/s] when ``params.envelope_decay`` is derived (the longitudinal envelope's).
+    """
+
+    params: LateralParams
+    slots: np.ndarray
+    rotating: bool
+    lateral_bound: np.ndarray
+    lateral_bound_final: np.ndarray
+    envelope_decay: float
+
+    def constants(self, gravity_mps2: float, dt: float, params: ControllerParams) -> LateralConstants:
+        """The kernel's records, for control period ``dt`` [s] and the controller's ``params`` (the DSBC and ASBC
+        records, the input margin that the bank keeps inside its limit as thrust and elevator do)."""
+        p = self.params
+        return LateralConstants(
+            guidance=p.record(rotating=self.rotating, gravity_mps2=gravity_mps2, envelope_decay=self.envelope_decay),
+            bank_channel=channel_record(lateral_law(p.law).bank_channel, p.bank_dynamics(), params.dsbc, params.asbc),
+            leader_acceleration=_linear(20.0, 20.0).record(dt),
+            offset_rate=_linear(10.0, 2.0).record(dt),
+            bank_rate=_linear(20.0, 0.5).record(dt),
+            bank_feasible_limit=p.bank_limit_rad * (1.0 - 2.0 * params.input_margin),
+        )
+
+
+def _no_lateral_constants(dt: float) -> LateralConstants:
+    setup = ThreeDSetup(LateralParams(), np.zeros((0, 3)), False, np.zeros(0), np.zeros(0), 0.2)
+    return setup.constants(9.80665, dt, ControllerParams())._replace(guidance=no_lateral_record())
 
 
 # ------------------------------------------------------------------------------------------------
@@ -415,6 +493,22 @@ DIAGNOSTIC_FIELDS: tuple[tuple[str, str], ...] = (
     ("zeta_1", "compensation of the thrust channel after the step [N]"),
     ("zeta_2", "compensation of the elevator channel after the step [rad]"),
     *((f"chi_hat_{k}", f"adaptive estimate chi_hat_{k} before the step") for k in range(1, 11)),
+    # the lateral channel of a 3-D flight (0 in a 2-D flight, and in no 2-D log)
+    ("leader_y_est", "the follower's estimate of the leader's y at t [m]"),
+    ("leader_vy_est", "... of the leader's y velocity [m/s]"),
+    ("y_des", "p_id, y: the slot from the follower's leader estimate [m]"),
+    ("chi_slot", "chi_s, the course of the slot's track [rad]"),
+    ("chi_slot_rate", "chi_s', its course rate (the turn's feed-forward) [rad/s]"),
+    ("e_along", "e_a, the along-track error against the follower's own slot estimate [m]"),
+    ("e_cross", "e_c, the cross-track error, + left of the slot's track [m]"),
+    ("cross_bound", "rho(t), the cross-track envelope (ppc; NaN for the vector field) [m]"),
+    ("eps_cross", "the transformed cross-track error (ppc) [-]"),
+    ("chi_cmd", "chi_c = chi_s + delta, the course command [rad]"),
+    ("e_chi", "wrap(chi - chi_c) [rad]"),
+    ("bank_desired_rad", "phi_d, the coordinated bank of the commanded course rate [rad]"),
+    ("bank_cmd_rad", "phi_c for the next control period, from the bank channel [rad]"),
+    ("chi_hat_lateral", "the lateral RBF estimate chi_hat_l (ppc) before the step"),
+    ("drift_hat", "d_hat, the estimate of the unmodelled cross-track drift (ppc) before the step [m/s]"),
 )
 """Every quantity one tick leaves for the log, with its meaning and unit."""
 
@@ -429,27 +523,33 @@ class ControllerBuffers(NamedTuple):
     filters: np.ndarray  #: (n, 2) FILTER_DTYPE, columns ALPHA_FILTER, ELEVATOR_FILTER
     thrust_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
     elevator_channel: np.ndarray  #: (n,) CHANNEL_DTYPE
-    estimate: np.ndarray  #: (2, 2, n) leader estimates [level (position, velocity), axis (x, z), follower]
-    estimate_next: np.ndarray  #: (2, 2, n) the estimates for the next tick
+    estimate: np.ndarray  #: (2, A, n) leader estimates [level (position, velocity), axis (x, z[, y]), follower]
+    estimate_next: np.ndarray  #: (2, A, n) the estimates for the next tick
     inbox: Inbox  #: what each follower heard, send times on the clock of controller_tick's t_rel
     wind: np.ndarray  #: (n,) WIND_ESTIMATE_DTYPE, each follower's wind estimate (controller/wind_estimate.py)
     ticks: np.ndarray  #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
     diagnostics: np.ndarray  #: (n,) DIAGNOSTICS_DTYPE
+    lateral: np.ndarray  #: (n,) LATERAL_STATE_DTYPE, the lateral channel's own states (3-D)
+    lateral_differentiators: np.ndarray  #: (n, 4) DIFFERENTIATOR_DTYPE: LEADER_VX, LEADER_VY, OFFSET, BANK
+    bank_channel: np.ndarray  #: (n,) CHANNEL_DTYPE, the bank's input channel (3-D)
 
 
-def _new_buffers(n: int, n_edges: int) -> ControllerBuffers:
+def _new_buffers(n: int, n_edges: int, axes: int = 2) -> ControllerBuffers:
     return ControllerBuffers(
         adaptation=np.zeros(n, ADAPTATION_DTYPE),
         differentiators=np.zeros((n, 6), DIFFERENTIATOR_DTYPE),
         filters=np.zeros((n, 2), FILTER_DTYPE),
         thrust_channel=np.zeros(n, CHANNEL_DTYPE),
         elevator_channel=np.zeros(n, CHANNEL_DTYPE),
-        estimate=np.zeros((2, 2, n)),
-        estimate_next=np.zeros((2, 2, n)),
-        inbox=empty_inbox(n, n_edges),
+        estimate=np.zeros((2, axes, n)),
+        estimate_next=np.zeros((2, axes, n)),
+        inbox=empty_inbox(n, n_edges, axes),
         wind=np.zeros(n, WIND_ESTIMATE_DTYPE),
         ticks=np.zeros(1, np.int64),
         diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE),
+        lateral=np.zeros(n, LATERAL_STATE_DTYPE),
+        lateral_differentiators=np.zeros((n, 4), DIFFERENTIATOR_DTYPE),
+        bank_channel=np.zeros(n, CHANNEL_DTYPE),
     )
 
 
@@ -482,9 +582,15 @@ def _filter(primed: bool, u: float, state, rec: ButterworthRecord) -> float:
 
 
 @jit
-def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> tuple[float, float]:
+def position_command(
+    i: int, t_rel: float, meas, K: ControllerConstants, d, e_x: float, e_z: float, v_x: float, v_z: float
+) -> tuple[float, float]:
     """Step 1 for follower i: (V_bar, gamma_bar) from the selected position law, inside the command
-    limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s]."""
+    limits; fills the position fields of the diagnostics record ``d``.  ``t_rel``: time since reset [s].
+
+    ``e_x``, ``e_z`` [m]: the follower's error against its slot, ``v_x``, ``v_z`` [m/s] the slot's velocity, in
+    the plane the law flies: x and z in a 2-D flight, the along-track and vertical axes of the slot's track in a
+    3-D one (:mod:`controller.slot_track`)."""
     P = K.params[0]
     limit = P.flight_path_command_limit
     if P.position_law == EXTERNAL_LAW:  # a per-tick law wrote its commands before the tick
@@ -498,10 +604,10 @@ def position_command(i: int, t_rel: float, meas, K: ControllerConstants, d) -> t
     b_x = -K.geometry.b_along[i, 0] * K.geometry.b_norm[i]
     b_z = -K.geometry.b_along[i, 1] * K.geometry.b_norm[i]
     kin = FollowerKinematics(
-        m["x"] - d["x_des"] - (1.0 - s) * b_x,
-        m["z"] - d["z_des"] - (1.0 - s) * b_z,
-        d["leader_vx_est"] - s_dot * b_x,
-        d["leader_vz_est"] - s_dot * b_z,
+        e_x - (1.0 - s) * b_x,
+        e_z - (1.0 - s) * b_z,
+        v_x - s_dot * b_x,
+        v_z - s_dot * b_z,
         m["V"],
         m["gamma"],
         d["wind_est_x"],
@@ -629,9 +735,10 @@ def flight_path_subsystem(
     D = P.differentiators
     r = P.r
     V, gamma, alpha, q = m["V"], m["gamma"], m["alpha"], m["q"]
-    Z = alpha_gain(V, u.thrust, nom)
+    cos_bank = math.cos(optional_field(m, "phi"))  # 1.0 in a 2-D flight (no phi field)
+    Z = alpha_gain(V, u.thrust, nom, cos_bank)
     b = elevator_gain(V, nom)
-    gamma_rate = flight_path_rate(V, gamma, alpha, q, u.thrust, u.elevator, nom)
+    gamma_rate = flight_path_rate(V, gamma, alpha, q, u.thrust, u.elevator, nom, cos_bank)
     e4 = gamma - gamma_cmd
     gamma_cmd_rate = _differentiate(primed, gamma_cmd, diff[FLIGHT_PATH], D.flight_path)
     alpha_cmd = alpha_command(e4, gamma_rate - Z * alpha, Z, gamma_cmd_rate, u.phi_sq, fa, P.flight_path, r)
@@ -694,9 +801,10 @@ def advance_inner_states(
 @jit
 def inner_loops(
     i: int, primed: bool, speed_cmd: float, gamma_cmd: float, m, K: ControllerConstants, B: ControllerBuffers, d
-) -> None:
+) -> float:
     """Steps 3-5 for follower i: velocity and flight-path loops, their input channels, and every
-    state advanced one period; fills the inner-loop fields of the diagnostics record ``d``."""
+    state advanced one period; fills the inner-loop fields of the diagnostics record ``d``.  Returns ||Phi||^2,
+    the RBF basis norm of this tick (the lateral channel's RBF term reads it)."""
     P = K.params[0]
     nom = K.nominal[0]
     tch, ech, diff = B.thrust_channel[i], B.elevator_channel[i], B.differentiators[i]
@@ -741,6 +849,108 @@ def inner_loops(
     d["zeta_2"] = channel_compensation(ech, P.elevator_channel)
     d["thrust_cmd_n"] = channel_output(tch, P.thrust_channel)
     d["elevator_cmd_rad"] = channel_output(ech, P.elevator_channel)
+    return u.phi_sq
+
+
+@jit
+def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerConstants, B: ControllerBuffers, d):
+    """Follower i's moving slot from its own leader estimate (:func:`controller.slot_track.slot_track`); the
+    leader's horizontal acceleration from differentiators of the estimated velocity.  Fills the slot fields of
+    ``d``."""
+    L = K.lateral[0]
+    diff = B.lateral_differentiators[i]
+    vx, vy = est[1, 0, i], est[1, AXIS_Y, i]
+    ax = _differentiate(primed, vx, diff[LEADER_VX], L.leader_acceleration)
+    ay = _differentiate(primed, vy, diff[LEADER_VY], L.leader_acceleration)
+    track = slot_track(
+        est[0, 0, i],
+        est[0, AXIS_Y, i],
+        est[0, 1, i],
+        vx,
+        vy,
+        est[1, 1, i],
+        ax,
+        ay,
+        K.slots[i, 0],
+        K.slots[i, 1],
+        K.slots[i, 2],
+        L.guidance.rotating,
+    )
+    d["leader_y_est"] = est[0, AXIS_Y, i]
+    d["leader_vy_est"] = vy
+    d["x_des"] = track.x
+    d["y_des"] = track.y
+    d["z_des"] = track.z
+    d["chi_slot"] = track.course
+    d["chi_slot_rate"] = track.course_rate
+    return track
+
+
+@jit
+def lateral_channel(
+    i: int,
+    primed: bool,
+    t_rel: float,
+    m,
+    e_a: float,
+    e_c: float,
+    track: SlotTrack,
+    phi_sq: float,
+    K: ControllerConstants,
+    B: ControllerBuffers,
+    d,
+) -> None:
+    """The lateral channel of follower i (:mod:`controller.lateral_guidance`): the course offset from the
+    cross-track error, the course loop, the coordinated bank and the bank's input channel; its states advance one
+    period and ``d["bank_cmd_rad"]`` is the bank command for the next."""
+    L = K.lateral[0]
+    G = L.guidance
+    dt = K.params[0].dt
+    diff = B.lateral_differentiators[i]
+    lat = B.lateral[i]
+    V_h = m["V"] * math.cos(m["gamma"])
+    if G.law == PPC:
+        rho, rho_rate = cross_track_envelope(t_rel, K.lateral_bounds[i, 0], K.lateral_bounds[i, 1], G.envelope_decay)
+        v_c, eps = ppc_cross_track_rate(e_c, rho, rho_rate, G)
+        drift = lat["drift_hat"]
+        delta = course_offset(v_c - drift, e_a, track.course_rate, V_h, G)
+        lat["drift_hat"] = step_drift_estimate(drift, eps, rho, dt, G)
+        delta_rate = _differentiate(primed, delta, diff[OFFSET], L.offset_rate)
+        d["cross_bound"] = rho
+        d["eps_cross"] = eps
+    else:
+        delta = vector_field_offset(e_c, V_h, G)
+        delta_rate = 0.0
+        d["cross_bound"] = math.nan
+        d["eps_cross"] = math.nan
+    chi_cmd = track.course + delta
+    e_chi = wrap_angle(optional_field(m, "chi") - chi_cmd)
+    chi_hat = lat["chi_hat"]
+    rate = course_rate_command(e_chi, track.course_rate + delta_rate, lat["course_integral"], phi_sq, chi_hat, G)
+    coordinated = coordinated_bank(V_h, rate, G.gravity_mps2)
+    # the roll response's lag tau_phi inverted: phi_d = phi + tau_phi phi' (its rate from the differentiator)
+    coordinated_rate = _differentiate(primed, coordinated, diff[BANK], L.bank_rate)
+    bank_desired = coordinated + G.roll_time_constant_s * coordinated_rate
+    ch = B.bank_channel[i]
+    target = bank_desired
+    if L.bank_channel.holds_feasible:
+        target = clip_to_interval(bank_desired, -L.bank_feasible_limit, L.bank_feasible_limit)
+    target_rate = coordinated_rate
+    # the bank's input gain on the course: d(chi')/d(phi) = -g / V_h (wings level), the cross term's g
+    channel_step(ch, target, target_rate, e_chi, -G.gravity_mps2 / max(V_h, 1.0), dt, L.bank_channel)
+    integral = lat["course_integral"] + dt * e_chi
+    if abs(G.course_integral_gain * integral) <= G.course_integral_limit:  # no wind-up past the held term
+        lat["course_integral"] = integral
+    if G.law == PPC:
+        lat["chi_hat"] = step_lateral_adaptation(e_chi, phi_sq, chi_hat, dt, G)
+    d["e_along"] = e_a
+    d["e_cross"] = e_c
+    d["chi_cmd"] = chi_cmd
+    d["e_chi"] = e_chi
+    d["bank_desired_rad"] = bank_desired
+    d["chi_hat_lateral"] = chi_hat
+    d["drift_hat"] = lat["drift_hat"]
+    d["bank_cmd_rad"] = channel_output(ch, L.bank_channel)
 
 
 @jit
@@ -755,7 +965,7 @@ def controller_tick(
         full: True = the whole law; False = the inner loops alone, tracking the V_cmd and
             gamma_cmd already in ``B.diagnostics`` (``update_inner``).
         meas: (n,) structured array with the :data:`MEASUREMENT_FIELDS`.
-        leader: (2, 2) the leader's broadcast [level (position, velocity), axis (x, z)], read only
+        leader: (2, A) the leader's broadcast [level (position, velocity), axis (x, z[, y])], read only
             by the followers that hear the leader, and only with perfect links (``K.external_links``
             False); with a link model the observer reads ``B.inbox`` as the caller filled it.
     """
@@ -765,26 +975,48 @@ def controller_tick(
     dt = K.params[0].dt
     if full and not K.external_links:
         hear_broadcasts(t_rel, est, leader, K.graph, B.inbox)
+    three_d = K.lateral[0].guidance.law != NO_LATERAL
     for i in range(n):
         d = B.diagnostics[i]
+        m = meas[i]
         d["leader_x_est"] = est[0, 0, i]
         d["leader_z_est"] = est[0, 1, i]
         d["leader_vx_est"] = est[1, 0, i]
         d["leader_vz_est"] = est[1, 1, i]
-        d["x_des"] = est[0, 0, i] + K.slot_offsets[i, 0]
-        d["z_des"] = est[0, 1, i] + K.slot_offsets[i, 1]
+        if three_d:  # the moving slot, and the errors in the plane of its track (controller/slot_track.py)
+            track = follower_slot_track(i, primed, est, K, B, d)
+            e_x = m["x"] - track.x
+            e_y = optional_field(m, "y") - track.y
+            c, s = math.cos(track.course), math.sin(track.course)
+            e_a = e_x * c + e_y * s
+            e_c = e_y * c - e_x * s
+            e_z = m["z"] - track.z
+            v_a, v_z = track.speed_h, track.vz
+        else:
+            track = SlotTrack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            d["x_des"] = est[0, 0, i] + K.slot_offsets[i, 0]
+            d["z_des"] = est[0, 1, i] + K.slot_offsets[i, 1]
+            e_a, e_c = m["x"] - d["x_des"], 0.0
+            e_z = m["z"] - d["z_des"]
+            v_a, v_z = d["leader_vx_est"], d["leader_vz_est"]
         if full:
             P = K.params[0]
             if P.wind_estimate.enabled:
-                m = meas[i]
                 d["wind_est_x"], d["wind_est_z"] = update_wind_estimate(
                     m["x"], m["z"], m["V"], m["gamma"], P.dt, P.wind_estimate, B.wind[i]
                 )
-            speed_cmd, gamma_cmd = position_command(i, t_rel, meas, K, d)
+            speed_cmd, gamma_cmd = position_command(i, t_rel, meas, K, d, e_a, e_z, v_a, v_z)
+            if three_d:  # (18) with the follower's course off the track: along-track speed V cos(gamma) cos(dchi)
+                off = wrap_angle(optional_field(m, "chi") - track.course)
+                held = K.lateral[0].guidance.max_course_offset_from_slot
+                off = min(max(off, -held), held)
+                speed_cmd = clip_to_interval(d["V_cmd_raw"] / math.cos(off), P.speed_command_min, P.speed_command_max)
             observer_follower_step_heard(i, est, B.inbox, t_rel, dt, K.graph, K.params[0].observer, B.estimate_next)
         else:
             speed_cmd, gamma_cmd = d["V_cmd"], d["gamma_cmd"]
-        inner_loops(i, primed, speed_cmd, gamma_cmd, meas[i], K, B, d)
+        phi_sq = inner_loops(i, primed, speed_cmd, gamma_cmd, m, K, B, d)
+        if three_d and full:
+            lateral_channel(i, primed, t_rel, m, e_a, e_c, track, phi_sq, K, B, d)
     if full:  # every follower has read its neighbours' estimates at t: publish those at t + dt
         est[:, :, :] = B.estimate_next
     B.ticks[0] += 1
@@ -793,6 +1025,13 @@ def controller_tick(
 # ------------------------------------------------------------------------------------------------
 # The object
 # ------------------------------------------------------------------------------------------------
+
+
+def _follower_array(values, shape: tuple[int, ...], what: str) -> np.ndarray:
+    a = np.ascontiguousarray(values, dtype=float)
+    if a.shape != shape:
+        raise ConfigError(f"controller: {what} of shape {a.shape}, expected {shape}")
+    return a
 
 
 @dataclass(frozen=True)
@@ -809,22 +1048,29 @@ class Measurements:
 
 @dataclass(frozen=True)
 class LeaderBroadcast:
-    """The virtual leader's state, heard only by pinned followers: position (2,) [m], velocity (2,) [m/s]."""
+    """The virtual leader's state, heard only by pinned followers: position [m] and velocity [m/s], each (2,)
+    [x, z] in a 2-D flight or (3,) [x, y, z] in a 3-D one."""
 
     position: np.ndarray
     velocity: np.ndarray
 
     def as_array(self) -> np.ndarray:
-        """(2, 2) [level (position, velocity), axis (x, z)], as :func:`controller_tick` reads it."""
-        return np.array([self.position, self.velocity], dtype=float).reshape(2, 2)
+        """(2, A) [level (position, velocity), axis (x, z[, y])], as :func:`controller_tick` reads it (the kernel's
+        axes put y last, controller/observer.py)."""
+        a = np.array([self.position, self.velocity], dtype=float)
+        if a.shape == (2, 3):
+            return np.ascontiguousarray(a[:, [0, 2, 1]])
+        return a.reshape(2, 2)
 
 
 @dataclass(frozen=True)
 class Commands:
-    """Inputs for the next control period: thrust [N] in (T_min, T_max), elevator [rad] in (-d_max, d_max)."""
+    """Inputs for the next control period: thrust [N] in (T_min, T_max), elevator [rad] in (-d_max, d_max), and
+    in a 3-D flight the bank command [rad] in (-phi_max, phi_max) (None in 2-D)."""
 
     thrust_n: np.ndarray
     elevator_rad: np.ndarray
+    bank_rad: np.ndarray | None = None
 
 
 class FormationController:
@@ -854,6 +1100,7 @@ class FormationController:
         graph: CommunicationGraph,
         dt: float,
         external_links: bool = False,
+        three_d: ThreeDSetup | None = None,
     ) -> None:
         n = geometry.n
         slot_offsets = np.ascontiguousarray(slot_offsets, dtype=float)
@@ -874,13 +1121,41 @@ class FormationController:
             graph=graph.record(),
             slot_offsets=slot_offsets,
             external_links=bool(external_links),
+            lateral=record_array(
+                _no_lateral_constants(self.dt)
+                if three_d is None
+                else three_d.constants(nominal.gravity_mps2, self.dt, params)
+            ),
+            slots=np.zeros((n, 3)) if three_d is None else _follower_array(three_d.slots, (n, 3), "slots"),
+            lateral_bounds=(
+                np.zeros((n, 2))
+                if three_d is None
+                else np.column_stack(
+                    [
+                        _follower_array(three_d.lateral_bound, (n,), "lateral_bound"),
+                        _follower_array(three_d.lateral_bound_final, (n,), "lateral_bound_final"),
+                    ]
+                )
+            ),
         )
+        self.three_d = three_d
+        self.axes = 2 if three_d is None else 3
         self.n_edges = int(self.constants.graph.indices.shape[0])
         self.law = position_law(params.position_law)
         self.law_params = self.law.params_type(**(params.law_params or {})) if self.law.params_type else None
         self.law_values = np.zeros((n, max(1, len(self.law.columns))))
         """(n, the law's columns): a per-tick law's own log values of this tick (:attr:`PositionLawSpec.columns`)."""
-        self.buffers = _new_buffers(n, self.n_edges)
+        if three_d is not None and not self.law.compiled:
+            raise ConfigError(
+                f"controller.position_law = {self.law.name!r}: a per-tick law flies in 2-D only; a 3-D flight "
+                "takes a compiled law (paper, backstepping)"
+            )
+        if three_d is not None and self.law.code == APF:
+            raise ConfigError(
+                "controller.position_law = 'apf': the potential field senses the others in the plane; a 3-D flight "
+                "takes 'paper' or 'backstepping'"
+            )
+        self.buffers = _new_buffers(n, self.n_edges, self.axes)
         self.t0 = 0.0
         self._meas = np.zeros(n, MEASUREMENTS_DTYPE)
 
@@ -891,9 +1166,11 @@ class FormationController:
         ``initial_inputs="zero"`` the channels start from the middle of their ranges instead (the
         paper's zero initial inputs: T_f = delta_f = 0, i.e. T = T_mid, delta = 0).
         """
-        self.buffers = B = _new_buffers(self.n, self.n_edges)
+        self.buffers = B = _new_buffers(self.n, self.n_edges, self.axes)
         self.t0 = float(t0)
         broadcast = leader.as_array()
+        if broadcast.shape != (2, self.axes):
+            raise ConfigError(f"leader broadcast of {broadcast.shape[1]} axes for a {self.axes}-axis controller")
         B.estimate[:, :, :] = broadcast[:, :, None]
         B.estimate_next[:, :, :] = B.estimate
         hear_broadcasts(0.0, B.estimate, broadcast, self.constants.graph, B.inbox)
@@ -912,22 +1189,32 @@ class FormationController:
             channel_start(B.elevator_channel[i], float(elevator0[i]), P.elevator_channel)
             B.diagnostics[i]["thrust_cmd_n"] = channel_output(B.thrust_channel[i], P.thrust_channel)
             B.diagnostics[i]["elevator_cmd_rad"] = channel_output(B.elevator_channel[i], P.elevator_channel)
+            if self.three_d is not None:  # wings level at the start
+                bank = self.constants.lateral[0].bank_channel
+                channel_start(B.bank_channel[i], 0.0, bank)
+                B.diagnostics[i]["bank_cmd_rad"] = channel_output(B.bank_channel[i], bank)
 
     # -- what the followers know of the leader -------------------------------------------------
     @property
     def leader_estimate(self) -> tuple[np.ndarray, np.ndarray]:
-        """(positions (n, 2) [m], velocities (n, 2) [m/s]): each follower's leader estimate now (copies)."""
+        """(positions (n, 2) [m], velocities (n, 2) [m/s]): each follower's leader estimate now (copies); (n, 3)
+        [x, y, z] in a 3-D flight."""
         est = self.buffers.estimate
+        if self.axes == 3:
+            return est[0].T[:, [0, 2, 1]].copy(), est[1].T[:, [0, 2, 1]].copy()
         return est[0].T.copy(), est[1].T.copy()
 
     def set_leader_estimate(self, position: np.ndarray, velocity: np.ndarray) -> None:
         """Overwrite every follower's leader estimate (perturbation in tests), (n, 2) each."""
         position = np.asarray(position, dtype=float)
         velocity = np.asarray(velocity, dtype=float)
-        if position.shape != (self.n, 2) or velocity.shape != (self.n, 2):
-            raise ConfigError(f"leader estimates must have shape ({self.n}, 2), got {position.shape}, {velocity.shape}")
-        self.buffers.estimate[0] = position.T
-        self.buffers.estimate[1] = velocity.T
+        if position.shape != (self.n, self.axes) or velocity.shape != (self.n, self.axes):
+            raise ConfigError(
+                f"leader estimates must have shape ({self.n}, {self.axes}), got {position.shape}, {velocity.shape}"
+            )
+        order = [0, 2, 1] if self.axes == 3 else [0, 1]  # the kernel's axes (x, z[, y])
+        self.buffers.estimate[0] = position[:, order].T
+        self.buffers.estimate[1] = velocity[:, order].T
 
     @property
     def thrust(self) -> np.ndarray:
@@ -988,7 +1275,19 @@ class FormationController:
 
     def _commands(self) -> Commands:
         d = self.buffers.diagnostics
-        return Commands(thrust_n=d["thrust_cmd_n"].copy(), elevator_rad=d["elevator_cmd_rad"].copy())
+        return Commands(
+            thrust_n=d["thrust_cmd_n"].copy(),
+            elevator_rad=d["elevator_cmd_rad"].copy(),
+            bank_rad=None if self.three_d is None else d["bank_cmd_rad"].copy(),
+        )
+
+    def update_state(self, t: float, state: np.ndarray, leader: LeaderBroadcast) -> tuple[Commands, np.ndarray]:
+        """:meth:`update` from a structured state array (n,) with the :data:`MEASUREMENT_FIELDS` (and, in a 3-D
+        flight, y, chi, phi: a plant's :data:`fdm_bridge.plant.STATE_3D_DTYPE` array serves)."""
+        if self.per_tick:
+            self.supply_law_commands(t, state)
+        controller_tick(float(t) - self.t0, True, state, leader.as_array(), self.constants, self.buffers)
+        return self._commands(), self.buffers.diagnostics
 
     def update(self, t: float, meas: Measurements, leader: LeaderBroadcast) -> tuple[Commands, np.ndarray]:
         """Advance every follower one control period from the measurements at time t."""

@@ -25,8 +25,10 @@ from typing import TypeVar
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import overload
 
-__all__ = ["jit", "jit_inline", "jit_uncached", "JIT_ENABLED", "compiled_entry", "record_array"]
+__all__ = ["jit", "jit_inline", "jit_uncached", "JIT_ENABLED", "compiled_entry", "record_array", "optional_field"]
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -107,3 +109,32 @@ def record_array(record: tuple) -> np.ndarray:
     """
     dtype = _dtype_of(type(record))
     return np.array([record], dtype=dtype).view(np.recarray)
+
+
+def optional_field(record, name: str) -> float:
+    """``record[name]``, or 0.0 if the record has no such field (``name`` a string constant).
+
+    For a kernel that one source compiles for two record layouts: a 3-D flight's state records carry the
+    lateral fields (y, chi, phi, ...) that a 2-D flight's lack, and the 2-D flight reads them as 0.0 (wings
+    level, on course 0, on y = 0).  Compiled, the choice is made once when the caller is typed (an ``overload``
+    on the record's fields), so it costs nothing per call."""
+    names = record.dtype.names or ()
+    return float(record[name]) if name in names else 0.0
+
+
+@overload(optional_field, jit_options={"error_model": "numpy"})
+def _optional_field(record, name):
+    if not isinstance(name, types.StringLiteral):
+        return None
+    field = name.literal_value
+    if isinstance(record, types.Record) and field in record.fields:
+
+        def present(record, name):
+            return record[field]
+
+        return present
+
+    def absent(record, name):
+        return 0.0
+
+    return absent

@@ -135,19 +135,31 @@ def thrust_gain(alpha: float, m: NominalRecord) -> float:
 
 @jit
 def flight_path_rate(
-    V: float, gamma: float, alpha: float, q: float, thrust: float, elevator: float, m: NominalRecord
+    V: float,
+    gamma: float,
+    alpha: float,
+    q: float,
+    thrust: float,
+    elevator: float,
+    m: NominalRecord,
+    cos_bank: float,
 ) -> float:
-    """gamma_dot of eq. (5) [rad/s]: (L - m g cos(gamma) + T sin(alpha)) / (m V)."""
+    """gamma_dot of eq. (5) [rad/s]: (L cos(phi) - m g cos(gamma) + T sin(alpha) cos(phi)) / (m V), the 3-D
+    point-mass model's (docs/three-d.md); ``cos_bank`` = cos(phi), 1.0 in a 2-D flight (eq. (5) exactly, bit for
+    bit: x * 1.0 = x)."""
     lift = dynamic_pressure_area(V, m) * (
         m.CL0 + m.CL_alpha * alpha + m.CL_q * m.chord_m * q / (2.0 * V) + m.CL_de * elevator
     )
-    return (lift - m.mass_kg * m.gravity_mps2 * math.cos(gamma) + thrust * math.sin(alpha)) / (m.mass_kg * V)
+    return (lift * cos_bank - m.mass_kg * m.gravity_mps2 * math.cos(gamma) + thrust * math.sin(alpha) * cos_bank) / (
+        m.mass_kg * V
+    )
 
 
 @jit
-def alpha_gain(V: float, thrust: float, m: NominalRecord) -> float:
-    """Z_alpha = d(gamma_dot)/d(alpha) = (qbar S CL_alpha + T)/(m V) [1/s] (small alpha)."""
-    return (dynamic_pressure_area(V, m) * m.CL_alpha + thrust) / (m.mass_kg * V)
+def alpha_gain(V: float, thrust: float, m: NominalRecord, cos_bank: float) -> float:
+    """Z_alpha = d(gamma_dot)/d(alpha) = (qbar S CL_alpha + T) cos(phi) / (m V) [1/s] (small alpha; ``cos_bank``
+    as :func:`flight_path_rate`'s)."""
+    return (dynamic_pressure_area(V, m) * m.CL_alpha + thrust) * cos_bank / (m.mass_kg * V)
 
 
 @jit

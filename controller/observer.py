@@ -52,7 +52,8 @@ Code (one source for the compiled kernel and the readable reference, :mod:`contr
 with the broadcast arrays laid out as
 
     estimate[level, axis, i]  float64 (2, 2, n): level POSITION (0, [m]) or VELOCITY (1, [m/s]),
-                              axis AXIS_X (0) or AXIS_Z (1), follower i (0-based);
+                              axis AXIS_X (0) or AXIS_Z (1), follower i (0-based); a 3-D flight has
+                              (2, 3, n) with AXIS_Y (2) last, and every axis is stepped alike;
     leader[level, axis]       float64 (2, 2), the leader's broadcast, same levels and axes.
 
 :class:`DistributedLeaderObserver` is that loop in Python, for tests and analysis.
@@ -104,6 +105,7 @@ __all__ = [
     "N_LEVELS",
     "AXIS_X",
     "AXIS_Z",
+    "AXIS_Y",
     "N_AXES",
     "CommunicationGraph",
     "GraphRecord",
@@ -129,6 +131,9 @@ AXIS_X = 0
 """Axis index of the horizontal (x, along-track) component."""
 AXIS_Z = 1
 """Axis index of the vertical (z) component."""
+AXIS_Y = 2
+"""Axis index of the lateral (y, to the left) component, in a 3-D flight's (2, 3, n) arrays only: the axes are
+ordered (x, z, y) so that a 2-D flight's arrays are the first two axes of a 3-D one's (docs/three-d.md)."""
 N_AXES = 2
 
 
@@ -379,9 +384,10 @@ class Inbox(NamedTuple):
     leader_sent: np.ndarray  #: float64 (n,), its send time [s]
 
 
-def empty_inbox(n: int, n_edges: int) -> Inbox:
-    """An :class:`Inbox` of zeros for n followers and ``n_edges`` in-edges."""
-    return Inbox(np.zeros((N_LEVELS, N_AXES, n_edges)), np.zeros(n_edges), np.zeros((N_LEVELS, N_AXES, n)), np.zeros(n))
+def empty_inbox(n: int, n_edges: int, axes: int = N_AXES) -> Inbox:
+    """An :class:`Inbox` of zeros for n followers and ``n_edges`` in-edges, on ``axes`` axes (2: x, z; 3: x, z, y
+    in a 3-D flight)."""
+    return Inbox(np.zeros((N_LEVELS, axes, n_edges)), np.zeros(n_edges), np.zeros((N_LEVELS, axes, n)), np.zeros(n))
 
 
 @jit
@@ -417,7 +423,7 @@ def observer_follower_step_heard(
     b = graph.pinning[i]
     first = graph.indptr[i]
     stop = graph.indptr[i + 1]
-    for axis in range(N_AXES):
+    for axis in range(estimate.shape[1]):
         c_position = 0.0
         c_velocity = 0.0
         for edge in range(first, stop):
@@ -455,12 +461,12 @@ def hear_broadcasts(
         for edge in range(graph.indptr[i], graph.indptr[i + 1]):
             j = graph.indices[edge]
             for level in range(N_LEVELS):
-                for axis in range(N_AXES):
+                for axis in range(estimate.shape[1]):
                     inbox.messages[level, axis, edge] = estimate[level, axis, j]
             inbox.sent[edge] = t
         if graph.pinning[i] > 0.0:
             for level in range(N_LEVELS):
-                for axis in range(N_AXES):
+                for axis in range(estimate.shape[1]):
                     inbox.leader[level, axis, i] = leader[level, axis]
             inbox.leader_sent[i] = t
 
