@@ -35,14 +35,17 @@ import numpy as np
 import pandas as pd
 
 from controller.errors import ConfigError
+from testbed.analysis.log3d import is_3d, require_3d, separation_3d
 from testbed.analysis.metrics import collision_intervals, convergence_time, first_finite, log_grid, separation_minima
 from testbed.files.writing import atomic_output, output_error
 from testbed.replay.meta import ReplayMeta
-from testbed.scenario.geodesy import paper_to_geodetic, track_problem
+from testbed.scenario.geodesy import paper3d_to_geodetic, paper_to_geodetic, track_problem, track_problem_3d
+from testbed.scenario.leader_path import ned_course
 
 __all__ = [
     "ACMI_FILE",
     "ACMI_COLUMNS",
+    "ACMI_COLUMNS_3D",
     "LEADER_ID",
     "FOLLOWER_BASE",
     "SLOT_BASE",
@@ -71,6 +74,8 @@ ACMI_COLUMNS = (
     "e_z",
 )
 """The log columns the replay needs (docs/log-format.md); every log, old or new, has them, from either plant."""
+ACMI_COLUMNS_3D = ("y", "chi", "phi", "leader_y", "e_y")
+"""What a 3-D log (:func:`testbed.analysis.log3d.is_3d`: it has y and chi) needs besides :data:`ACMI_COLUMNS`."""
 LEADER_ID = 0x100
 FOLLOWER_BASE = 0x1000
 """Follower u is object FOLLOWER_BASE + u (0x1001, ...); up to 1024 followers stay below :data:`SLOT_BASE`."""
@@ -103,14 +108,21 @@ def _time(t: float) -> str:
     return "0" if text in ("", "-0") else text
 
 
-def _events(ticks: np.ndarray, uavs: np.ndarray, g: dict, meta: ReplayMeta) -> dict[int, list[str]]:
+def _events(
+    ticks: np.ndarray, uavs: np.ndarray, g: dict, meta: ReplayMeta, three_d: bool = False
+) -> dict[int, list[str]]:
     """Event lines by tick index (module docstring): ticks (T,) [s], uavs (n,) follower numbers, g the log grid
-    ({column: (T, n)}, :func:`testbed.analysis.metrics.log_grid`; x, z, e_x, e_z [m])."""
+    ({column: (T, n)}, :func:`testbed.analysis.metrics.log_grid`; x, z, e_x, e_z [m], and y, e_y [m] when
+    ``three_d``: then distances and the error to the slot are 3-D, :func:`testbed.analysis.log3d.separation_3d`)."""
     events: dict[int, list[str]] = {}
     index = {float(t): k for k, t in enumerate(ticks)}
     ids = {int(u): f"{FOLLOWER_BASE + int(u):X}" for u in uavs}
     radius = meta.collision_radius_m
-    for c in collision_intervals(ticks, uavs, g["x"], g["z"], radius):
+    if three_d:
+        found, tick_min_3d, tick_pair_3d = separation_3d(ticks, uavs, g["x"], g["y"], g["z"], radius)
+    else:
+        found = collision_intervals(ticks, uavs, g["x"], g["z"], radius)
+    for c in found:
         i, j = c["pair"]
         text = _text(
             f"collision: {meta.name(i)} and {meta.name(j)} closer than {radius:g} m from t = {c['t_start_s']:g} s "
@@ -119,7 +131,10 @@ def _events(ticks: np.ndarray, uavs: np.ndarray, g: dict, meta: ReplayMeta) -> d
         )
         events.setdefault(index[c["t_start_s"]], []).append(f"0,Event=Message|{ids[i]}|{ids[j]}|{text}")
     if len(uavs) >= 2:
-        _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
+        if three_d:
+            tick_min, tick_pair = tick_min_3d, tick_pair_3d
+        else:
+            _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
         if np.isfinite(tick_min).any():
             k = int(np.argmin(tick_min))
             i, j = int(uavs[tick_pair[k, 0]]), int(uavs[tick_pair[k, 1]])
@@ -129,7 +144,11 @@ def _events(ticks: np.ndarray, uavs: np.ndarray, g: dict, meta: ReplayMeta) -> d
                 event=True,
             )
             events.setdefault(k, []).append(f"0,Event=Message|{ids[i]}|{ids[j]}|{text}")
-    t_conv = convergence_time(ticks, g["e_x"], g["e_z"], meta.convergence_threshold_m)
+    if three_d:  # |e| in 3-D as hypot(|e|, 0): the 2-D function's test on the 3-D distance
+        e3 = np.sqrt(g["e_x"] ** 2 + g["e_y"] ** 2 + g["e_z"] ** 2)
+        t_conv = convergence_time(ticks, e3, np.zeros_like(e3), meta.convergence_threshold_m)
+    else:
+        t_conv = convergence_time(ticks, g["e_x"], g["e_z"], meta.convergence_threshold_m)
     if t_conv is not None:
         text = f"formation converged: every follower within {meta.convergence_threshold_m:g} m of its slot from here on"
         events.setdefault(index[t_conv], []).append(f"0,Event=Bookmark|{_text(text, event=True)}")
@@ -167,58 +186,149 @@ def _check_track(source: str, ticks: np.ndarray, uavs: np.ndarray, named: tuple,
         raise ConfigError(f"{source}: {column} = {value:g} m (t = {float(ticks[tick]):g} s{who}): {why}")
 
 
+def _positions_3d(
+    x: np.ndarray, y: np.ndarray, z: np.ndarray, meta: ReplayMeta
+) -> tuple[list[str], list[str], list[str]]:
+    """:func:`_positions` of a 3-D log: x, y, z [m] (x forward, y left, z up), any one shape
+    (:func:`testbed.scenario.geodesy.paper3d_to_geodetic`)."""
+    lat, lon, alt = paper3d_to_geodetic(x, y, z, meta.origin, meta.origin_altitude_m)
+    return (
+        _deg(lon.ravel() - meta.origin.longitude_deg, 9),
+        _deg(lat.ravel() - meta.origin.latitude_deg, 9),
+        _deg(alt.ravel(), 3),
+    )
+
+
+def _heading(chi: np.ndarray, heading_deg: float) -> list[str]:
+    """The true heading [deg, in [0, 360), clockwise from north] of courses chi [rad] (counter-clockwise from x,
+    continuous: any number of turns), as text: psi_0 - chi (docs/three-d.md, ``leader_path.ned_course``); a
+    heading that rounds to 360 is written 0."""
+    text = _deg(np.degrees(ned_course(chi, heading_deg)), 6)
+    return ["0.000000" if v == "360.000000" else v for v in text]
+
+
+def _check_track_3d(source: str, ticks: np.ndarray, uavs: np.ndarray, named: tuple, meta: ReplayMeta) -> None:
+    """:func:`_check_track` of a 3-D log: ``named`` holds (what, x, y, z, followers), placed by
+    :func:`testbed.scenario.geodesy.track_problem_3d`.
+
+    Raises:
+        ConfigError: one line naming the log, the column, the position's time (and follower) and what is wrong.
+    """
+    for what, x, y, z, followers in named:
+        found = track_problem_3d(x, y, z, meta.origin, meta.origin_altitude_m)
+        if found is None:
+            continue
+        k, axis, why = found
+        tick, col = divmod(k, x.shape[1]) if x.ndim == 2 else (k, 0)
+        value = float(np.ravel({"x": x, "y": y, "z": z}[axis])[k])
+        who = f", uav {int(followers[col])}" if followers is not None else ""
+        raise ConfigError(f"{source}: {what[axis]} = {value:g} m (t = {float(ticks[tick]):g} s{who}): {why}")
+
+
+def _slots_3d(g: dict, k_slot: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The true moving slots of a 3-D log, (T, m) each [m]: p_i - e_i of the follower column i holding slot k
+    (``k_slot``: (slot number, column) pairs), since e_x, e_y, e_z are against the true moving slot."""
+    cols = [j for _, j in k_slot]
+    sx, sy, sz = (g[p][:, cols] - g[e][:, cols] for p, e in (("x", "e_x"), ("y", "e_y"), ("z", "e_z")))
+    return sx, sy, sz
+
+
 def _lines(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> Iterable[str]:
     """The file's lines, without line ends: the header, then one frame per tick (module docstring)."""
-    ticks, uavs, g = log_grid(log, tuple(c for c in ACMI_COLUMNS if c not in ("t", "uav")))
+    three_d = is_3d(log)
+    if three_d:
+        require_3d(log, ACMI_COLUMNS_3D, "the 3-D replay", source)
+    columns = ACMI_COLUMNS + (ACMI_COLUMNS_3D if three_d else ())
+    ticks, uavs, g = log_grid(log, tuple(c for c in columns if c not in ("t", "uav")))
     T, n = g["x"].shape
     o = meta.origin
     group = _text(meta.title or "formation")
     leader_x, leader_z = first_finite(g["leader_x"], axis=1), first_finite(g["leader_z"], axis=1)
     slot_xz = [first_finite(g[c], axis=0) for c in ("slot_x", "slot_z")]  # each follower's slot offset
-    _check_track(
-        source,
-        ticks,
-        uavs,
-        (
-            ({"x": "x", "z": "z"}, g["x"], g["z"], uavs),
-            ({"x": "leader_x", "z": "leader_z"}, leader_x, leader_z, None),
+    slot_of: dict[int, tuple[float, float]] = {}
+    slot_col: dict[int, int] = {}
+    # slot number and offset of each follower: constant, taken at its first logged tick
+    for j, (s, ox, oz) in enumerate(zip(*(first_finite(g[c], axis=0) for c in ("slot", "slot_x", "slot_z")))):
+        if np.isfinite(s):
+            slot_of.setdefault(int(s), (float(ox), float(oz)))
+            slot_col.setdefault(int(s), j)
+    slots = sorted(slot_of)
+    if three_d:
+        leader_y = first_finite(g["leader_y"], axis=1)
+        sx, sy, sz = _slots_3d(g, [(s, slot_col[s]) for s in slots])
+        _check_track_3d(
+            source,
+            ticks,
+            uavs,
             (
-                {"x": "leader_x + slot_x", "z": "leader_z + slot_z"},
-                leader_x[:, None] + slot_xz[0][None, :],
-                leader_z[:, None] + slot_xz[1][None, :],
-                uavs,
+                ({"x": "x", "y": "y", "z": "z"}, g["x"], g["y"], g["z"], uavs),
+                ({"x": "leader_x", "y": "leader_y", "z": "leader_z"}, leader_x, leader_y, leader_z, None),
+                (
+                    {"x": "x - e_x", "y": "y - e_y", "z": "z - e_z"},
+                    sx,
+                    sy,
+                    sz,
+                    np.array([uavs[slot_col[s]] for s in slots]),
+                ),
             ),
-        ),
-        meta,
-    )
-    # Followers: (T, n) each.
-    lon, lat, alt = _positions(g["x"], g["z"], meta)
-    pitch = _deg(np.degrees(g["gamma"] + g["alpha"]).ravel(), 6)  # theta = gamma + alpha
+            meta,
+        )
+        lon, lat, alt = _positions_3d(g["x"], g["y"], g["z"], meta)
+        llon, llat, lalt = _positions_3d(leader_x, leader_y, leader_z, meta)
+        slon, slat, salt = _positions_3d(sx, sy, sz, meta)
+        lfinite = np.isfinite(leader_x) & np.isfinite(leader_y) & np.isfinite(leader_z)
+        sfinite = (np.isfinite(sx) & np.isfinite(sy) & np.isfinite(sz)).ravel()
+        gamma, alpha, phi = g["gamma"], g["alpha"], g["phi"]
+        # theta of the body x axis: sin(theta) = cos(alpha) sin(gamma) + sin(alpha) cos(gamma) cos(phi) (beta = 0,
+        # the wind axes banked by phi); phi = 0 gives gamma + alpha.
+        theta = np.arcsin(np.clip(np.cos(alpha) * np.sin(gamma) + np.sin(alpha) * np.cos(gamma) * np.cos(phi), -1, 1))
+        pitch = _deg(np.degrees(theta).ravel(), 6)
+        roll = _deg(np.degrees(phi).ravel(), 6)  # Tacview: positive rolling right, i.e. right wing down, as phi
+        yaw = _heading(g["chi"].ravel(), o.heading_deg)
+        finite = (
+            np.isfinite(g["x"]) & np.isfinite(g["y"]) & np.isfinite(g["z"]) & np.isfinite(theta) & np.isfinite(phi)
+            & np.isfinite(g["chi"])
+        ).ravel()  # fmt: skip
+    else:
+        _check_track(
+            source,
+            ticks,
+            uavs,
+            (
+                ({"x": "x", "z": "z"}, g["x"], g["z"], uavs),
+                ({"x": "leader_x", "z": "leader_z"}, leader_x, leader_z, None),
+                (
+                    {"x": "leader_x + slot_x", "z": "leader_z + slot_z"},
+                    leader_x[:, None] + slot_xz[0][None, :],
+                    leader_z[:, None] + slot_xz[1][None, :],
+                    uavs,
+                ),
+            ),
+            meta,
+        )
+        # Followers: (T, n) each.
+        lon, lat, alt = _positions(g["x"], g["z"], meta)
+        pitch = _deg(np.degrees(g["gamma"] + g["alpha"]).ravel(), 6)  # theta = gamma + alpha
+        roll = ["0"] * (T * n)
+        yaw = [_deg(np.array([o.heading_deg]), 6)[0]] * (T * n)
+        finite = (np.isfinite(g["x"]) & np.isfinite(g["z"]) & np.isfinite(g["gamma"]) & np.isfinite(g["alpha"])).ravel()
+        # The leader, as logged (every follower's row carries it), and the slots: leader + each slot's offset.
+        llon, llat, lalt = _positions(leader_x, leader_z, meta)
+        lfinite = np.isfinite(leader_x) & np.isfinite(leader_z)
+        sx = leader_x[:, None] + np.array([slot_of[s][0] for s in slots])[None, :]
+        sz = leader_z[:, None] + np.array([slot_of[s][1] for s in slots])[None, :]
+        slon, slat, salt = _positions(sx, sz, meta)
+        sfinite = (np.isfinite(sx) & np.isfinite(sz)).ravel()
     tas = _deg(g["V"].ravel(), 3)
     aoa = _deg(np.degrees(g["alpha"]).ravel(), 6)
-    yaw = _deg(np.array([o.heading_deg]), 6)[0]
-    finite = (np.isfinite(g["x"]) & np.isfinite(g["z"]) & np.isfinite(g["gamma"]) & np.isfinite(g["alpha"])).ravel()
     fid = [f"{FOLLOWER_BASE + int(u):X}" for u in uavs]
     first = [
         f",Type=Air+FixedWing,Name={_text(meta.name(int(u)))},Group={group},"
         f"Color={TACVIEW_COLORS[(int(u) - 1) % len(TACVIEW_COLORS)]}"
         for u in uavs
     ]
-    # The leader, as logged (every follower's row carries it), and the slots: leader + each slot's offset.
-    llon, llat, lalt = _positions(leader_x, leader_z, meta)
-    lfinite = np.isfinite(leader_x) & np.isfinite(leader_z)
-    slot_of: dict[int, tuple[float, float]] = {}
-    # slot number and offset of each follower: constant, taken at its first logged tick
-    for s, ox, oz in zip(*(first_finite(g[c], axis=0) for c in ("slot", "slot_x", "slot_z"))):
-        if np.isfinite(s):
-            slot_of.setdefault(int(s), (float(ox), float(oz)))
-    slots = sorted(slot_of)
-    sx = leader_x[:, None] + np.array([slot_of[s][0] for s in slots])[None, :]
-    sz = leader_z[:, None] + np.array([slot_of[s][1] for s in slots])[None, :]
-    slon, slat, salt = _positions(sx, sz, meta)
-    sfinite = (np.isfinite(sx) & np.isfinite(sz)).ravel()
     sid = [f"{SLOT_BASE + s:X}" for s in slots]
-    events = _events(ticks, uavs, g, meta)
+    events = _events(ticks, uavs, g, meta, three_d)
 
     yield "FileType=text/acmi/tacview"
     yield "FileVersion=2.2"
@@ -227,11 +337,19 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> Iterable
     yield f"0,ReferenceLatitude={o.latitude_deg!r}"
     yield "0,DataSource=formation-testbed"
     yield f"0,Title={group}"
-    yield "0,Comments=" + _text(
-        f"paper frame: x along the rhumb line of true heading {o.heading_deg:g} deg from latitude "
-        f"{o.latitude_deg:g} deg, longitude {o.longitude_deg:g} deg; altitude = {meta.origin_altitude_m:g} m + z; "
-        "pitch = gamma + alpha"
-    )
+    if three_d:
+        yield "0,Comments=" + _text(
+            f"3-D frame: x along the rhumb line of true heading {o.heading_deg:g} deg from latitude "
+            f"{o.latitude_deg:g} deg, longitude {o.longitude_deg:g} deg; y to its left, along the geodesic at "
+            f"heading {(o.heading_deg - 90.0) % 360.0:g} deg; altitude = {meta.origin_altitude_m:g} m + z; "
+            "roll = phi; yaw = heading of the x axis - chi; pitch from gamma, alpha, phi"
+        )
+    else:
+        yield "0,Comments=" + _text(
+            f"paper frame: x along the rhumb line of true heading {o.heading_deg:g} deg from latitude "
+            f"{o.latitude_deg:g} deg, longitude {o.longitude_deg:g} deg; altitude = {meta.origin_altitude_m:g} m + z; "
+            "pitch = gamma + alpha"
+        )
     seen_follower = [False] * n
     seen_leader = False
     seen_slot = [False] * len(slots)
@@ -244,9 +362,9 @@ def _lines(log: pd.DataFrame, meta: ReplayMeta, source: str = "log") -> Iterable
             head = "" if seen_follower[j] else first[j]
             seen_follower[j] = True
             yield (
-                f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|0|{pitch[q]}|{yaw},TAS={tas[q]},AOA={aoa[q]}{head}"
+                f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|{roll[q]}|{pitch[q]}|{yaw[q]},TAS={tas[q]},AOA={aoa[q]}{head}"
                 if math.isfinite(g["V"][k, j])
-                else f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|0|{pitch[q]}|{yaw}{head}"
+                else f"{fid[j]},T={lon[q]}|{lat[q]}|{alt[q]}|{roll[q]}|{pitch[q]}|{yaw[q]}{head}"
             )
         if lfinite[k]:
             head = "" if seen_leader else f",Type=Navaid+Waypoint,Name=virtual leader,Group={group}"

@@ -16,6 +16,14 @@ plant flies the same way: north along the meridian of longitude 0 from the equat
 altitude above the origin (``fdm_bridge/jsbsim_plant.py``); a meridian is a rhumb line.
 
 The conversion itself is pymap3d's (``pymap3d.lox.loxodrome_direct``), not written here.
+
+**A 3-D log** (``y`` to the left of x, docs/three-d.md) is placed by :func:`paper3d_to_geodetic`: from the point x
+along the rhumb line, y is the distance along the geodesic that leaves it at right angles, at true heading
+``heading_deg - 90`` (to the left of x, y > 0) or ``heading_deg + 90`` (y < 0): pymap3d's Vincenty direct problem
+(``pymap3d.vincenty.vreckon``).  The altitude stays ``origin_altitude_m`` + z, so a level formation stays level,
+and y = 0 is the 2-D conversion exactly.  The frame is flat only to first order: the x axis at a lateral offset y
+heads psi_0 plus the meridians' convergence, about y tan(latitude) / R (2e-3 deg at 250 m and 45 deg), which a
+replay's yaw does not correct.
 """
 
 from __future__ import annotations
@@ -36,6 +44,8 @@ __all__ = [
     "origin_problems",
     "track_problem",
     "paper_to_geodetic",
+    "track_problem_3d",
+    "paper3d_to_geodetic",
 ]
 
 TIME_UTC_FORMAT = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}(\.\d{1,6})?Z$")
@@ -181,3 +191,68 @@ def paper_to_geodetic(
     lat = np.where(finite, np.reshape(lat, x.shape), np.nan)
     lon = np.where(finite, np.reshape(lon, x.shape), np.nan)
     return lat, lon, np.where(finite, origin_altitude_m + z, np.nan)
+
+
+def track_problem_3d(
+    x: np.ndarray, y: np.ndarray, z: np.ndarray, origin: GeoOrigin, origin_altitude_m: float
+) -> tuple[int, str, str] | None:
+    """:func:`track_problem` for a 3-D log: the first position (paper frame [m], x, y, z of one shape, non-finite
+    ones skipped) that :func:`paper3d_to_geodetic` must not place, as (flat index, ``"x"``, ``"y"`` or ``"z"``,
+    what is wrong), else None.  Besides :func:`track_problem`'s checks of x and z: |y| beyond :data:`MAX_RANGE_M`,
+    and a lateral offset that ends within :data:`POLE_MARGIN_DEG` of a pole."""
+    found = track_problem(x, z, origin, origin_altitude_m)
+    if found is not None:
+        return found
+    y = np.asarray(y, dtype=float).ravel()
+    fy = np.isfinite(y)
+    far = np.flatnonzero(fy & (np.abs(np.where(fy, y, 0.0)) > MAX_RANGE_M))
+    if far.size:
+        return int(far[0]), "y", f"is beyond {MAX_RANGE_M / 1000:g} km of the rhumb line of x"
+    lat, _, _ = paper3d_to_geodetic(np.ravel(x), y, np.ravel(z), origin, origin_altitude_m)
+    limit = 90.0 - POLE_MARGIN_DEG
+    with np.errstate(invalid="ignore"):
+        over = np.flatnonzero(np.abs(lat.ravel()) > limit)
+    if over.size:
+        k = int(over[0])
+        return (
+            k,
+            "y",
+            f"puts it at latitude {lat.ravel()[k]:.4f} deg; the replay places positions at latitudes in "
+            f"[-{limit:g}, {limit:g}] deg",
+        )
+    return None
+
+
+def paper3d_to_geodetic(
+    x: np.ndarray, y: np.ndarray, z: np.ndarray, origin: GeoOrigin, origin_altitude_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """3-D positions on the Earth (module docstring): x along the rhumb line as :func:`paper_to_geodetic`, then y
+    [m] along the geodesic at right angles to it, to the left of x for y > 0 (true heading ``heading_deg - 90``).
+
+    Args:
+        x, y, z: positions [m] in the 3-D frame of docs/three-d.md (x forward, y left, z up), one shape.
+        origin: where x = y = z = 0 is and where x points.
+        origin_altitude_m: altitude of z = 0 [m above sea level].
+
+    Returns:
+        (latitude_deg, longitude_deg, altitude_m), each of the shape of x; y = 0 gives :func:`paper_to_geodetic`'s
+        numbers bit for bit; the longitude is kept within 180 deg of the rhumb line's (no jump at the
+        antimeridian from the offset).  Non-finite x, y or z give NaN.
+    """
+    from pymap3d.vincenty import vreckon
+
+    x = np.asarray(x, dtype=float)
+    y = np.broadcast_to(np.asarray(y, dtype=float), x.shape)
+    lat0, lon0, alt = paper_to_geodetic(x, z, origin, origin_altitude_m)
+    finite = np.isfinite(lat0) & np.isfinite(y)
+    ys = np.where(finite, y, 0.0)
+    off = finite & (ys != 0.0)
+    lat, lon = lat0.copy(), lon0.copy()
+    if off.any():
+        azimuth = np.where(ys[off] > 0.0, origin.heading_deg - 90.0, origin.heading_deg + 90.0) % 360.0
+        lat_o, lon_o = vreckon(lat0[off], lon0[off], np.abs(ys[off]), azimuth)
+        lat[off] = lat_o
+        lon[off] = lon0[off] + ((np.asarray(lon_o) - lon0[off] + 180.0) % 360.0 - 180.0)
+    nan = ~finite
+    lat[nan], lon[nan] = np.nan, np.nan
+    return lat, lon, np.where(finite, alt, np.nan)
