@@ -51,17 +51,18 @@ def require_3d(log: pd.DataFrame, columns: Sequence[str], needed_by: str, source
 
 def separation_3d(
     ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, radius_m: float
-) -> tuple[list[dict], np.ndarray, np.ndarray]:
-    """Collisions and the closest pair of every tick, from 3-D distances.
+) -> tuple[list[dict], np.ndarray, np.ndarray, np.ndarray]:
+    """Collisions, each pair's closest approach and the closest pair of every tick, from 3-D distances.
 
     Args:
         ticks: (T,) [s]; uavs: (n,) follower numbers; x, y, z: (T, n) [m] (NaN: no position, infinitely far);
         radius_m: the collision radius [m].
 
     Returns:
-        (collisions, tick_min, tick_pair): one {"pair": [i, j], "t_start_s", "t_end_s", "min_distance_m"} per
+        (collisions, pair_min, tick_min, tick_pair): one {"pair": [i, j], "t_start_s", "t_end_s", "min_distance_m"} per
         maximal run of consecutive logged ticks with the pair closer than ``radius_m``, sorted by start time,
-        then pair (as :func:`testbed.analysis.metrics.collision_intervals`); tick_min (T,) [m] the smallest
+        then pair (as :func:`testbed.analysis.metrics.collision_intervals`); pair_min (P,) [m] the smallest
+        distance of each pair over the flight, pairs in ``np.triu_indices(n, 1)`` order; tick_min (T,) [m] the smallest
         distance at each tick (inf where no pair is finite); tick_pair (T, 2) the 0-based columns (i < j) of
         that pair.  One pair at a time: memory O(T), time O(T n^2).
     """
@@ -69,10 +70,12 @@ def separation_3d(
     tick_min = np.full(T, np.inf)
     tick_pair = np.zeros((T, 2), dtype=np.intp)
     collisions: list[dict] = []
+    pair_min = []
     for i in range(n - 1):
         for j in range(i + 1, n):
             d = np.sqrt((x[:, i] - x[:, j]) ** 2 + (y[:, i] - y[:, j]) ** 2 + (z[:, i] - z[:, j]) ** 2)
             d = np.where(np.isnan(d), np.inf, d)
+            pair_min.append(float(d.min()) if T else np.inf)
             better = d < tick_min
             tick_min[better] = d[better]
             tick_pair[better] = (i, j)
@@ -90,4 +93,4 @@ def separation_3d(
                     }
                 )
     collisions.sort(key=lambda c: (c["t_start_s"], c["pair"]))
-    return collisions, tick_min, tick_pair
+    return collisions, np.array(pair_min, dtype=float), tick_min, tick_pair

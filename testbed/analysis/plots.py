@@ -22,6 +22,19 @@ and, only when the log has their columns (a flight under real conditions, docs/l
 * ``links.png`` (``link_age_max_s``, ``link_delivered``): the age of the oldest message each follower
   uses and the in-channels that delivered per tick (its 1 s running mean).
 
+and, only for a 3-D log (it has ``y`` and ``chi``: :func:`testbed.analysis.log3d.is_3d`; frames and signs of
+docs/three-d.md):
+
+* ``top_view.png``: the ground tracks seen from above (x right, y up: y to the LEFT of x, z toward the viewer, a
+  right-handed view), the leader's track, and at a few instants the leader with its frame's axes and the true
+  slots; next to it the followers in the leader's frame (turning with its course chi_L) around their slots.
+* ``lateral_3d.png``: the bank phi (and the bank command) inside +-the bank limit, the aileron inside +-its limit
+  (a note on the simplified plant, whose aileron column is NaN), the cross-track error e_cross inside
+  +-cross_bound, and the 3-D slot error e_slot = |p - p_slot|.
+
+In a 3-D log ``separation.png`` measures the 3-D distance (:func:`testbed.analysis.log3d.separation_3d`); every
+other figure of a 3-D log is drawn as for a 2-D one (``trajectories.png`` is then the side view, x-z).
+
 Only t, uav, x and z are required.  A panel whose columns are missing shows a note instead, so
 the same six files are always written (and a log without the conditions' columns gets no more).
 Drawing uses matplotlib's object interface on :class:`matplotlib.figure.Figure` (Agg when saving),
@@ -40,10 +53,12 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
 from controller.errors import ConfigError
+from testbed.analysis.log3d import LATERAL_LIMITS, is_3d, separation_3d
 from testbed.analysis.metrics import log_grid, region_outline, separation_minima
 
 __all__ = [
     "CONDITION_FIGURES",
+    "THREE_D_FIGURES",
     "DEFAULT_LIMITS",
     "FIGURES",
     "make_plots",
@@ -66,6 +81,9 @@ FIGURES: tuple[str, ...] = (
 
 CONDITION_FIGURES: tuple[str, ...] = ("wind.png", "measured.png", "links.png")
 """Written after :data:`FIGURES`, each only when the log has its columns (module docstring)."""
+
+THREE_D_FIGURES: tuple[str, ...] = ("top_view.png", "lateral_3d.png")
+"""Written last, both, only for a 3-D log (module docstring)."""
 
 _WIND = ("wind_x", "wind_z")
 _MEASURED = ("x", "z", "V", "gamma", "alpha", "q")  # meas_<c> against <c>
@@ -445,9 +463,13 @@ def _separation(run: _Run, path: Path, title: str, radius: float) -> Path:
     if run.n < 2:
         _note(ax, "one follower: no pairs")
         return _save(fig, path)
-    ticks, uavs, g = log_grid(run.log, ("x", "z"))
+    three_d = is_3d(run.log)
+    ticks, uavs, g = log_grid(run.log, ("x", "y", "z") if three_d else ("x", "z"))
     x, z = g["x"], g["z"]
-    pair_min, tick_min, _ = separation_minima(x, z)
+    if three_d:
+        _, pair_min, tick_min, _ = separation_3d(ticks, uavs, x, g["y"], z, radius)
+    else:
+        pair_min, tick_min, _ = separation_minima(x, z)
     iu, ju = np.triu_indices(run.n, k=1)
     if len(iu) <= _LEGEND_MAX * (_LEGEND_MAX - 1) // 2:
         chosen = np.arange(len(iu))
@@ -467,12 +489,15 @@ def _separation(run: _Run, path: Path, title: str, radius: float) -> Path:
     colors = follower_colors(len(chosen))
     for c, p in zip(colors, chosen):
         i, j = iu[p], ju[p]
-        d = np.hypot(x[:, i] - x[:, j], z[:, i] - z[:, j])
+        if three_d:
+            d = np.sqrt((x[:, i] - x[:, j]) ** 2 + (g["y"][:, i] - g["y"][:, j]) ** 2 + (z[:, i] - z[:, j]) ** 2)
+        else:
+            d = np.hypot(x[:, i] - x[:, j], z[:, i] - z[:, j])
         ax.plot(ticks, d, color=c, lw=0.9, label=f"{uavs[i]}-{uavs[j]}" if len(chosen) <= 15 else None)
     ax.axhline(radius, color="r", ls="--", lw=1.2, label=f"collision radius {radius:g} m")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance [m]")
-    ax.set_title(what, fontsize=9)
+    ax.set_title(what + (" (3-D distance)" if three_d else ""), fontsize=9)
     ax.grid(True, alpha=0.3)
     _legend(ax, loc="best", ncol=3)
     return _save(fig, path)
@@ -533,6 +558,170 @@ def _links(run: _Run, path: Path, title: str) -> Path:
     return _save(fig, path)
 
 
+TOP_VIEW_NOTE = "seen from above: x right, y up (y to the LEFT of x), z toward the viewer (right-handed)"
+"""What top_view.png states of its axes (docs/three-d.md's frame)."""
+
+
+def leader_frame(dx: np.ndarray, dy: np.ndarray, chi_l: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inertial offsets from the leader (dx, dy [m], one shape) in the leader's frame, turned by its course chi_l
+    [rad] (same shape): R(chi_l)^T [dx, dy], i.e. (ahead of the leader, to its left) [m]."""
+    c, s = np.cos(chi_l), np.sin(chi_l)
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+def _top_view(run: _Run, path: Path, title: str) -> Path:
+    """top_view.png (module docstring): left the inertial top view, right the leader's turning frame."""
+    fig, axes = _figure(1, 2, (14, 6.5), title, "top view (x-y)")
+    ax, axl = axes[0]
+    times = _snapshot_times(run.log["t"].to_numpy())
+    markers = [_MARKERS[k % len(_MARKERS)] for k in range(len(times))]
+    colors = [run.colors[u] for u in run.uavs]
+    snap = {u: _nearest(p["t"].to_numpy(), times) for u, p in run.parts.items()}
+    has_leader = run.has("leader_x", "leader_y")
+    has_slot = run.has("e_x", "e_y")
+    lead = run.parts[run.uavs[0]]
+    if has_leader:
+        ax.plot(lead["leader_x"], lead["leader_y"], ":", color="0.5", lw=1, label="virtual leader")
+    for u, part in run.parts.items():
+        ax.plot(part["x"], part["y"], "-", color=run.colors[u], lw=1.2, label=run.label(u))
+    span = float(np.nanmax(np.ptp(run.log[["x", "y"]].to_numpy(dtype=float), axis=0))) if len(run.log) else 1.0
+    arrow = 0.04 * max(span, 1.0)  # the leader frame's axes drawn this long [m]
+    for k, (t_s, m) in enumerate(zip(times, markers)):
+        rows = {u: run.parts[u].iloc[snap[u][k]] for u in run.uavs}
+        ax.scatter(
+            [rows[u]["x"] for u in run.uavs], [rows[u]["y"] for u in run.uavs], c=colors, marker=m, s=36, zorder=3
+        )
+        if has_slot:
+            draw_slots(
+                ax,
+                [rows[u]["x"] - rows[u]["e_x"] for u in run.uavs],
+                [rows[u]["y"] - rows[u]["e_y"] for u in run.uavs],
+                colors,
+                s=60,
+            )
+        if has_leader:
+            r0 = lead.iloc[snap[run.uavs[0]][k]]
+            ax.plot([r0["leader_x"]], [r0["leader_y"]], "+", color="k", ms=9, mew=1.4, zorder=4)
+            if "leader_chi" in run.log.columns and np.isfinite(r0["leader_chi"]):
+                c, s_ = np.cos(r0["leader_chi"]), np.sin(r0["leader_chi"])
+                for (ux, uy), style in (((c, s_), "-"), ((-s_, c), "--")):  # its x (ahead) and y (left) axes
+                    ax.plot(
+                        [r0["leader_x"], r0["leader_x"] + arrow * ux],
+                        [r0["leader_y"], r0["leader_y"] + arrow * uy],
+                        style,
+                        color="k",
+                        lw=0.9,
+                        zorder=4,
+                    )
+        ax.plot([], [], m, color="k", ls="none", label=f"t = {t_s:.3g} s")
+    if has_slot:
+        ax.plot([], [], "*", color="k", ls="none", label="slot (true, p - e)")
+    if has_leader:
+        ax.plot([], [], "-", color="k", lw=0.9, label="leader frame: x (solid), y (dashed)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m] (to the left of x)")
+    ax.set_title(f"inertial top view, {TOP_VIEW_NOTE}", fontsize=8)
+    ax.grid(True, alpha=0.3)
+    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4)
+
+    if not run.has("leader_x", "leader_y", "leader_chi"):
+        _note(axl, "leader's frame not drawn: needs leader_x, leader_y, leader_chi")
+        return _save(fig, path)
+    rel = {}
+    for u, p in run.parts.items():
+        rel[u] = leader_frame(
+            p["x"].to_numpy() - p["leader_x"].to_numpy(),
+            p["y"].to_numpy() - p["leader_y"].to_numpy(),
+            p["leader_chi"].to_numpy(),
+        )
+        axl.plot(*rel[u], "-", color=run.colors[u], lw=1.2, label=run.label(u))
+    axl.scatter(
+        [rel[u][0][0] for u in run.uavs], [rel[u][1][0] for u in run.uavs], c=colors, marker="o", s=25, zorder=3
+    )
+    for k, m in enumerate(markers):
+        axl.scatter(
+            [rel[u][0][snap[u][k]] for u in run.uavs],
+            [rel[u][1][snap[u][k]] for u in run.uavs],
+            c=colors,
+            marker=m,
+            s=25,
+            alpha=0.8,
+            zorder=3,
+        )
+    if run.has("slot_x", "slot_y"):
+        draw_slots(
+            axl,
+            [float(run.parts[u]["slot_x"].iloc[0]) for u in run.uavs],
+            [float(run.parts[u]["slot_y"].iloc[0]) for u in run.uavs],
+            colors,
+        )
+        axl.plot([], [], "*", color="k", ls="none", label="slot (slot_x, slot_y)")
+    axl.plot([0.0], [0.0], "+", color="k", ms=9, mew=1.4, label="virtual leader")
+    axl.plot([], [], "o", color="k", ls="none", label="start")
+    axl.set_aspect("equal", adjustable="datalim")
+    axl.set_xlabel("ahead of the leader, along its course chi_L [m]")
+    axl.set_ylabel("to the leader's left [m]")
+    axl.set_title("the leader's frame (turns with chi_L, level), seen from above", fontsize=9)
+    axl.grid(True, alpha=0.3)
+    _legend(axl, loc="best")
+    return _save(fig, path)
+
+
+def _limit_panel(ax, run: _Run, col: str, limit: float, what: str, dashed: str | None = None) -> None:
+    """``col`` [rad] of every follower against +-``limit`` [rad] (and ``dashed``, e.g. the command, if logged);
+    a note instead when the column is missing or NaN throughout (the simplified plant's aileron)."""
+    values = run.log[col].to_numpy(dtype=float) if col in run.log.columns else np.empty(0)
+    if not np.isfinite(values).any():
+        why = (
+            "not in the log"
+            if col not in run.log.columns
+            else "NaN throughout (a plant without that surface, as the simplified one)"
+        )
+        _note(ax, f"{col}: {why}")
+        return
+    for u, part in run.parts.items():
+        ax.plot(part["t"], part[col], "-", color=run.colors[u], lw=1.1, label=run.label(u))
+        if dashed is not None and dashed in part:
+            ax.plot(part["t"], part[dashed], "--", color=run.colors[u], lw=0.7, alpha=0.7)
+    ax.axhline(limit, color="r", ls=":", lw=1.2, label=f"+-{what} limit {limit:.4g} rad ({np.degrees(limit):.3g} deg)")
+    ax.axhline(-limit, color="r", ls=":", lw=1.2)
+    if dashed is not None and dashed in run.log.columns:
+        ax.plot([], [], "--", color="k", lw=0.7, label=dashed)
+    ax.set_ylabel(f"{col} [rad]")
+    ax.grid(True, alpha=0.3)
+    _legend(ax, loc="best", ncol=2)
+
+
+def _lateral_3d(run: _Run, path: Path, title: str, limits: Mapping[str, float]) -> Path:
+    """lateral_3d.png (module docstring)."""
+    fig, axes = _figure(4, 1, (11, 11), title, "lateral axis (3-D)", sharex=True)
+    _limit_panel(axes[0, 0], run, "phi", limits["bank_max_rad"], "bank", dashed="bank_cmd_rad")
+    axes[0, 0].set_title("bank phi (> 0 right wing down); dashed: the bank command", fontsize=9)
+    _limit_panel(axes[1, 0], run, "aileron_rad", limits["aileron_max_rad"], "aileron")
+    axes[1, 0].set_title("aileron acting", fontsize=9)
+    ax = axes[2, 0]
+    if not run.has("e_cross"):
+        _note(ax, "e_cross: not in the log")
+    else:
+        for u, part in run.parts.items():
+            ax.plot(part["t"], part["e_cross"], "-", color=run.colors[u], lw=1.1, label=run.label(u))
+            if "cross_bound" in part:
+                ax.plot(part["t"], part["cross_bound"], "--", color=run.colors[u], lw=0.7)
+                ax.plot(part["t"], -part["cross_bound"], "--", color=run.colors[u], lw=0.7)
+        if run.has("cross_bound"):
+            ax.plot([], [], "--", color="k", lw=0.7, label="+-cross_bound")
+        ax.set_ylabel("e_cross [m]")
+        ax.set_title("cross-track error (to the left of the slot's track > 0) inside its envelope", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        _legend(ax, loc="best", ncol=2)
+    _lines(axes[3, 0], run, "e_slot", "m", legend=True)
+    if axes[3, 0].axison:
+        axes[3, 0].set_title("3-D slot error e_slot = |p - p_slot| (the true moving slot)", fontsize=9)
+    _label_bottom(axes)
+    return _save(fig, path)
+
+
 def make_plots(
     log: pd.DataFrame,
     out_dir: str | Path,
@@ -542,7 +731,8 @@ def make_plots(
     limits: Mapping[str, float] | None = None,
 ) -> list[Path]:
     """Write the six figures of :data:`FIGURES` into ``out_dir`` (created), then those of
-    :data:`CONDITION_FIGURES` whose columns the log has, and return their paths in that order.
+    :data:`CONDITION_FIGURES` whose columns the log has, then for a 3-D log :data:`THREE_D_FIGURES`, and return
+    their paths in that order.
 
     Args:
         log: the tidy log of docs/log-format.md; needs t, uav, x, z, everything else optional.
@@ -551,17 +741,19 @@ def make_plots(
         collision_radius_m: drawn on separation.png [m].
         limits: input limits drawn on inputs.png, keys ``thrust_min_n``, ``thrust_max_n`` [N] and
             ``elevator_max_rad`` [rad] (the elevator limit is symmetric); missing keys take
-            :data:`DEFAULT_LIMITS`.
+            :data:`DEFAULT_LIMITS`.  A 3-D log's lateral_3d.png also reads ``bank_max_rad`` and
+            ``aileron_max_rad`` [rad, symmetric], default :data:`testbed.analysis.log3d.LATERAL_LIMITS`.
 
     Raises:
-        TypeError: on a key of ``limits`` other than those three.
+        TypeError: on a key of ``limits`` other than those five.
         ConfigError: on an empty log, a log without t, uav, x, z, or duplicate (t, uav) rows.
     """
     limits = dict(limits or {})
-    unknown = sorted(set(limits) - set(DEFAULT_LIMITS))
+    allowed = {**DEFAULT_LIMITS, **LATERAL_LIMITS}
+    unknown = sorted(set(limits) - set(allowed))
     if unknown:
-        raise TypeError(f"make_plots: unknown limits key(s) {', '.join(unknown)}; allowed: {', '.join(DEFAULT_LIMITS)}")
-    limits = {**DEFAULT_LIMITS, **{k: float(v) for k, v in limits.items()}}
+        raise TypeError(f"make_plots: unknown limits key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+    limits = {**allowed, **{k: float(v) for k, v in limits.items()}}
     miss = _missing(log, _REQUIRED)
     if miss:
         raise ConfigError(f"log lacks column(s) {', '.join(miss)} (docs/log-format.md)")
@@ -591,4 +783,8 @@ def make_plots(
         paths.append(_measured(run, measured, title))
     if run.has(*_LINKS):
         paths.append(_links(run, links, title))
+    if is_3d(log):
+        top, lateral = (out / name for name in THREE_D_FIGURES)
+        paths.append(_top_view(run, top, title))
+        paths.append(_lateral_3d(run, lateral, title, limits))
     return paths

@@ -119,7 +119,7 @@ def _events(
     ids = {int(u): f"{FOLLOWER_BASE + int(u):X}" for u in uavs}
     radius = meta.collision_radius_m
     if three_d:
-        found, tick_min_3d, tick_pair_3d = separation_3d(ticks, uavs, g["x"], g["y"], g["z"], radius)
+        found, _, tick_min_3d, tick_pair_3d = separation_3d(ticks, uavs, g["x"], g["y"], g["z"], radius)
     else:
         found = collision_intervals(ticks, uavs, g["x"], g["z"], radius)
     for c in found:
