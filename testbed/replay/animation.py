@@ -14,6 +14,13 @@ second, :data:`FPS` frames per second; no interpolation, so what is drawn is wha
 stand still).  ``frame="inertial"``: the paper's inertial frame, the view moving with the leader (the same
 window as the leader frame's, so the scale does not change) and the trails the paths over the ground.
 
+A 3-D log (:func:`testbed.analysis.log3d.is_3d`: it has ``y`` and ``chi``) is drawn as a **top view**, seen from
+above with y to the left of x (docs/three-d.md): ``frame="leader"`` in the leader's frame that turns with its
+course chi_L (ahead of the leader, to its left: :func:`testbed.analysis.plots.leader_frame`), where the slots
+(slot_x, slot_y) stand still; ``frame="inertial"`` over the ground (x, y), the slots where they truly are, p - e,
+turning with the leader, in a window that holds the formation whatever the leader's course.  The regions
+Omega_ib live in the x-z plane and are not drawn; separations and the worst one are 3-D distances.
+
 The figure's artists are made once and updated in place (``set_offsets``, ``set_data``, ``set_segments``), which
 is what makes a matplotlib animation fast.  MP4 goes through matplotlib's FFMpegWriter with the ffmpeg binary that
 imageio-ffmpeg ships; GIF through Pillow (matplotlib's own dependency), also the fallback when no ffmpeg runs.
@@ -37,12 +44,14 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from controller.errors import ConfigError
+from testbed.analysis.log3d import is_3d, require_3d, separation_3d
 from testbed.analysis.metrics import first_finite, log_grid, region_outline, separation_minima
-from testbed.analysis.plots import draw_slots, follower_colors, region_collection
+from testbed.analysis.plots import TOP_VIEW_NOTE, draw_slots, follower_colors, leader_frame, region_collection
 from testbed.replay.meta import ReplayMeta
 
 __all__ = [
     "ANIMATE_COLUMNS",
+    "ANIMATE_COLUMNS_3D",
     "ANIMATION_FILE",
     "FPS",
     "DPI_RANGE",
@@ -58,6 +67,8 @@ __all__ = [
 
 ANIMATE_COLUMNS = ("t", "uav", "x", "z", "leader_x", "leader_z", "slot_x", "slot_z", "b_x", "b_z", "c")
 """The log columns the animation needs (docs/log-format.md)."""
+ANIMATE_COLUMNS_3D = ("y", "chi", "leader_y", "leader_chi", "slot_y", "e_x", "e_y")
+"""What a 3-D log needs besides :data:`ANIMATE_COLUMNS` (its top view)."""
 ANIMATION_FILE = "animation.mp4"
 """``formation animate``'s default output, beside the log."""
 FPS = 25
@@ -119,6 +130,8 @@ class FormationAnimation:
     _worst_at: np.ndarray  # (T,) the tick index where it happened
     _worst_pair: np.ndarray  # (T, 2) its pair's follower numbers
     _radius: float
+    _slot_track: np.ndarray | None = None  # 3-D inertial: (T, n, 2) the true slots drawn at each tick
+    _depth: np.ndarray | None = None  # 3-D: (T, n) the coordinate not drawn (z), for 3-D distances
 
     @property
     def n_frames(self) -> int:
@@ -143,12 +156,15 @@ class FormationAnimation:
         if self.frame == "inertial":
             shift = np.array([lx, lz])
             self.regions.set_verts([o + shift for o in self._outlines])  # type: ignore[attr-defined]
-            self.slots.set_offsets(self._slot_rel + shift)  # type: ignore[attr-defined]
+            if self._slot_track is not None:
+                self.slots.set_offsets(self._slot_track[tick])  # type: ignore[attr-defined]
+            else:
+                self.slots.set_offsets(self._slot_rel + shift)  # type: ignore[attr-defined]
             self.leader.set_data([lx], [lz])  # type: ignore[attr-defined]
             x0, x1, z0, z1 = self._window
             self.fig.axes[0].set_xlim(lx + x0, lx + x1)
             self.fig.axes[0].set_ylim(lz + z0, lz + z1)
-        segments, colors = self._links_at(x, z)
+        segments, colors = self._links_at(x, z, None if self._depth is None else self._depth[tick])
         self.links.set_segments(segments)
         self.links.set_colors(colors)
         t = float(self.ticks[tick])
@@ -164,8 +180,9 @@ class FormationAnimation:
             self.worst.set_color(_RED if d < self._radius else "0.15")  # type: ignore[attr-defined]
         return (self.followers, *self.trails, self.regions, self.slots, self.leader, self.links, self.clock, self.worst)
 
-    def _links_at(self, x: np.ndarray, z: np.ndarray) -> tuple[list, list]:
-        """The separation segments at positions x, z ((n,) [m], drawn frame) and their colours (module docstring)."""
+    def _links_at(self, x: np.ndarray, z: np.ndarray, depth: np.ndarray | None = None) -> tuple[list, list]:
+        """The separation segments at positions x, z ((n,) [m], drawn frame) and their colours (module docstring);
+        ``depth`` (n,) [m], a 3-D log's coordinate not drawn, counts in the distances."""
         n = len(x)
         if n < 2:
             return [], []
@@ -173,12 +190,17 @@ class FormationAnimation:
             pairs = self._pairs
         else:  # each follower to its nearest neighbour (each pair once)
             d2 = (x[:, None] - x[None, :]) ** 2 + (z[:, None] - z[None, :]) ** 2
+            if depth is not None:
+                d2 = d2 + (depth[:, None] - depth[None, :]) ** 2
             np.fill_diagonal(d2, np.inf)
             d2[~np.isfinite(d2)] = np.inf
             nearest = np.argmin(d2, axis=1)
             pairs = np.unique(np.sort(np.column_stack([np.arange(n), nearest]), axis=1), axis=0)
         i, j = pairs[:, 0], pairs[:, 1]
-        d = np.hypot(x[i] - x[j], z[i] - z[j])
+        if depth is None:
+            d = np.hypot(x[i] - x[j], z[i] - z[j])
+        else:
+            d = np.sqrt((x[i] - x[j]) ** 2 + (z[i] - z[j]) ** 2 + (depth[i] - depth[j]) ** 2)
         ok = np.isfinite(d)
         segments = [((x[a], z[a]), (x[b], z[b])) for a, b in zip(i[ok], j[ok])]
         colors = [_RED if v < self._radius else _ORANGE if v < 2 * self._radius else _GREY for v in d[ok]]
@@ -256,38 +278,66 @@ def build_animation(
         raise ValueError(f"frame = {frame!r}: must be one of {', '.join(FRAMES)}")
     if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
         raise ValueError(f"speed = {speed!r}: must be in [{SPEED_RANGE[0]:g}, {SPEED_RANGE[1]:g}]")
-    ticks, uavs, g = log_grid(log, tuple(c for c in ANIMATE_COLUMNS if c not in ("t", "uav")))
+    three_d = is_3d(log)
+    if three_d:
+        require_3d(log, ANIMATE_COLUMNS_3D, "the 3-D animation", source)
+    columns = ANIMATE_COLUMNS + (ANIMATE_COLUMNS_3D if three_d else ())
+    ticks, uavs, g = log_grid(log, tuple(c for c in columns if c not in ("t", "uav")))
     count = 1 if still else frame_count(float(ticks[-1] - ticks[0]), speed, fps, source)
     T, n = g["x"].shape
     colors = follower_colors(n)
     lx = first_finite(g["leader_x"], axis=1)  # every row of a tick carries the same leader
     lz = first_finite(g["leader_z"], axis=1)
-    rel_x, rel_z = g["x"] - lx[:, None], g["z"] - lz[:, None]
-    # each follower's slot and region (constant through a flight), taken at its first logged tick
-    slot_x, slot_z, b_x, b_z, c = (first_finite(g[k], axis=0) for k in ("slot_x", "slot_z", "b_x", "b_z", "c"))
-    slot_rel = np.column_stack([slot_x, slot_z])
-    outlines = [region_outline(float(b_x[j]), float(b_z[j]), float(c[j])) + slot_rel[j] for j in range(n)]
-    if frame == "leader":
-        x, z, llx, llz = rel_x, rel_z, np.zeros(T), np.zeros(T)
+    slot_track = depth = None
+    if three_d:  # the top view: "z" below is the drawn vertical axis, y (module docstring)
+        ly, lchi = first_finite(g["leader_y"], axis=1), first_finite(g["leader_chi"], axis=1)
+        rel_x, rel_z = leader_frame(g["x"] - lx[:, None], g["y"] - ly[:, None], lchi[:, None])
+        slot_rel = np.column_stack([first_finite(g[k], axis=0) for k in ("slot_x", "slot_y")])
+        outlines: list = []
+        depth = g["z"]
+        if frame == "leader":
+            x, z, llx, llz = rel_x, rel_z, np.zeros(T), np.zeros(T)
+        else:
+            x, z, llx, llz = g["x"], g["y"], lx, ly
+            slot_track = np.stack([g["x"] - g["e_x"], g["y"] - g["e_y"]], axis=-1)
     else:
-        x, z, llx, llz = g["x"], g["z"], lx, lz
+        rel_x, rel_z = g["x"] - lx[:, None], g["z"] - lz[:, None]
+        # each follower's slot and region (constant through a flight), taken at its first logged tick
+        slot_x, slot_z, b_x, b_z, c = (first_finite(g[k], axis=0) for k in ("slot_x", "slot_z", "b_x", "b_z", "c"))
+        slot_rel = np.column_stack([slot_x, slot_z])
+        outlines = [region_outline(float(b_x[j]), float(b_z[j]), float(c[j])) + slot_rel[j] for j in range(n)]
+        if frame == "leader":
+            x, z, llx, llz = rel_x, rel_z, np.zeros(T), np.zeros(T)
+        else:
+            x, z, llx, llz = g["x"], g["z"], lx, lz
 
     fig = Figure(figsize=size_in, layout=None)
     ax = fig.add_axes((0.07, 0.1, 0.9, 0.78))
     aspect = (size_in[0] * 0.9) / (size_in[1] * 0.78)  # of the axes box: equal scales on x and z
     window = _window(rel_x, rel_z, outlines, slot_rel, aspect)
+    if three_d and frame == "inertial":  # offsets from the leader turn with its course: a window for any course
+        r = max(abs(v) for v in window)
+        window = _window(np.array([-r, r]), np.array([-r, r]), [], np.empty((0, 2)), aspect)
     ax.set_xlim(window[0] + llx[0], window[1] + llx[0])
     ax.set_ylim(window[2] + llz[0], window[3] + llz[0])
     ax.set_aspect("equal", adjustable="box")
     ax.grid(True, alpha=0.3)
-    ax.set_xlabel("x - x_leader [m]" if frame == "leader" else "x [m]")
-    ax.set_ylabel("z - z_leader [m]" if frame == "leader" else "z [m]")
     title = meta.title or "formation"
-    fig.suptitle(f"{title}: {'leader-fixed' if frame == 'leader' else 'inertial'} frame", fontsize=11, y=0.985)
+    if three_d:
+        ax.set_xlabel("ahead of the leader [m]" if frame == "leader" else "x [m]")
+        ax.set_ylabel("to the leader's left [m]" if frame == "leader" else "y [m] (to the left of x)")
+        kind = "the leader's frame (turning with chi_L)" if frame == "leader" else "inertial"
+        fig.suptitle(f"{title}: top view, {kind}", fontsize=11, y=0.985)
+        fig.text(0.5, 0.945, TOP_VIEW_NOTE, fontsize=7, ha="center", color="0.3")
+    else:
+        ax.set_xlabel("x - x_leader [m]" if frame == "leader" else "x [m]")
+        ax.set_ylabel("z - z_leader [m]" if frame == "leader" else "z [m]")
+        fig.suptitle(f"{title}: {'leader-fixed' if frame == 'leader' else 'inertial'} frame", fontsize=11, y=0.985)
 
     regions = region_collection([o + np.array([llx[0], llz[0]]) for o in outlines], colors)
     ax.add_collection(regions)
-    slots = draw_slots(ax, slot_rel[:, 0] + llx[0], slot_rel[:, 1] + llz[0], colors, label="slot")
+    first_slots = slot_track[0] if slot_track is not None else slot_rel + np.array([llx[0], llz[0]])
+    slots = draw_slots(ax, first_slots[:, 0], first_slots[:, 1], colors, label="slot")
     (leader,) = ax.plot([llx[0]], [llz[0]], "+", color="k", ms=10, mew=1.5, zorder=5, label="virtual leader")
     links = LineCollection([], linewidths=1.0, zorder=2)
     ax.add_collection(links)
@@ -297,13 +347,17 @@ def build_animation(
         ax.plot([], [], "o", color=colors[j], ms=5, label=meta.name(int(uavs[j])))
     ax.plot([], [], "-", color=_RED[:3], label=f"< {meta.collision_radius_m:g} m (collision)")
     ax.plot([], [], "-", color=_ORANGE[:3], label=f"< {2 * meta.collision_radius_m:g} m")
-    ax.fill([], [], color="k", alpha=0.12, label="region Omega_ib")
+    if not three_d:
+        ax.fill([], [], color="k", alpha=0.12, label="region Omega_ib")
     ax.legend(loc="upper left", fontsize=7, ncol=2, framealpha=0.8)
     clock = fig.text(0.07, 0.905, "", fontsize=10, family="monospace")
     worst_text = fig.text(0.97, 0.905, "", fontsize=9, ha="right")
 
     if n >= 2:
-        _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
+        if three_d:
+            _, _, tick_min, tick_pair = separation_3d(ticks, uavs, g["x"], g["y"], g["z"], meta.collision_radius_m)
+        else:
+            _, tick_min, tick_pair = separation_minima(g["x"], g["z"])
         safe = np.where(np.isfinite(tick_min), tick_min, np.inf)
         worst = np.minimum.accumulate(safe)
         # the tick of the running minimum: where safe reaches a new low
@@ -342,6 +396,8 @@ def build_animation(
         _worst_at=worst_at,
         _worst_pair=worst_pair,
         _radius=meta.collision_radius_m,
+        _slot_track=slot_track,
+        _depth=depth,
     )
     # tick_at of every frame time, at once
     at = np.searchsorted(ticks, frame_times + 1e-9 * np.maximum(1.0, np.abs(frame_times)), side="right") - 1
