@@ -584,7 +584,9 @@ def _top_view(run: _Run, path: Path, title: str) -> Path:
         ax.plot(lead["leader_x"], lead["leader_y"], ":", color="0.5", lw=1, label="virtual leader")
     for u, part in run.parts.items():
         ax.plot(part["x"], part["y"], "-", color=run.colors[u], lw=1.2, label=run.label(u))
-    span = float(np.nanmax(np.ptp(run.log[["x", "y"]].to_numpy(dtype=float), axis=0))) if len(run.log) else 1.0
+    xy = run.log[["x", "y"]].to_numpy(dtype=float)
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    span = float(np.max(xy.max(axis=0) - xy.min(axis=0))) if len(xy) else 1.0
     arrow = 0.04 * max(span, 1.0)  # the leader frame's axes drawn this long [m]
     for k, (t_s, m) in enumerate(zip(times, markers)):
         rows = {u: run.parts[u].iloc[snap[u][k]] for u in run.uavs}
