@@ -228,3 +228,29 @@ def test_the_same_3d_log_gives_the_same_bytes():
     log = synthetic_3d_log(duration=5.0, dt=0.5, plant="jsbsim")
     meta = dataclasses.replace(ReplayMeta(), title="3-D")
     assert acmi_text(log, meta) == acmi_text(log.sample(frac=1.0, random_state=3), meta)
+
+
+def test_the_command_line_replays_a_3d_log(capsys, tmp_path):
+    """``formation export`` and ``formation animate --still`` on a 3-D log.csv: the recording is acmi_text's of the
+    log read back, and a 3-D log missing a 3-D column is one line, exit 2."""
+    from testbed.cli.main import main
+    from testbed.files.log_csv import read_csv_log
+
+    def cli(*argv) -> tuple[int, str]:
+        try:
+            code = main([str(a) for a in argv])
+        except SystemExit as exc:
+            code = int(exc.code or 0)
+        return code, capsys.readouterr().err
+
+    synthetic_3d_log(duration=4.0, dt=0.5).to_csv(tmp_path / "log.csv", index=False)
+    code, err = cli("export", tmp_path / "log.csv", "--out", tmp_path / "a.txt.acmi")
+    assert code == 0, err
+    text = (tmp_path / "a.txt.acmi").read_text(encoding="utf-8")
+    assert text == acmi_text(read_csv_log(tmp_path / "log.csv"), ReplayMeta()) and "3-D frame" in text
+    code, err = cli("animate", tmp_path / "log.csv", "--still", "2", "--dpi", "20", "--out", tmp_path / "a.png")
+    assert code == 0, err
+    assert (tmp_path / "a.png").read_bytes()[:4] == b"\x89PNG"
+    read_csv_log(tmp_path / "log.csv").drop(columns=["e_y"]).to_csv(tmp_path / "thin.csv", index=False)
+    code, err = cli("export", tmp_path / "thin.csv", "--out", tmp_path / "b.txt.acmi")
+    assert code == 2 and "lacks column(s) e_y" in err and len(err.strip().splitlines()) == 1, err
