@@ -162,3 +162,30 @@ def test_separation_is_3d_in_a_3d_log(drawn):
     )
     np.testing.assert_allclose({ln.get_label(): ln for ln in ax.get_lines()}["1-2"].get_ydata(), d, rtol=1e-15)
     assert d.min() > 20.0 - 5.1 - 3.8  # the slots' 20 m less both initial errors' sizes
+
+
+def test_a_sparse_3d_log_of_twelve_followers_draws_without_a_warning(tmp_path):
+    """Beyond 10 followers (no legend per follower, the 40 closest pairs), a follower without rows for 1.5 s and
+    one NaN row: every figure, the recording and both films are drawn, and nothing warns (a NaN reaching an
+    axis limit or a mean of nothing would)."""
+    import warnings
+
+    from testbed.replay.acmi import acmi_text
+    from testbed.replay.animation import build_animation
+    from testbed.replay.meta import ReplayMeta
+
+    log = synthetic_3d_log(n=12, duration=6.0, dt=0.5)
+    log = log.drop(index=log[(log["uav"] == 3) & (log["t"] > 2) & (log["t"] < 4)].index)
+    log.loc[(log["uav"] == 5) & (log["t"] == 3.0), ["x", "y", "z", "chi", "phi"]] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert [p.name for p in make_plots(log, tmp_path)] == [*FIGURES, *THREE_D_FIGURES]
+        text = acmi_text(log, ReplayMeta())
+        for frame in ("leader", "inertial"):
+            build_animation(log, ReplayMeta(), frame=frame, still=True).show(6)
+    # at t = 3 s followers 3 (no row) and 5 (a NaN row) have no line; the other ten have one each
+    frame = text.split("\n#3\n", 1)[1].split("\n#", 1)[0].splitlines()
+    ids = [line.split(",", 1)[0] for line in frame]
+    assert [i for i in ids if 0x1000 < int(i, 16) < 0x2000] == [
+        f"{0x1000 + u:X}" for u in range(1, 13) if u not in (3, 5)
+    ]
