@@ -18,6 +18,13 @@ The file, in order:
     converged (every follower within the convergence threshold of its slot from then on, as the summary's
     ``convergence_time_s``).
 
+A 3-D log (:func:`testbed.analysis.log3d.is_3d`: it has ``y`` and ``chi``; it needs :data:`ACMI_COLUMNS_3D` too)
+writes roll = phi (Tacview's roll is positive rolling right: right wing down, as phi), yaw = the true heading
+psi_0 - chi (``origin.heading_deg`` - chi, in [0, 360)), pitch from sin(theta) = cos(alpha) sin(gamma) + sin(alpha)
+cos(gamma) cos(phi), places y off the rhumb line (:func:`testbed.scenario.geodesy.paper3d_to_geodetic`), the slots
+at the true moving slot p - e, and measures the events in 3-D (docs/replay.md, "A 3-D flight").  A 2-D log takes
+none of these paths: its bytes are those from before.
+
 Positions go through :func:`testbed.scenario.geodesy.paper_to_geodetic`.  Numbers are written with fixed decimals
 (degrees of position to 1e-9, about 0.1 mm; metres to 1e-3; angles to 1e-6 deg), so the same log gives the same
 bytes.  UTF-8 with a byte-order mark and LF line ends, as the reference advises.
