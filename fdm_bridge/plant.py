@@ -38,6 +38,8 @@ class PlantState:
     q: np.ndarray  #: pitch rate [rad/s]
     thrust_n: np.ndarray  #: thrust acting [N]
     elevator_rad: np.ndarray  #: elevator deflection acting [rad], + trailing edge down
+    #: a lateral plant's (8, n) rows :data:`LATERAL_FIELDS` (y, chi, phi, p, r, beta, aileron, rudder), SI; else None
+    lateral: np.ndarray | None = None
 
 
 STATE_FIELDS = ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad")
@@ -70,20 +72,39 @@ def hold_wind(wind: np.ndarray, tau: float) -> None:
 STATE_DTYPE = np.dtype([(name, np.float64) for name in STATE_FIELDS])
 """One follower's state as a record; an (n,) array of them is what a compiled loop reads."""
 
+LATERAL_FIELDS = ("y", "chi", "phi", "p", "r", "beta", "aileron_rad", "rudder_rad")
+"""The lateral rows a lateral plant adds after :data:`STATE_FIELDS` (docs/three-d.md's frame, SI): y [m] to the
+left of x; chi the course [rad], counter-clockwise from +x seen from above, continuous (not wrapped: it passes
++-pi and keeps counting); phi the bank [rad], + right wing down; p the roll rate [rad/s] (body, + right wing
+going down); r the yaw rate [rad/s] (body, NED sign: + nose right, so a level right turn has r > 0 and a
+decreasing chi); beta the sideslip [rad] (+ wind from the right); the aileron and rudder deflections acting
+[rad] (NaN on a plant that has none: the simplified one)."""
+
+STATE_3D_FIELDS = STATE_FIELDS + LATERAL_FIELDS
+"""A lateral plant's state of one follower: the 16 rows :meth:`Plant.read_state` fills on a lateral plant."""
+
+STATE_3D_DTYPE = np.dtype([(name, np.float64) for name in STATE_3D_FIELDS])
+"""One follower's 3-D state as a record (16 float64 fields)."""
+
 
 def state_rows(state: np.ndarray) -> np.ndarray:
-    """The (8, n) float view of an (n,) :data:`STATE_DTYPE` array, rows in :data:`STATE_FIELDS`
-    order: what :meth:`Plant.read_state` fills (no copy)."""
-    return state.view(np.float64).reshape(state.shape[0], len(STATE_FIELDS)).T
+    """The (f, n) float view of an (n,) :data:`STATE_DTYPE` (f = 8) or :data:`STATE_3D_DTYPE` (f = 16) array,
+    rows in the dtype's field order: what :meth:`Plant.read_state` fills (no copy)."""
+    fields = len(state.dtype.names or ())
+    return state.view(np.float64).reshape(state.shape[0], fields).T
 
 
 #: The compiled advance of each registered step record type (:func:`register_compiled_advance`).
 _COMPILED_ADVANCES: dict[type, Callable[..., None]] = {}
 
 
-def advance_period(step: tuple, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, out: np.ndarray) -> None:
+def advance_period(
+    step: tuple, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, bank_cmd: np.ndarray, out: np.ndarray
+) -> None:
     """Advance the plant of ``step`` (the record its :meth:`Plant.compiled_step` returned) by one control period
-    under the commands (n,) [N], [rad], then write its state into ``out`` (8, n) (rows :data:`STATE_FIELDS`).
+    under the commands (n,) [N], [rad], [rad], then write its state into ``out`` (8, n) (rows :data:`STATE_FIELDS`)
+    or, on a lateral plant, (16, n) (rows :data:`STATE_3D_FIELDS`).  ``bank_cmd`` is the bank command phi_c
+    [rad] (+ right wing down), read by a lateral plant only (a 2-D plant ignores it).
 
     The one advance a compiled loop calls, whatever the plant: in compiled code the record's type chooses the
     plant's own kernel when the caller is compiled (:func:`register_compiled_advance`, an ``overload`` per record
@@ -93,23 +114,23 @@ def advance_period(step: tuple, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray
     advance = _COMPILED_ADVANCES.get(type(step))
     if advance is None:
         raise TypeError(f"advance_period: no compiled advance is registered for a {type(step).__name__}")
-    advance(step, thrust_cmd, elevator_cmd, out)
+    advance(step, thrust_cmd, elevator_cmd, bank_cmd, out)
 
 
 def register_compiled_advance(record_type: type, advance: Callable[..., None]) -> None:
     """Let :func:`advance_period` advance a plant whose step record is a ``record_type`` (a NamedTuple class)
-    with ``advance(step, thrust_cmd, elevator_cmd, out)``, a compiled kernel (:func:`controller.jit.jit`) of the
-    plant's own module.  Called once, by that module, when it is imported."""
+    with ``advance(step, thrust_cmd, elevator_cmd, bank_cmd, out)``, a compiled kernel (:func:`controller.jit.jit`)
+    of the plant's own module.  Called once, by that module, when it is imported."""
     if record_type in _COMPILED_ADVANCES:
         raise ValueError(f"{record_type.__name__}: a compiled advance is registered already")
     _COMPILED_ADVANCES[record_type] = advance
 
     @overload(advance_period, jit_options={"error_model": "numpy"})
-    def _advance_this_record(step, thrust_cmd, elevator_cmd, out):
+    def _advance_this_record(step, thrust_cmd, elevator_cmd, bank_cmd, out):
         if isinstance(step, types.BaseNamedTuple) and getattr(step, "instance_class", None) is record_type:
 
-            def impl(step, thrust_cmd, elevator_cmd, out):
-                advance(step, thrust_cmd, elevator_cmd, out)
+            def impl(step, thrust_cmd, elevator_cmd, bank_cmd, out):
+                advance(step, thrust_cmd, elevator_cmd, bank_cmd, out)
 
             return impl
         return None  # another plant's record: that plant's overload answers
@@ -117,24 +138,32 @@ def register_compiled_advance(record_type: type, advance: Callable[..., None]) -
 
 @dataclass(frozen=True)
 class InitialConditions:
-    """Per-follower start (x, z, V, gamma), arrays (n,) (any array-like is converted); each
-    follower starts trimmed."""
+    """Per-follower start (x, z, V, gamma) and, for a lateral plant, (y, chi), arrays (n,) (any array-like is
+    converted; y and chi default to zeros, and a 2-D plant ignores them); each follower starts trimmed, straight
+    and wings level (a lateral plant: phi = p = r = 0 on the course chi)."""
 
     x: np.ndarray
     z: np.ndarray
     V: np.ndarray
     gamma: np.ndarray
+    y: np.ndarray = None  # type: ignore[assignment]  # [m] to the left of x (docs/three-d.md); None: zeros
+    chi: np.ndarray = None  # type: ignore[assignment]  # course [rad], counter-clockwise from +x; None: zeros
 
     def __post_init__(self) -> None:
         arrays = {}
-        for name in ("x", "z", "V", "gamma"):
-            a = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+        for name in ("x", "z", "V", "gamma", "y", "chi"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            a = np.atleast_1d(np.asarray(value, dtype=float))
             if a.ndim != 1 or not np.all(np.isfinite(a)):
-                raise ConfigError(f"initial {name} = {getattr(self, name)!r}: must be a finite 1-D array")
+                raise ConfigError(f"initial {name} = {value!r}: must be a finite 1-D array")
             arrays[name] = a
         n = {a.size for a in arrays.values()}
         if len(n) != 1:
-            raise ConfigError(f"initial conditions: x, z, V, gamma have different lengths {sorted(n)}")
+            raise ConfigError(f"initial conditions: {', '.join(arrays)} have different lengths {sorted(n)}")
+        for name in ("y", "chi"):
+            arrays.setdefault(name, np.zeros(arrays["x"].size))
         if np.any(arrays["V"] <= 0.0):
             raise ConfigError(f"initial V = {arrays['V'].tolist()}: airspeeds must be > 0")
         for name, a in arrays.items():
@@ -171,10 +200,15 @@ class Plant(ABC):
 
     kind: str = "abstract"
 
-    def __init__(self, n: int, origin_altitude_m: float, rates: PlantRates, realism: RealismOptions) -> None:
+    def __init__(
+        self, n: int, origin_altitude_m: float, rates: PlantRates, realism: RealismOptions, lateral: bool = False
+    ) -> None:
         if int(n) < 1:
             raise ConfigError(f"n = {n!r}: a plant needs at least one follower")
         self.n = int(n)
+        #: True: the plant flies the lateral axes too (3-D): :meth:`advance` takes the bank command and
+        #: :meth:`read_state` fills the 16 rows of :data:`STATE_3D_FIELDS`.  False: the paper's x-z plane.
+        self.lateral = bool(lateral)
         self.origin_altitude_m = float(origin_altitude_m)
         self.rates = rates
         self.realism = realism
@@ -250,16 +284,29 @@ class Plant(ABC):
         self._was_reset = True
         return self._reset(initial)
 
+    @property
+    def state_fields(self) -> tuple[str, ...]:
+        """The rows :meth:`read_state` fills: :data:`STATE_3D_FIELDS` on a lateral plant, else
+        :data:`STATE_FIELDS`."""
+        return STATE_3D_FIELDS if self.lateral else STATE_FIELDS
+
     def step(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> PlantState:
         """Hold the commands for one control period (``rates.substeps`` FDM steps)."""
         self.advance(thrust_n, elevator_rad)
         return self.state()
 
-    def advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
+    def advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None) -> None:
         """:meth:`step` without building the state (read it with :meth:`read_state`).
 
-        Commands: arrays (n,) [N], [rad] or scalars; the plant may keep them until the next call."""
-        self._advance(self._inputs(thrust_n), self._inputs(elevator_rad))
+        Commands: arrays (n,) [N], [rad] or scalars; the plant may keep them until the next call.  ``bank_rad``:
+        the bank command phi_c (n,) [rad] (+ right wing down), which a lateral plant needs (ConfigError without
+        it) and a 2-D plant ignores, as :func:`advance_period` does."""
+        if self.lateral:
+            if bank_rad is None:
+                raise ConfigError(f"bank_rad = None: a lateral {self.kind} plant needs a bank command every period")
+            self._advance_lateral(self._inputs(thrust_n), self._inputs(elevator_rad), self._inputs(bank_rad))
+        else:
+            self._advance(self._inputs(thrust_n), self._inputs(elevator_rad))
         self._ticks += 1
         self.t_s = self._ticks * self.rates.control_dt_s
 
@@ -270,7 +317,8 @@ class Plant(ABC):
 
     def read_state(self, out: np.ndarray) -> None:
         """Write the state at :attr:`t_s` into ``out`` (8, n), rows in :class:`PlantState` order
-        (x, z, V, gamma, alpha, q, thrust_n, elevator_rad), SI."""
+        (x, z, V, gamma, alpha, q, thrust_n, elevator_rad), SI; a lateral plant (its own read_state) fills
+        (16, n), rows :data:`STATE_3D_FIELDS`."""
         s = self.state()
         for row, a in enumerate((s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust_n, s.elevator_rad)):
             out[row] = a
@@ -282,8 +330,11 @@ class Plant(ABC):
         :meth:`advanced_externally`."""
         return None
 
-    def advanced_externally(self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
-        """``ticks`` control periods were integrated through :meth:`compiled_step`, the last with these commands."""
+    def advanced_externally(
+        self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None
+    ) -> None:
+        """``ticks`` control periods were integrated through :meth:`compiled_step`, the last with these commands
+        (``bank_rad``: the bank command, for a lateral plant)."""
         raise NotImplementedError(f"{type(self).__name__} has no compiled step")
 
     @abstractmethod
@@ -291,6 +342,10 @@ class Plant(ABC):
 
     @abstractmethod
     def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None: ...
+
+    def _advance_lateral(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray) -> None:
+        """A lateral plant's :meth:`_advance`, the bank command phi_c (n,) [rad] held too."""
+        raise NotImplementedError(f"{type(self).__name__} has no lateral axes")
 
     @abstractmethod
     def state(self) -> PlantState: ...

@@ -54,6 +54,7 @@ class PlantFactory(Protocol):
         *,
         workers: int | None,
         native_turbulence: NativeTurbulence | None,
+        lateral: bool = False,
     ) -> Plant: ...
 
 
@@ -123,13 +124,19 @@ def make_plant(
     realism: RealismOptions | None = None,
     workers: int | None = None,
     native_turbulence: NativeTurbulence | None = None,
+    *,
+    lateral: bool = False,
 ) -> Plant:
     """Build the registered plant ``kind`` (:func:`plant_names`) with that plant's default realism unless given.
 
     ``workers``: processes stepping the followers, for a plant that can spread them (JSBSim:
     :mod:`fdm_bridge.jsbsim_workers`; None = its default); ignored by the others.
-    ``native_turbulence``: JSBSim's own turbulence (a plant without it refuses it)."""
+    ``native_turbulence``: JSBSim's own turbulence (a plant without it refuses it).
+    ``lateral``: the plant flies the lateral axes too (:attr:`Plant.lateral`: the bank command in, the 16 rows
+    of :data:`~fdm_bridge.plant.STATE_3D_FIELDS` out); False, the default, is the 2-D plant as it always was
+    (the factory is then called without the keyword, so a factory that knows no lateral plant still builds)."""
     entry = plant_entry(kind)
+    extra = {"lateral": True} if lateral else {}
     return entry.factory(
         n,
         origin_altitude_m,
@@ -137,6 +144,7 @@ def make_plant(
         realism or entry.realism,
         workers=workers,
         native_turbulence=native_turbulence,
+        **extra,
     )
 
 

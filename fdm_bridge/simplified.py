@@ -34,8 +34,18 @@ from controller.errors import ConfigError
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.errors import TrimError
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
-from fdm_bridge.plant import STATE_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
+from fdm_bridge.plant import (
+    LATERAL_FIELDS,
+    STATE_3D_FIELDS,
+    STATE_FIELDS,
+    InitialConditions,
+    Plant,
+    PlantState,
+    TrimmedStart,
+)
 from fdm_bridge.registry import register_plant
+from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD, DEFAULT_ROLL_TAU_S, simplified_3d_record
+from fdm_bridge.simplified_3d_step import STATE_ROWS_3D, Simplified3DStep, integrate_period_3d, read_state_3d
 from fdm_bridge.simplified_kernel import (
     ALPHA_ROW,
     ELEVATOR_ROW,
@@ -211,9 +221,11 @@ class SimplifiedPlant(Plant):
         :meth:`advanced_externally`.  Take it after :meth:`enable_wind` (which replaces the record)."""
         return self._step
 
-    def advanced_externally(self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
+    def advanced_externally(
+        self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None
+    ) -> None:
         """``ticks`` control periods were integrated through :meth:`compiled_step`, the last with these
-        commands (n,) [N], [rad] (copied)."""
+        commands (n,) [N], [rad] (copied); ``bank_rad`` is not read (the 2-D plant has no lateral axes)."""
         self._ticks += int(ticks)
         self.t_s = self._ticks * self.rates.control_dt_s
         self._last_cmd = (np.array(thrust_n, dtype=float), np.array(elevator_rad, dtype=float))
@@ -224,6 +236,111 @@ class SimplifiedPlant(Plant):
         return PlantState(t_s=self.t_s, **dict(zip(STATE_FIELDS, rows)))
 
 
+class SimplifiedLateralPlant(Plant):
+    """The lateral simplified plant: n followers of the 3-D model (:mod:`fdm_bridge.simplified_3d`), flown under
+    thrust, elevator and the bank command phi_c; its state is the 16 rows of
+    :data:`~fdm_bridge.plant.STATE_3D_FIELDS` (p, r, beta, aileron, rudder as :mod:`fdm_bridge.simplified_3d_step`
+    says: p = phi_dot, r the coordinated yaw rate, beta = 0, no surfaces: NaN).
+
+    Parameters as :class:`SimplifiedPlant`, plus the roll response's ``roll_tau_s`` [s] and ``bank_limit_rad``
+    [rad] (:data:`~fdm_bridge.simplified_3d.DEFAULT_ROLL_TAU_S`, :data:`~fdm_bridge.simplified_3d.
+    DEFAULT_BANK_LIMIT_RAD`).  Each follower starts trimmed straight (the 2-D trim, :func:`trim_simplified`), wings
+    level (phi = 0) on its course chi at (x, y, z).  No wind yet (the 3-D model has none: refused)."""
+
+    kind = "simplified"
+
+    def __init__(
+        self,
+        n: int,
+        origin_altitude_m: float = 300.0,
+        rates: PlantRates = PlantRates(),
+        realism: RealismOptions = RealismOptions.off(),
+        aircraft: str = DEFAULT_AIRCRAFT,
+        airframe: Airframe | None = None,
+        environment: Environment | None = None,
+        roll_tau_s: float = DEFAULT_ROLL_TAU_S,
+        bank_limit_rad: float = DEFAULT_BANK_LIMIT_RAD,
+    ) -> None:
+        super().__init__(n, origin_altitude_m, rates, realism, lateral=True)
+        self.airframe = airframe if airframe is not None else load_airframe(aircraft)
+        self.environment = environment if environment is not None else environment_at(origin_altitude_m, aircraft)
+        self.params = simplified_3d_record(self.airframe, self.environment, self.realism, roll_tau_s, bank_limit_rad)
+        #: (11, n) the integrated state, rows in FollowerState3D order (fdm_bridge.simplified_3d_step); always
+        #: this array (reset writes into it), so that the compiled step advances it.
+        self._y = np.zeros((STATE_ROWS_3D, self.n))
+        self._step = Simplified3DStep(
+            y=self._y, params=self.params, h=float(rates.fdm_dt_s), substeps=int(rates.substeps)
+        )
+        #: the commands (thrust [N], elevator [rad], bank [rad]) held over the last period, (n,) each
+        self._last_cmd = (np.zeros(self.n), np.zeros(self.n), np.zeros(self.n))
+
+    def _enable_wind(self) -> None:
+        raise ConfigError("wind: the lateral simplified plant flies in still air only (the 3-D model has no wind yet)")
+
+    def _reset(self, initial: InitialConditions) -> TrimmedStart:
+        trims = []
+        for i, (V, g, z) in enumerate(zip(initial.V, initial.gamma, initial.z)):
+            try:
+                trims.append(
+                    trim_simplified(
+                        V, g, self.origin_altitude_m + z, airframe=self.airframe, environment=self.environment,
+                        realism=self.realism,
+                    )
+                )  # fmt: skip
+            except TrimError as exc:
+                raise TrimError(str(exc), follower=i) from None
+        start = TrimmedStart(
+            alpha_rad=np.array([t.alpha_rad for t in trims]),
+            elevator_rad=np.array([t.elevator_rad for t in trims]),
+            thrust_n=np.array([t.thrust_n for t in trims]),
+        )
+        y = self._y  # rows: x, y, z, V, gamma, chi, alpha, q, phi, thrust, elevator
+        y[0], y[1], y[2], y[3], y[4], y[5] = initial.x, initial.y, initial.z, initial.V, initial.gamma, initial.chi
+        y[6], y[7], y[8] = start.alpha_rad, 0.0, 0.0
+        y[9], y[10] = start.thrust_n, start.elevator_rad
+        self._last_cmd = (start.thrust_n.copy(), start.elevator_rad.copy(), np.zeros(self.n))
+        return start
+
+    def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
+        raise ConfigError("bank_rad = None: a lateral simplified plant needs a bank command every period")
+
+    def _advance_lateral(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray) -> None:
+        t0 = perf_counter()
+        integrate_period_3d(self._y, thrust_n, elevator_rad, bank_rad, self.params, self._step.h, self._step.substeps)
+        self._last_cmd = (thrust_n, elevator_rad, bank_rad)
+        self.timing["plant_s"] += perf_counter() - t0
+
+    def read_state(self, out: np.ndarray) -> None:
+        """:meth:`state` into ``out`` (16, n) (rows in STATE_3D_FIELDS order, any strides)."""
+        read_state_3d(self._y, *self._last_cmd, self.params, out)
+
+    def compiled_step(self) -> Simplified3DStep:
+        """The plant's :class:`~fdm_bridge.simplified_3d_step.Simplified3DStep` (its own state array):
+        :func:`fdm_bridge.plant.advance_period` on it advances this plant by one control period; report the periods
+        flown so with :meth:`advanced_externally`."""
+        return self._step
+
+    def advanced_externally(
+        self, ticks: int, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None
+    ) -> None:
+        """``ticks`` control periods were integrated through :meth:`compiled_step`, the last with these commands
+        (n,) [N], [rad], [rad] (copied; the bank is needed: ConfigError without it)."""
+        if bank_rad is None:
+            raise ConfigError("bank_rad = None: a lateral simplified plant needs the bank command it was flown with")
+        self._ticks += int(ticks)
+        self.t_s = self._ticks * self.rates.control_dt_s
+        self._last_cmd = tuple(np.array(a, dtype=float) for a in (thrust_n, elevator_rad, bank_rad))  # type: ignore[assignment]
+
+    def state(self) -> PlantState:
+        rows = np.empty((len(STATE_3D_FIELDS), self.n))
+        self.read_state(rows)
+        planar = dict(zip(STATE_FIELDS, rows[: len(STATE_FIELDS)]))
+        return PlantState(t_s=self.t_s, **planar, lateral=rows[len(STATE_FIELDS) :].copy())
+
+
+assert STATE_3D_FIELDS[len(STATE_FIELDS) :] == LATERAL_FIELDS
+
+
 def make_simplified_plant(
     n: int,
     origin_altitude_m: float,
@@ -232,11 +349,15 @@ def make_simplified_plant(
     *,
     workers: int | None = None,
     native_turbulence: NativeTurbulence | None = None,
-) -> SimplifiedPlant:
+    lateral: bool = False,
+) -> SimplifiedPlant | SimplifiedLateralPlant:
     """The registry's factory (:func:`fdm_bridge.registry.make_plant`): ``workers`` is ignored (one process
-    integrates every follower); JSBSim's own turbulence is refused (the simplified plant has none)."""
+    integrates every follower); JSBSim's own turbulence is refused (the simplified plant has none).  ``lateral``:
+    the 3-D model (:class:`SimplifiedLateralPlant`), else the paper's 2-D plant."""
     if native_turbulence is not None:
         raise ConfigError("native_turbulence: JSBSim's own turbulence exists on the JSBSim plant only")
+    if lateral:
+        return SimplifiedLateralPlant(n, origin_altitude_m, rates, realism)
     return SimplifiedPlant(n, origin_altitude_m, rates, realism)
 
 

@@ -374,10 +374,13 @@ def read_state(
 
 
 @jit
-def advance_period(step: SimplifiedStep, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, out: np.ndarray) -> None:
+def advance_period(
+    step: SimplifiedStep, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, bank_cmd: np.ndarray, out: np.ndarray
+) -> None:
     """Hold the commands (n,) [N], [rad] for one control period (``step.substeps`` RK4 steps, in place
     in ``step.y``; in the held wind ``step.wind`` when ``step.params.wind``), then write the plant state
-    into ``out`` (8, n) as :func:`read_state` does."""
+    into ``out`` (8, n) as :func:`read_state` does.  ``bank_cmd`` (n,) is not read: the 2-D plant has no
+    lateral axes (the generic :func:`fdm_bridge.plant.advance_period`'s signature)."""
     if step.params.wind:
         integrate_period_in_wind(step.y, thrust_cmd, elevator_cmd, step.params, step.h, step.substeps, step.wind)
     else:

@@ -276,6 +276,7 @@ class Flight(NamedTuple):
         np.ndarray
     )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
     law_values: np.ndarray  #: (n, law columns) a per-tick law's own log values of this tick
+    bank_cmd: np.ndarray  #: (n,) the bank command [rad] advance_period passes (zeros: no 3-D law yet writes it)
 
 
 @jit
@@ -424,7 +425,7 @@ def fly_ticks(
             break
         else:
             thrust_cmd, elevator_cmd = plant_commands(buffers, faults)
-            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.state_rows)
+            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.bank_cmd, flight.state_rows)
             if rows + n > flight.block.shape[0]:
                 progress[2] = TickStatus.BLOCK_FULL
                 break
@@ -516,6 +517,7 @@ def run_closed_loop(
         progress=np.zeros(3, np.int64),
         extras=extras,
         law_values=controller.law_values,
+        bank_cmd=np.zeros(n),
     )
     if plant_step is not None:
         timing["fused"] = True

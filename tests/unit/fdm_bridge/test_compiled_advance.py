@@ -21,9 +21,11 @@ from tests.unit.fdm_bridge.test_simplified_kernel import STARTS
 
 @jit_uncached
 def _advance_twice(step, thrust, elevator, out):
-    """A compiled caller of the generic advance, as the closed loop is (it imports no plant)."""
-    advance_period(step, thrust, elevator, out)
-    advance_period(step, thrust, elevator, out)
+    """A compiled caller of the generic advance, as the closed loop is (it imports no plant); the bank command
+    (zeros) is not read by a 2-D plant."""
+    bank = np.zeros(thrust.shape[0])
+    advance_period(step, thrust, elevator, bank, out)
+    advance_period(step, thrust, elevator, bank, out)
 
 
 def test_the_generic_advance_flies_the_simplified_kernel(xml_airframe, isa_300m):
@@ -34,12 +36,13 @@ def test_the_generic_advance_flies_the_simplified_kernel(xml_airframe, isa_300m)
     starts = [p.reset(STARTS) for p in plants]
     outs = [np.empty((8, 4)) for _ in plants]
     thrust, elevator = starts[0].thrust_n + 20.0, starts[0].elevator_rad - 0.1
+    bank = np.full(4, 0.3)  # ignored by the 2-D plant
     for _ in range(50):
-        simplified_advance(plants[0].compiled_step(), thrust, elevator, outs[0])
-        simplified_advance(plants[0].compiled_step(), thrust, elevator, outs[0])
+        simplified_advance(plants[0].compiled_step(), thrust, elevator, bank, outs[0])
+        simplified_advance(plants[0].compiled_step(), thrust, elevator, bank, outs[0])
         _advance_twice(plants[1].compiled_step(), thrust, elevator, outs[1])
-        advance_period(plants[2].compiled_step(), thrust, elevator, outs[2])  # as Python: dispatched per call
-        advance_period(plants[2].compiled_step(), thrust, elevator, outs[2])
+        advance_period(plants[2].compiled_step(), thrust, elevator, bank, outs[2])  # as Python: dispatched per call
+        advance_period(plants[2].compiled_step(), thrust, elevator, bank, outs[2])
     assert np.array_equal(outs[0], outs[1]) and np.array_equal(outs[0], outs[2])
     assert not np.array_equal(outs[0][:2], np.vstack([STARTS.x, STARTS.z]))  # it flew
 
@@ -51,7 +54,7 @@ class _CountingStep(NamedTuple):
 
 
 @numba.njit
-def _count(step, thrust, elevator, out):
+def _count(step, thrust, elevator, bank, out):
     step.periods[0] += 1
     out[0, :] = step.periods[0] + thrust
 
@@ -74,4 +77,4 @@ def test_a_record_no_plant_registered_is_refused():
         with pytest.raises(numba.TypingError):
             _advance_twice(_Unregistered(np.zeros(1)), np.zeros(2), np.zeros(2), np.zeros((8, 2)))
     with pytest.raises(TypeError, match="no compiled advance is registered for a _Unregistered"):
-        advance_period(_Unregistered(np.zeros(1)), np.zeros(2), np.zeros(2), np.zeros((8, 2)))
+        advance_period(_Unregistered(np.zeros(1)), np.zeros(2), np.zeros(2), np.zeros(2), np.zeros((8, 2)))

@@ -173,7 +173,9 @@ def test_advance_period_equals_advance_and_read_state(xml_airframe, isa_300m, re
         reference.advance(thrust, elevator)
         reference.read_state(reference_rows)
         commands["thrust_cmd_n"], commands["elevator_cmd_rad"] = thrust, elevator
-        advance_period(step, commands["thrust_cmd_n"], commands["elevator_cmd_rad"], state_rows(fused_state))
+        advance_period(
+            step, commands["thrust_cmd_n"], commands["elevator_cmd_rad"], np.zeros(4), state_rows(fused_state)
+        )
         assert np.array_equal(state_rows(fused_state), reference_rows), f"tick {k}"
     fused.advanced_externally(400, commands["thrust_cmd_n"], commands["elevator_cmd_rad"])
     a, b = reference.state(), fused.state()

@@ -232,7 +232,7 @@ def test_a_gust_leaves_the_ground_velocity_continuous(xml_airframe, isa_300m):
     states = [y.copy()]
     for k in range(200):
         step.wind[:] = _wind(wx[k], 0.0, (wx[k + 1] - wx[k]) / dt, 0.0)
-        advance_period(step, start.thrust_n, start.elevator_rad, y)
+        advance_period(step, start.thrust_n, start.elevator_rad, np.zeros(N), y)
         states.append(y.copy())
     plant.advanced_externally(200, start.thrust_n, start.elevator_rad)
     ys = np.array(states)  # (ticks, 8, N)
@@ -282,7 +282,7 @@ def test_compiled_step_in_wind_equals_the_plants_own_advance(xml_airframe, isa_3
         reference.advance(thrust, start.elevator_rad)
         reference.read_state(a)
         step.wind[:] = wind
-        advance_period(step, thrust, start.elevator_rad, b)
+        advance_period(step, thrust, start.elevator_rad, np.zeros(N), b)
         assert np.array_equal(a, b), f"tick {k}"
 
 

@@ -1,0 +1,180 @@
+"""The lateral simplified plant's n-follower kernels: :mod:`fdm_bridge.simplified_3d`'s RK4 step for every follower.
+
+What :mod:`fdm_bridge.simplified_kernel` is to the 2-D plant, this module is to the lateral one
+(:class:`fdm_bridge.simplified.SimplifiedLateralPlant`): the integrated state of n followers, one control period of
+:func:`fdm_bridge.simplified_3d.rk4_step_3d` per follower with the commands held, the plant state read into the 16
+rows of :data:`fdm_bridge.plant.STATE_3D_FIELDS`, and the compiled advance registered for the step record
+(:class:`Simplified3DStep`), so that the compiled closed loop advances it through
+:func:`fdm_bridge.plant.advance_period` as it does the 2-D plant.
+
+State layout: ``y`` (11, n), one column per follower, rows in :class:`~fdm_bridge.simplified_3d.FollowerState3D`
+order (x, y, z, V, gamma, chi, alpha, q, phi, thrust, elevator); the thrust and elevator rows are the lagged
+thrust and the servo's elevator, integrated only when the lag / the servo is on (as in 2-D).
+
+The lateral rows read out (docs/three-d.md's frame and signs, :data:`fdm_bridge.plant.LATERAL_FIELDS`):
+
+* y, chi, phi: the integrated states (chi continuous, never wrapped);
+* p = phi_dot = (clip(phi_c, +-phi_max) - phi) / tau_phi, the roll response's rate under the bank command held
+  (the contract's p; a rigid body's roll rate would add chi_dot sin(theta), the heading rate's part along the
+  body x axis: 0.005 rad/s in a 250 m turn at 30 m/s, theta = 0.04 rad);
+* r = -chi_dot cos(phi) cos(gamma + alpha): the body yaw rate of a coordinated turn (zero sideslip, no wind, so
+  the heading rate is the course rate; NED sign, + nose right, hence the minus: chi is counter-clockwise), from
+  r = psi_dot cos(phi) cos(theta) - theta_dot sin(phi) with theta_dot = 0 in a steady turn and theta = gamma +
+  alpha (exact wings level; in a bank theta differs from gamma + alpha at second order);
+* beta = 0 (coordinated), aileron = rudder = NaN (the model has no lateral surfaces).
+
+At phi = 0 on course 0 the x-z-plane rows are the 2-D plant's bit for bit (:func:`~fdm_bridge.simplified_3d.
+rk4_step_3d`, tested there and for the plant).  Everything is ``@jit`` (``NUMBA_DISABLE_JIT=1`` runs the same
+source as Python).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from controller.jit import jit
+from fdm_bridge.plant import STATE_3D_FIELDS, register_compiled_advance
+from fdm_bridge.simplified_3d import (
+    FollowerState3D,
+    Inputs3D,
+    Simplified3DRecord,
+    acting_inputs,
+    derivatives_3d,
+    rk4_step_3d,
+)
+
+__all__ = [
+    "STATE_ROWS_3D",
+    "Simplified3DStep",
+    "load_follower_3d",
+    "store_follower_3d",
+    "integrate_period_3d",
+    "read_state_3d",
+    "advance_period_3d",
+]
+
+STATE_ROWS_3D = len(FollowerState3D._fields)
+"""Rows of the integrated state ``y`` (11): :class:`~fdm_bridge.simplified_3d.FollowerState3D`'s fields."""
+
+#: The rows of a read-out ``out`` (16, n) by name (STATE_3D_FIELDS order).
+(
+    _X,
+    _Z,
+    _V,
+    _GAMMA,
+    _ALPHA,
+    _Q,
+    _THRUST,
+    _ELEVATOR,
+    _Y,
+    _CHI,
+    _PHI,
+    _P,
+    _R,
+    _BETA,
+    _AILERON,
+    _RUDDER,
+) = range(len(STATE_3D_FIELDS))
+
+
+class Simplified3DStep(NamedTuple):
+    """What :func:`advance_period_3d` needs to hold the commands for one control period."""
+
+    y: np.ndarray  #: (11, n) float64 the integrated state (module docstring), advanced in place
+    params: Simplified3DRecord
+    h: float  #: FDM step [s]
+    substeps: int  #: FDM steps per control period
+
+
+@jit
+def load_follower_3d(y: np.ndarray, i: int) -> FollowerState3D:
+    """Follower i's column of y (11, n)."""
+    return FollowerState3D(
+        y[0, i], y[1, i], y[2, i], y[3, i], y[4, i], y[5, i], y[6, i], y[7, i], y[8, i], y[9, i], y[10, i]
+    )
+
+
+@jit
+def store_follower_3d(y: np.ndarray, i: int, s: FollowerState3D) -> None:
+    """Write ``s`` into follower i's column of y (11, n)."""
+    y[0, i] = s.x
+    y[1, i] = s.y
+    y[2, i] = s.z
+    y[3, i] = s.V
+    y[4, i] = s.gamma
+    y[5, i] = s.chi
+    y[6, i] = s.alpha
+    y[7, i] = s.q
+    y[8, i] = s.phi
+    y[9, i] = s.thrust
+    y[10, i] = s.elevator
+
+
+@jit
+def integrate_period_3d(
+    y: np.ndarray,
+    thrust_cmd: np.ndarray,
+    elevator_cmd: np.ndarray,
+    bank_cmd: np.ndarray,
+    P: Simplified3DRecord,
+    h: float,
+    substeps: int,
+) -> None:
+    """Advance y (11, n) in place by ``substeps`` RK4 steps of h [s], commands (n,) [N], [rad], [rad] held."""
+    for i in range(y.shape[1]):
+        s = load_follower_3d(y, i)
+        u = Inputs3D(thrust_cmd[i], elevator_cmd[i], bank_cmd[i])
+        for _ in range(substeps):
+            s = rk4_step_3d(s, u, P, h)
+        store_follower_3d(y, i, s)
+
+
+@jit
+def read_state_3d(
+    y: np.ndarray,
+    thrust_cmd: np.ndarray,
+    elevator_cmd: np.ndarray,
+    bank_cmd: np.ndarray,
+    P: Simplified3DRecord,
+    out: np.ndarray,
+) -> None:
+    """The plant state of y (11, n) flown under the commands (n,) into ``out`` (16, n), rows
+    :data:`fdm_bridge.plant.STATE_3D_FIELDS` (module docstring: p, r from the derivatives under the commands)."""
+    for i in range(y.shape[1]):
+        s = load_follower_3d(y, i)
+        u = Inputs3D(thrust_cmd[i], elevator_cmd[i], bank_cmd[i])
+        thrust, elevator = acting_inputs(s, u, P.plant)
+        d = derivatives_3d(s, u, P)
+        out[_X, i] = s.x
+        out[_Z, i] = s.z
+        out[_V, i] = s.V
+        out[_GAMMA, i] = s.gamma
+        out[_ALPHA, i] = s.alpha
+        out[_Q, i] = s.q
+        out[_THRUST, i] = thrust
+        out[_ELEVATOR, i] = elevator
+        out[_Y, i] = s.y
+        out[_CHI, i] = s.chi
+        out[_PHI, i] = s.phi
+        out[_P, i] = d.phi
+        out[_R, i] = -d.chi * math.cos(s.phi) * math.cos(s.gamma + s.alpha)
+        out[_BETA, i] = 0.0
+        out[_AILERON, i] = math.nan
+        out[_RUDDER, i] = math.nan
+
+
+@jit
+def advance_period_3d(
+    step: Simplified3DStep, thrust_cmd: np.ndarray, elevator_cmd: np.ndarray, bank_cmd: np.ndarray, out: np.ndarray
+) -> None:
+    """Hold the commands (n,) [N], [rad], [rad] for one control period (``step.substeps`` RK4 steps, in place in
+    ``step.y``), then write the plant state into ``out`` (16, n) as :func:`read_state_3d` does."""
+    integrate_period_3d(step.y, thrust_cmd, elevator_cmd, bank_cmd, step.params, step.h, step.substeps)
+    read_state_3d(step.y, thrust_cmd, elevator_cmd, bank_cmd, step.params, out)
+
+
+# The compiled closed loop advances a lateral simplified plant through the generic fdm_bridge.plant.advance_period.
+register_compiled_advance(Simplified3DStep, advance_period_3d)
