@@ -50,6 +50,9 @@ from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_session import JSBSimSession
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
 from fdm_bridge.plant import (
+    LATERAL_FIELDS,
+    STATE_3D_FIELDS,
+    STATE_FIELDS,
     WX_ROW,
     WZ_ROW,
     InitialConditions,
@@ -129,6 +132,22 @@ class JSBSimFollower:
             )
         )
         self._gust_nodes = tuple(s.node(name) for name in (P.GUST_NORTH_FPS, P.GUST_EAST_FPS, P.GUST_DOWN_FPS))
+        #: The lateral plant's per-tick nodes: the bank command, and the raw lateral state in
+        #: :meth:`JSBSimPlant.read_state`'s order (longitude, phi, p, r, beta, ground track, aileron, rudder).
+        self._n_bank_cmd = s.node(P.BANK_CMD_RAD)
+        self._lateral_nodes = tuple(
+            s.node(name)
+            for name in (
+                P.LONGITUDE_RAD,
+                P.PHI_RAD,
+                P.P_RAD_S,
+                P.R_RAD_S,
+                P.BETA_RAD,
+                P.COURSE_NED_RAD,
+                P.AILERON_POS_RAD,
+                P.RUDDER_POS_RAD,
+            )
+        )
         self._theta_node = s.node(P.THETA_RAD)
         #: JSBSim's total wind, north and down [ft/s] (what read_wind reports).
         self._wind_nodes = (s.node(P.TOTAL_WIND_NORTH_FPS), s.node(P.TOTAL_WIND_DOWN_FPS))
@@ -145,9 +164,19 @@ class JSBSimFollower:
         s.set(P.STALL_ALPHA0_RAD, realism.stall_alpha0_rad)
 
     def set_initial_state(
-        self, x0: float, altitude_m: float, V: float, gamma: float, alpha: float, elevator: float, thrust: float
+        self,
+        x0: float,
+        altitude_m: float,
+        V: float,
+        gamma: float,
+        alpha: float,
+        elevator: float,
+        thrust: float,
+        heading_deg: float = 0.0,
     ) -> None:
-        """Straight wings-level flight with q = 0 at the given state and actuator positions.
+        """Straight wings-level flight with q = 0 at the given state and actuator positions, heading
+        ``heading_deg`` (true, clockwise from north: 0, due north, for every 2-D flight; a lateral plant's
+        follower on course chi heads psi_0 - chi, docs/three-d.md).
 
         The servo and the thrust lag keep their state in their output properties (see the
         aircraft XML), so presetting those to the trim values starts the actuators exactly there,
@@ -161,7 +190,7 @@ class JSBSimFollower:
             (P.IC_TERRAIN_FT, 0.0),
             (P.IC_LATITUDE_DEG, 0.0),
             (P.IC_LONGITUDE_DEG, 0.0),
-            (P.IC_HEADING_DEG, 0.0),
+            (P.IC_HEADING_DEG, heading_deg),
             (P.IC_ALTITUDE_FT, altitude_m * M_TO_FT),
             (P.IC_ROLL_RAD, 0.0),
             (P.IC_BETA_RAD, 0.0),
@@ -362,6 +391,12 @@ class JSBSimPlant(Plant):
     native_turbulence: JSBSim's own Dryden turbulence (one seed per follower), or None; it turns
         the wind on (:meth:`enable_wind`), so the state is air-relative and :meth:`read_wind`
         reports JSBSim's total wind, turbulence included.
+    lateral: the lateral plant (:attr:`~fdm_bridge.plant.Plant.lateral`): every follower flies with the
+        wings-level hold off and the XML's inner lateral loops (roll PD, turn coordinator) on the bank command
+        of :meth:`advance`, starts heading psi_0 - chi_i at (x_i, y_i), and reads 16 rows (y from the
+        longitude, chi the ground track's course made continuous from period to period, phi, the body p, r,
+        beta, the aileron and rudder flown).  Still air only (a wind or JSBSim's turbulence is refused: the
+        air-relative gamma = theta - alpha holds wings level only).
     """
 
     kind = "jsbsim"
@@ -374,8 +409,11 @@ class JSBSimPlant(Plant):
         realism: RealismOptions = RealismOptions(),
         aircraft: str = DEFAULT_AIRCRAFT,
         native_turbulence: NativeTurbulence | None = None,
+        lateral: bool = False,
     ) -> None:
-        super().__init__(n, origin_altitude_m, rates, realism)
+        super().__init__(n, origin_altitude_m, rates, realism, lateral=lateral)
+        if lateral and native_turbulence is not None:
+            raise ConfigError("native_turbulence: the lateral JSBSim plant flies in still air only (not yet)")
         if native_turbulence is not None and len(native_turbulence.seeds) != self.n:
             raise ConfigError(
                 f"native turbulence: {len(native_turbulence.seeds)} seeds for {self.n} followers (one each)"
@@ -385,6 +423,9 @@ class JSBSimPlant(Plant):
         self._wind_getters: list = []
         self._build_followers()
         self._x0 = np.zeros(self.n)
+        self._y0 = np.zeros(self.n)
+        #: the last course read [rad], continuous: each read unwraps JSBSim's ground track towards it
+        self._chi = np.zeros(self.n)
         self._turbulence_flown = False
         if native_turbulence is not None:
             self.enable_wind()
@@ -396,10 +437,15 @@ class JSBSimPlant(Plant):
         # Bound methods, follower-major: 8 getters (JSBSimFollower.read's order) and 2 setters each.
         self._getters = [node.get_double_value for f in self.followers for node in f._state_nodes]
         self._setters = [(f._n_thrust_cmd.set_double_value, f._n_elevator_cmd.set_double_value) for f in self.followers]
+        if self.lateral:
+            self._bank_setters = [f._n_bank_cmd.set_double_value for f in self.followers]
+            self._lateral_getters = [node.get_double_value for f in self.followers for node in f._lateral_nodes]
         if self.wind_enabled:
             self._enable_wind()
 
     def _enable_wind(self) -> None:
+        if self.lateral:
+            raise ConfigError("wind: the lateral JSBSim plant flies in still air only (not yet)")
         # In wind the fourth getter reads theta, and read_state reports gamma = theta - alpha (air-relative).
         self._getters = [
             (f._theta_node if k == _GAMMA_GETTER else node).get_double_value
@@ -447,6 +493,9 @@ class JSBSimPlant(Plant):
                 elevator=elevator[i],
                 thrust=thrust[i],
             )
+            if self.lateral:  # the loops on before the start (run_ic evaluates the surfaces), wings level
+                f.set_lateral(0.0)
+                start["heading_deg"] = math.degrees(X_AXIS_HEADING_RAD - float(initial.chi[i])) % 360.0
             if self.wind_enabled:
                 wind_0 = (float(self._wind[WX_ROW, i]), float(self._wind[WZ_ROW, i]))
                 f.set_initial_state_in_wind(**start, wind_mps=wind_0)
@@ -455,7 +504,18 @@ class JSBSimPlant(Plant):
             else:
                 f.set_initial_state(**start)
         self._x0 = np.array([f.x0_m for f in self.followers])
+        if self.lateral:
+            self._y0 = np.array(initial.y, dtype=float)
+            self._chi = np.array(initial.chi, dtype=float)
         return TrimmedStart(alpha_rad=alpha, elevator_rad=elevator, thrust_n=thrust)
+
+    def _advance_lateral(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray) -> None:
+        """The bank command of every follower (the XML's loops clip it to its bank limit), then :meth:`_advance`."""
+        t0 = perf_counter()
+        for set_bank, bank in zip(self._bank_setters, bank_rad.tolist()):
+            set_bank(BANK_SIGN * bank)
+        self.timing["bridge_s"] += perf_counter() - t0
+        self._advance(thrust_n, elevator_rad)
 
     def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
         clock = perf_counter
@@ -504,15 +564,36 @@ class JSBSimPlant(Plant):
         out[0] = self._x0 + (MERIDIAN_RADIUS_EQUATOR_M + h0) * raw[0]
         out[1] = raw[1] * FT_TO_M - h0
         out[2] = raw[2] * FT_TO_M
-        out[3:] = raw[3:]
+        out[3:8] = raw[3:]
         if self.wind_enabled:
             out[3] = raw[3] - raw[4]  # theta - alpha
+        if self.lateral:
+            self._read_lateral(out)
         self.timing["bridge_s"] += perf_counter() - t0
 
-    def state(self) -> PlantState:
-        b = np.empty((8, self.n))
-        self.read_state(b)
-        x, z, V, gamma, alpha, q, thrust, elevator = b
-        return PlantState(
-            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator
+    def _read_lateral(self, out: np.ndarray) -> None:
+        """Rows 8..15 of ``out`` (16, n), :data:`~fdm_bridge.plant.LATERAL_FIELDS`, the arithmetic of
+        :meth:`JSBSimFollower.read_lateral` (x axis due north: y = -E, chi = -psi_gt) plus each follower's start
+        y_i(0), with the course unwrapped towards the last one read (continuous: a period turns far less than pi)."""
+        lon, phi, p, r, beta, track, aileron, rudder = (
+            np.array([get() for get in self._lateral_getters]).reshape(self.n, len(LATERAL_FIELDS)).T
         )
+        east = (WGS84_A_M + self.origin_altitude_m) * lon
+        out[8] = self._y0 - east  # y_from_east(E, 0, psi_0 = 0) = -E
+        wrapped = X_AXIS_HEADING_RAD - track
+        self._chi = self._chi + np.remainder(wrapped - self._chi + math.pi, 2.0 * math.pi) - math.pi
+        out[9] = self._chi
+        out[10] = BANK_SIGN * phi
+        out[11], out[12], out[13], out[14], out[15] = p, r, beta, aileron, rudder
+
+    def state(self) -> PlantState:
+        b = np.empty((len(self.state_fields), self.n))
+        self.read_state(b)
+        x, z, V, gamma, alpha, q, thrust, elevator = b[: len(STATE_FIELDS)]
+        return PlantState(
+            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator,
+            lateral=b[len(STATE_FIELDS) :].copy() if self.lateral else None,
+        )  # fmt: skip
+
+
+assert STATE_3D_FIELDS[len(STATE_FIELDS) :] == LATERAL_FIELDS

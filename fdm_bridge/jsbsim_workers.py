@@ -34,17 +34,25 @@ from controller.errors import ConfigError
 from fdm_bridge.errors import TrimError
 from fdm_bridge.jsbsim_plant import JSBSimPlant, trim_jsbsim
 from fdm_bridge.options import NativeTurbulence, PlantRates, RealismOptions
-from fdm_bridge.plant import STATE_FIELDS, WIND_FIELDS, InitialConditions, Plant, PlantState, TrimmedStart
+from fdm_bridge.plant import (
+    STATE_3D_FIELDS,
+    STATE_FIELDS,
+    WIND_FIELDS,
+    InitialConditions,
+    Plant,
+    PlantState,
+    TrimmedStart,
+)
 from fdm_bridge.registry import register_plant
 
 __all__ = ["ParallelJSBSimPlant", "default_workers", "usable_cpus", "make_jsbsim_plant"]
 
 #: Fewest followers for which :func:`default_workers` uses more than one process.
 MIN_FOLLOWERS_FOR_WORKERS = 64
-# Shared array rows: thrust and elevator commands, the 8 state rows (PlantState order), the coming
-# period's wind (WIND_FIELDS order) and the wind read back (Wx, Wz).
-_COMMANDS = slice(0, 2)
-_STATE = slice(_COMMANDS.stop, _COMMANDS.stop + len(STATE_FIELDS))
+# Shared array rows: thrust, elevator and bank commands, the 16 state rows (STATE_3D_FIELDS order; a 2-D plant
+# fills the first 8), the coming period's wind (WIND_FIELDS order) and the wind read back (Wx, Wz).
+_COMMANDS = slice(0, 3)
+_STATE = slice(_COMMANDS.stop, _COMMANDS.stop + len(STATE_3D_FIELDS))
 _WIND = slice(_STATE.stop, _STATE.stop + len(WIND_FIELDS))
 _WIND_READ = slice(_WIND.stop, _WIND.stop + 2)
 _ROWS = _WIND_READ.stop
@@ -80,6 +88,7 @@ class _WorkerBlock(NamedTuple):
     realism: RealismOptions
     aircraft: str
     native_turbulence: NativeTurbulence | None  #: the block's seeds only
+    lateral: bool = False  #: the lateral plant (bank command in, 16 state rows out)
 
 
 def _worker_main(conn, block: _WorkerBlock) -> None:
@@ -93,10 +102,18 @@ def _worker_main(conn, block: _WorkerBlock) -> None:
     try:
         shared = np.ndarray((_ROWS, n), dtype=np.float64, buffer=shm.buf)
         commands, state = shared[_COMMANDS, lo:hi], shared[_STATE, lo:hi]
+        if not block.lateral:
+            state = state[: len(STATE_FIELDS)]
         wind, wind_read = shared[_WIND, lo:hi], shared[_WIND_READ, lo:hi]
         try:
             plant = JSBSimPlant(
-                hi - lo, block.origin_altitude_m, block.rates, block.realism, block.aircraft, block.native_turbulence
+                hi - lo,
+                block.origin_altitude_m,
+                block.rates,
+                block.realism,
+                block.aircraft,
+                block.native_turbulence,
+                lateral=block.lateral,
             )
         except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
             conn.send(("error", exc))
@@ -107,7 +124,10 @@ def _worker_main(conn, block: _WorkerBlock) -> None:
             if msg == b"s":
                 if plant.wind_enabled:
                     plant.set_wind(wind.copy())
-                plant.advance(commands[0].copy(), commands[1].copy())
+                if block.lateral:
+                    plant.advance(commands[0].copy(), commands[1].copy(), commands[2].copy())
+                else:
+                    plant.advance(commands[0].copy(), commands[1].copy())
                 plant.read_state(state)
                 if plant.wind_enabled:
                     plant.read_wind(wind_read)
@@ -160,8 +180,11 @@ class ParallelJSBSimPlant(Plant):
         aircraft: str = DEFAULT_AIRCRAFT,
         workers: int = 2,
         native_turbulence: NativeTurbulence | None = None,
+        lateral: bool = False,
     ) -> None:
-        super().__init__(n, origin_altitude_m, rates, realism)
+        super().__init__(n, origin_altitude_m, rates, realism, lateral=lateral)
+        if lateral and native_turbulence is not None:
+            raise ConfigError("native_turbulence: the lateral JSBSim plant flies in still air only (not yet)")
 
         workers = int(workers)
         if not 1 <= workers <= self.n:
@@ -203,6 +226,7 @@ class ParallelJSBSimPlant(Plant):
                             realism,
                             aircraft,
                             turbulence(lo_k, hi_k),
+                            lateral,
                         ),
                     ),
                 )
@@ -213,7 +237,9 @@ class ParallelJSBSimPlant(Plant):
             for conn in self._conns:
                 self._answer(conn)
             lo, hi = self._blocks[0]
-            self._local = JSBSimPlant(hi - lo, origin_altitude_m, rates, realism, aircraft, turbulence(lo, hi))
+            self._local = JSBSimPlant(
+                hi - lo, origin_altitude_m, rates, realism, aircraft, turbulence(lo, hi), lateral=lateral
+            )
         except BaseException:
             self.close()
             raise
@@ -221,6 +247,8 @@ class ParallelJSBSimPlant(Plant):
             self.enable_wind()
 
     def _enable_wind(self) -> None:
+        if self.lateral:
+            raise ConfigError("wind: the lateral JSBSim plant flies in still air only (not yet)")
         plant = self._local
         assert plant is not None, "set in __init__, cleared only by close()"
         plant.enable_wind()
@@ -244,7 +272,12 @@ class ParallelJSBSimPlant(Plant):
     def _reset(self, initial: InitialConditions) -> TrimmedStart:
         def block(lo: int, hi: int) -> InitialConditions:
             return InitialConditions(
-                x=initial.x[lo:hi], z=initial.z[lo:hi], V=initial.V[lo:hi], gamma=initial.gamma[lo:hi]
+                x=initial.x[lo:hi],
+                z=initial.z[lo:hi],
+                V=initial.V[lo:hi],
+                gamma=initial.gamma[lo:hi],
+                y=initial.y[lo:hi],
+                chi=initial.chi[lo:hi],
             )
 
         self._shared[_WIND] = self._wind
@@ -268,7 +301,7 @@ class ParallelJSBSimPlant(Plant):
                 except Exception:  # noqa: BLE001 - the first error is the one reported
                     pass
             raise offset(exc, lo) from None
-        plant.read_state(self._shared[_STATE, lo:hi])
+        plant.read_state(self._state_rows()[:, lo:hi])
         if self.wind_enabled:
             plant.read_wind(self._shared[_WIND_READ, lo:hi])
         parts = [local]
@@ -286,11 +319,20 @@ class ParallelJSBSimPlant(Plant):
             thrust_n=np.concatenate([p.thrust_n for p in parts]),
         )
 
-    def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> None:
+    def _state_rows(self) -> np.ndarray:
+        """The shared state rows this plant fills: (16, n) lateral, else (8, n)."""
+        return self._shared[_STATE.start : _STATE.start + len(self.state_fields)]
+
+    def _advance_lateral(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray) -> None:
+        self._advance(thrust_n, elevator_rad, bank_rad)
+
+    def _advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None) -> None:
         t0 = perf_counter()
         shared = self._shared
         shared[_COMMANDS.start] = thrust_n
         shared[_COMMANDS.start + 1] = elevator_rad
+        if bank_rad is not None:
+            shared[_COMMANDS.start + 2] = bank_rad
         if self.wind_enabled:
             shared[_WIND] = self._wind
         for conn in self._conns:
@@ -302,8 +344,11 @@ class ParallelJSBSimPlant(Plant):
         bridge0 = plant.timing["bridge_s"]
         if self.wind_enabled:
             plant.set_wind(self._wind[:, lo:hi].copy())
-        plant.advance(thrust_n[lo:hi].copy(), elevator_rad[lo:hi].copy())
-        plant.read_state(shared[_STATE, lo:hi])
+        if bank_rad is not None:
+            plant.advance(thrust_n[lo:hi].copy(), elevator_rad[lo:hi].copy(), bank_rad[lo:hi].copy())
+        else:
+            plant.advance(thrust_n[lo:hi].copy(), elevator_rad[lo:hi].copy())
+        plant.read_state(self._state_rows()[:, lo:hi])
         if self.wind_enabled:
             plant.read_wind(shared[_WIND_READ, lo:hi])
             self._hold_wind_over_period()
@@ -320,16 +365,18 @@ class ParallelJSBSimPlant(Plant):
         self.timing["plant_s"] += perf_counter() - t0 - bridge
 
     def read_state(self, out: np.ndarray) -> None:
-        out[:] = self._shared[_STATE]
+        out[:] = self._state_rows()
 
     def _read_wind(self, out: np.ndarray) -> None:
         out[:] = self._shared[_WIND_READ]
 
     def state(self) -> PlantState:
-        x, z, V, gamma, alpha, q, thrust, elevator = self._shared[_STATE].copy()
+        rows = self._state_rows().copy()
+        x, z, V, gamma, alpha, q, thrust, elevator = rows[: len(STATE_FIELDS)]
         return PlantState(
-            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator
-        )
+            t_s=self.t_s, x=x, z=z, V=V, gamma=gamma, alpha=alpha, q=q, thrust_n=thrust, elevator_rad=elevator,
+            lateral=rows[len(STATE_FIELDS) :] if self.lateral else None,
+        )  # fmt: skip
 
     def close(self) -> None:
         peaks = []
@@ -371,17 +418,19 @@ def make_jsbsim_plant(
     *,
     workers: int | None = None,
     native_turbulence: NativeTurbulence | None = None,
+    lateral: bool = False,
 ) -> Plant:
     """The registry's factory of the JSBSim plant (:func:`fdm_bridge.registry.make_plant`): a
     :class:`~fdm_bridge.jsbsim_plant.JSBSimPlant` in this process, or a :class:`ParallelJSBSimPlant` over
-    ``workers`` processes (None = :func:`default_workers`).  Registered here, not in :mod:`fdm_bridge.jsbsim_plant`,
+    ``workers`` processes (None = :func:`default_workers`); ``lateral``: the lateral plant (the bank command on
+    every follower, in this process and in the workers alike).  Registered here, not in :mod:`fdm_bridge.jsbsim_plant`,
     because this module builds on that one and the factory needs both."""
     workers = default_workers(n) if workers is None else int(workers)
     if workers > 1:
         return ParallelJSBSimPlant(
-            n, origin_altitude_m, rates, realism, workers=workers, native_turbulence=native_turbulence
+            n, origin_altitude_m, rates, realism, workers=workers, native_turbulence=native_turbulence, lateral=lateral
         )
-    return JSBSimPlant(n, origin_altitude_m, rates, realism, native_turbulence=native_turbulence)
+    return JSBSimPlant(n, origin_altitude_m, rates, realism, native_turbulence=native_turbulence, lateral=lateral)
 
 
 register_plant(

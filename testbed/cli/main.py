@@ -174,6 +174,18 @@ def _cmd_response(args: argparse.Namespace) -> int:
     plants = _plants(args.plant)
     summary = run_response(spec, plants, Path(args.out), realism=args.realism)
     print(f"wrote {args.out}/response.csv, response.png, summary.json")
+    if "steps" in summary:
+
+        def cell(v, scale=1.0):
+            return "-" if v is None else f"{v * scale:.3g}"
+
+        # both lateral responses are angles (phi, chi - chi(0)): the steady error in degrees
+        print(f"  {'plant':10s} {'rise [s]':>9s} {'overshoot %':>11s} {'settling [s]':>12s} {'steady err [deg]':>16s}")
+        for plant, m in summary["steps"].items():
+            print(
+                f"  {plant:10s} {cell(m['rise_s']):>9s} {cell(m['overshoot_pct']):>11s} {cell(m['settling_s']):>12s} "
+                f"{cell(m['steady_error'], math.degrees(1.0)):>16s}"
+            )
     if "difference" in summary:
         for state, d in summary["difference"].items():
             print(f"  {state:6s} rms {d['rms']:.3e}  max {d['max_abs']:.3e}")
@@ -581,9 +593,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_trim)
 
     p = sub.add_parser("response", help="open-loop response from trim, JSBSim against simplified")
-    p.add_argument("--input", choices=("doublet", "thrust-step"), default="doublet")
+    p.add_argument("--input", choices=("doublet", "thrust-step", "bank-step", "course-step"), default="doublet")
     p.add_argument(
-        "--amplitude", type=_finite("amplitude"), default=0.05, help="doublet: elevator [rad]; thrust-step: thrust [N]"
+        "--amplitude",
+        type=_finite("amplitude"),
+        default=0.05,
+        help="doublet: elevator [rad]; thrust-step: thrust [N]; bank-step: bank command [rad] (+ right); "
+        "course-step: course change [rad] (+ left), flown by the study's course hold",
     )
     p.add_argument("--airspeed", type=_finite("airspeed"), default=30.0, help="airspeed [m/s]")
     p.add_argument("--altitude", type=_finite("altitude"), default=300.0, help="altitude [m]")

@@ -6,7 +6,10 @@ and receives the same input on top of its trim inputs:
 
 - ``doublet``: elevator +A for 0.5 s from t = 1 s, then -A for 0.5 s, then trim
   (A in rad, standard convention: + is trailing edge down, nose down first);
-- ``thrust-step``: thrust + A newtons from t = 1 s on.
+- ``thrust-step``: thrust + A newtons from t = 1 s on;
+- ``bank-step``, ``course-step``: the lateral steps on the lateral plants (:mod:`testbed.studies.lateral_response`:
+  a bank command of A rad, or a course change of A rad flown by a proportional course hold), each measured by its
+  rise time, overshoot, settling time and steady error (``summary["steps"]``).
 """
 
 from __future__ import annotations
@@ -20,8 +23,17 @@ import pandas as pd
 
 from controller.errors import ConfigError
 from fdm_bridge import InitialConditions, PlantRates, RealismOptions, make_plant
+from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD
+from testbed.studies.lateral_response import (
+    LATERAL_INPUTS,
+    fly_lateral_response,
+    lateral_step_metrics,
+    plot_lateral_response,
+)
 
-INPUTS = ("doublet", "thrust-step")
+LONGITUDINAL_INPUTS = ("doublet", "thrust-step")
+INPUTS = LONGITUDINAL_INPUTS + LATERAL_INPUTS
+LATERAL_STATES = ("y", "chi", "phi", "p", "r", "beta")
 STATES = ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad")
 INPUT_START_S = 1.0
 DOUBLET_HALF_S = 0.5
@@ -45,13 +57,24 @@ class ResponseSpec:
         from fdm_bridge import load_airframe
 
         airframe = load_airframe()
-        limit, unit = (
-            (airframe.thrust_max_n, "N") if self.input == "thrust-step" else (airframe.elevator_limit_rad, "rad")
-        )
-        if not (np.isfinite(self.amplitude) and abs(self.amplitude) <= limit):
+        limit, unit, what = {
+            "thrust-step": (airframe.thrust_max_n, "N", "the airframe's input range"),
+            "doublet": (airframe.elevator_limit_rad, "rad", "the airframe's input range"),
+            "bank-step": (DEFAULT_BANK_LIMIT_RAD, "rad", "the bank limit, 35 deg"),
+            "course-step": (np.pi, "rad", "half a turn"),
+        }[self.input]
+        nonzero = self.input in LATERAL_INPUTS  # a lateral step of 0 has no rise, overshoot or settling
+        if not (
+            np.isfinite(self.amplitude) and abs(self.amplitude) <= limit and (abs(self.amplitude) > 0 or not nonzero)
+        ):
             raise ConfigError(
-                f"amplitude = {self.amplitude!r}: a {self.input} of at most {limit:g} {unit} either way (the "
-                "airframe's input range)"
+                f"amplitude = {self.amplitude!r}: a {self.input} of at most {limit:g} {unit} either way ({what})"
+                + (", not 0" if nonzero else "")
+            )
+        if self.input in LATERAL_INPUTS and self.duration_s <= INPUT_START_S + 1.0:
+            raise ConfigError(
+                f"duration = {self.duration_s!r} s: a {self.input} needs more than {INPUT_START_S + 1.0:g} s "
+                "(the step at 1 s, the steady error over the last second)"
             )
         if not (np.isfinite(self.duration_s) and 0.0 < self.duration_s <= 3600.0):
             raise ConfigError(f"duration = {self.duration_s!r} s: must be in (0, 3600]")
@@ -69,7 +92,21 @@ def input_offsets(spec: ResponseSpec, t_s: float) -> tuple[float, float]:
 
 
 def fly_response(spec: ResponseSpec, plant: str, realism: RealismOptions | None = None) -> pd.DataFrame:
-    """Fly one plant open loop; one row per control tick (t = 0 included)."""
+    """Fly one plant open loop; one row per control tick (t = 0 included).  A lateral input flies the lateral
+    plant (:func:`testbed.studies.lateral_response.fly_lateral_response`: its rows have the lateral columns too)."""
+    if spec.input in LATERAL_INPUTS:
+        return fly_lateral_response(
+            spec.input,
+            spec.amplitude,
+            plant,
+            airspeed_mps=spec.airspeed_mps,
+            altitude_m=spec.altitude_m,
+            gamma_rad=spec.gamma_rad,
+            duration_s=spec.duration_s,
+            rates=spec.rates,
+            t_step=INPUT_START_S,
+            realism=realism,
+        )
     p = make_plant(plant, 1, spec.altitude_m, spec.rates, realism)
     try:
         start = InitialConditions(
@@ -96,7 +133,10 @@ def fly_response(spec: ResponseSpec, plant: str, realism: RealismOptions | None 
     return df
 
 
-def compare_plants(log: pd.DataFrame, states=("V", "gamma", "alpha", "q", "x", "z")) -> dict:
+LONGITUDINAL_STATES = ("V", "gamma", "alpha", "q", "x", "z")  #: what compare_plants compares by default
+
+
+def compare_plants(log: pd.DataFrame, states=LONGITUDINAL_STATES) -> dict:
     """Per-state RMS and max |difference| between the jsbsim and simplified rows of ``log``."""
     a = log[log.plant == "jsbsim"].reset_index(drop=True)
     b = log[log.plant == "simplified"].reset_index(drop=True)
@@ -151,7 +191,8 @@ def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path, rea
     log = pd.concat([fly_response(spec, p, options) for p in plants], ignore_index=True)
     log.to_csv(out_dir / "response.csv", index=False, float_format="%.10g")
     title = f"{spec.input} {spec.amplitude:g} at {spec.airspeed_mps:g} m/s, {spec.altitude_m:g} m (realism {realism})"
-    plot_response(log, out_dir / "response.png", title)
+    lateral = spec.input in LATERAL_INPUTS
+    (plot_lateral_response if lateral else plot_response)(log, out_dir / "response.png", title)
     summary = {
         "input": spec.input,
         "amplitude": spec.amplitude,
@@ -162,7 +203,13 @@ def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path, rea
         "realism": realism,
         "plants": list(plants),
     }
+    if lateral:
+        summary["steps"] = {
+            p: lateral_step_metrics(log[log.plant == p], spec.input, spec.amplitude, INPUT_START_S).as_dict()
+            for p in plants
+        }
     if set(plants) == {"jsbsim", "simplified"}:
-        summary["difference"] = compare_plants(log)
+        states = LONGITUDINAL_STATES + (LATERAL_STATES if lateral else ())
+        summary["difference"] = compare_plants(log, states)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
