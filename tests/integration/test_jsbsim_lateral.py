@@ -1,11 +1,11 @@
 """The JSBSim aircraft's lateral-directional axes through the bridge: the hold switch and the inner loops.
 
-A foundation no scenario flies yet (docs/flight-models.md, "The lateral axes").  Each test builds one
-JSBSim follower, trims it at 30 m/s and 300 m and flies it from Python at 100 Hz (FDM 200 Hz, as the
-plant does).  The turn tests hold the altitude and the speed with a small pitch and thrust loop of
-their own (:func:`longitudinal_hold`): with the elevator held at its wings-level trim a banked aircraft
-sinks (its lift's vertical part falls by cos(phi)), and the closed forms of the level turn would not
-apply.  Frame and signs: docs/three-d.md (y to the left, course counter-clockwise, bank > 0 right wing
+One follower flown by hand (docs/flight-models.md, "The lateral axes"; the lateral plant built on it:
+test_jsbsim_lateral_plant.py).  Each test builds one JSBSim follower, trims it at 30 m/s and 300 m and
+flies it from Python at 100 Hz (FDM 200 Hz, as the plant does).  The turn tests hold the altitude and the
+speed with a small pitch and thrust loop of their own (:func:`longitudinal_hold`): with the elevator held at
+its wings-level trim a banked aircraft sinks (its lift's vertical part falls by cos(phi)), and the closed
+forms of the level turn would not apply.  Frame and signs: docs/three-d.md (y to the left, course counter-clockwise, bank > 0 right wing
 down), so a right turn has phi > 0, a decreasing course and y < 0.
 """
 
