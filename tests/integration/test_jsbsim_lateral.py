@@ -5,8 +5,8 @@ test_jsbsim_lateral_plant.py).  Each test builds one JSBSim follower, trims it a
 flies it from Python at 100 Hz (FDM 200 Hz, as the plant does).  The turn tests hold the altitude and the
 speed with a small pitch and thrust loop of their own (:func:`longitudinal_hold`): with the elevator held at
 its wings-level trim a banked aircraft sinks (its lift's vertical part falls by cos(phi)), and the closed
-forms of the level turn would not apply.  Frame and signs: docs/three-d.md (y to the left, course counter-clockwise, bank > 0 right wing
-down), so a right turn has phi > 0, a decreasing course and y < 0.
+forms of the level turn would not apply.  Frame and signs: docs/three-d.md (y to the left, course
+counter-clockwise, bank > 0 right wing down), so a right turn has phi > 0, a decreasing course and y < 0.
 """
 
 from __future__ import annotations
