@@ -561,7 +561,7 @@ def run_closed_loop(
                 k, rows, status = flight.progress.tolist()
                 advanced = k - k0
                 if plant_step is not None and advanced:
-                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd)
+                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd, flight.bank_cmd)
             timing["ticks"] += advanced + (status == TickStatus.DONE)
             if status == TickStatus.OUTSIDE:
                 divergence = Divergence(time_s=k * dt, reason=str(envelope_breach(state, envelope)))
@@ -575,7 +575,7 @@ def run_closed_loop(
             if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
                 flush()
             if status == TickStatus.HOLD:
-                plant.advance(thrust_cmd.copy(), elevator_cmd.copy())
+                plant.advance(thrust_cmd.copy(), elevator_cmd.copy(), flight.bank_cmd.copy() if plant.lateral else None)
                 plant.read_state(rows_view)
             if progress is not None and k >= next_report:
                 progress(k / max(n_ticks, 1), k * dt)
