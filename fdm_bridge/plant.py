@@ -290,9 +290,10 @@ class Plant(ABC):
         :data:`STATE_FIELDS`."""
         return STATE_3D_FIELDS if self.lateral else STATE_FIELDS
 
-    def step(self, thrust_n: np.ndarray, elevator_rad: np.ndarray) -> PlantState:
-        """Hold the commands for one control period (``rates.substeps`` FDM steps)."""
-        self.advance(thrust_n, elevator_rad)
+    def step(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None) -> PlantState:
+        """Hold the commands for one control period (``rates.substeps`` FDM steps); ``bank_rad`` as in
+        :meth:`advance`."""
+        self.advance(thrust_n, elevator_rad, bank_rad)
         return self.state()
 
     def advance(self, thrust_n: np.ndarray, elevator_rad: np.ndarray, bank_rad: np.ndarray | None = None) -> None:
