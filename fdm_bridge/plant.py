@@ -4,6 +4,10 @@ Frame (the paper's): x forward along the formation's direction of flight, z
 up, metres, relative to a scenario origin shared by all followers at altitude
 ``origin_altitude_m`` above sea level.  Angles in rad, rates in rad/s; thrust
 in N; elevator in the standard convention (see :mod:`fdm_bridge.conventions`).
+
+A lateral plant (:attr:`Plant.lateral`, issue 23) flies in 3-D, in the frame of docs/three-d.md: y to the left
+(y = z x x), the course chi counter-clockwise from +x seen from above, the bank phi > 0 right wing down; it takes
+the bank command phi_c besides thrust and elevator and reads the 16 rows of :data:`STATE_3D_FIELDS`.
 """
 
 from __future__ import annotations
