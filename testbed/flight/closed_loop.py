@@ -276,6 +276,7 @@ class Flight(NamedTuple):
         np.ndarray
     )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
     law_values: np.ndarray  #: (n, law columns) a per-tick law's own log values of this tick
+    bank_cmd: np.ndarray  #: (n,) the bank command [rad] advance_period passes (zeros: no 3-D law yet writes it)
 
 
 @jit
@@ -424,7 +425,7 @@ def fly_ticks(
             break
         else:
             thrust_cmd, elevator_cmd = plant_commands(buffers, faults)
-            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.state_rows)
+            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.bank_cmd, flight.state_rows)
             if rows + n > flight.block.shape[0]:
                 progress[2] = TickStatus.BLOCK_FULL
                 break
@@ -516,6 +517,7 @@ def run_closed_loop(
         progress=np.zeros(3, np.int64),
         extras=extras,
         law_values=controller.law_values,
+        bank_cmd=np.zeros(n),
     )
     if plant_step is not None:
         timing["fused"] = True
@@ -559,7 +561,7 @@ def run_closed_loop(
                 k, rows, status = flight.progress.tolist()
                 advanced = k - k0
                 if plant_step is not None and advanced:
-                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd)
+                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd, flight.bank_cmd)
             timing["ticks"] += advanced + (status == TickStatus.DONE)
             if status == TickStatus.OUTSIDE:
                 divergence = Divergence(time_s=k * dt, reason=str(envelope_breach(state, envelope)))
@@ -573,7 +575,7 @@ def run_closed_loop(
             if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
                 flush()
             if status == TickStatus.HOLD:
-                plant.advance(thrust_cmd.copy(), elevator_cmd.copy())
+                plant.advance(thrust_cmd.copy(), elevator_cmd.copy(), flight.bank_cmd.copy() if plant.lateral else None)
                 plant.read_state(rows_view)
             if progress is not None and k >= next_report:
                 progress(k / max(n_ticks, 1), k * dt)
