@@ -421,7 +421,7 @@ def build_conditions(scenario, n_ticks: int, dt: float, span_m: float) -> Flight
     slots = scenario.slot_offsets()
     xs = np.concatenate([starts[:, 0], (path[:, None, 0] + slots[None, :, 0]).ravel()])
     zs = np.concatenate([starts[:, 1], (path[:, None, 1] + slots[None, :, 1]).ravel()])
-    altitude = scenario.origin_altitude_m + float(scenario.leader.initial_position_m[1])
+    altitude = scenario.origin_altitude_m + float(scenario.leader.initial_position_m[-1])
     return FlightConditions(
         d,
         n=scenario.n,

@@ -369,14 +369,19 @@ def _build_tuple(tp: Any, value: Any, path: str, source: str, shown: str) -> tup
 
 
 def to_plain(obj: Any) -> Any:
-    """``obj`` as plain YAML/JSON data: dataclass -> dict of its init fields (in declaration order),
-    tuple / list / ndarray -> list, numpy scalar -> Python scalar; dicts keep their keys.
+    """``obj`` as plain YAML/JSON data: dataclass -> dict of its init fields (in declaration order; a field whose
+    metadata has ``omit_if_none`` is left out while it is None), tuple / list / ndarray -> list, numpy scalar ->
+    Python scalar; dicts keep their keys.
 
     Raises:
         TypeError: a value that has no plain form.
     """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: to_plain(getattr(obj, f.name)) for f in _init_fields(type(obj))}
+        return {
+            f.name: to_plain(getattr(obj, f.name))
+            for f in _init_fields(type(obj))
+            if not (f.metadata.get("omit_if_none") and getattr(obj, f.name) is None)
+        }
     if isinstance(obj, Mapping):
         return {k: to_plain(v) for k, v in obj.items()}
     if isinstance(obj, np.ndarray):

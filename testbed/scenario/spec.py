@@ -26,6 +26,7 @@ from controller.observer import CommunicationGraph
 from fdm_bridge.options import PlantRates, RealismOptions
 from testbed.conditions.disturbances_block import DisturbancesSpec
 from testbed.scenario.geodesy import GeoOrigin
+from testbed.scenario.leader_path import LeaderPathSpec
 
 __all__ = [
     "AssignmentMethod",
@@ -42,10 +43,23 @@ __all__ = [
     "RatesSpec",
     "EnvelopeSpec",
     "Scenario",
+    "FormationFrame",
+    "FORMATION_FRAMES",
+    "PLANAR_ASSIGNMENT_METHODS",
+    "OMIT_IF_NONE",
 ]
 
 AssignmentMethod = Literal["ray_scan", "ray_scan_published", "hungarian", "capt", "index"]
 ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "ray_scan_published", "hungarian", "capt", "index")
+PLANAR_ASSIGNMENT_METHODS: tuple[str, ...] = ("ray_scan", "ray_scan_published")
+"""Assignment methods that scan a plane (Algorithm 1's rotating ray): refused in 3-D unless every point has y = 0."""
+FormationFrame = Literal["leader", "inertial"]
+FORMATION_FRAMES: tuple[str, ...] = ("leader", "inertial")
+"""3-D only: ``leader`` = slots turn with the leader's course (controller.slot_frame), ``inertial`` = they do not."""
+OMIT_IF_NONE = {"omit_if_none": True}
+"""Field metadata: :func:`testbed.scenario.schema.to_plain` leaves the field out while it is None.  The 3-D fields
+carry it, so that every 2-D scenario's resolved dump stays what it was before they existed; a 3-D scenario's
+:meth:`Scenario.resolved` fills them in, so its dump writes them out."""
 MAX_DURATION_S = 3600.0
 MAX_CONTROL_HZ = 1000.0
 """Fastest control rate [Hz] (the paper's loop runs at 100 Hz; 1 kHz is beyond any autopilot of this class)."""
@@ -78,6 +92,27 @@ def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
     return out
 
 
+def _point(value: Any, name: str) -> tuple[float, ...]:
+    """A point [x, z] (2-D, or y = 0) or [x, y, z] (3-D) as a tuple of 2 or 3 floats."""
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} = {value!r}: must be 2 numbers [x, z] or 3 numbers [x, y, z]") from None
+    if len(out) not in (2, 3):
+        raise ConfigError(f"{name} = {value!r}: must be 2 numbers [x, z] or 3 numbers [x, y, z]")
+    return out
+
+
+def xyz(point: tuple[float, ...]) -> tuple[float, float, float]:
+    """[x, y, z] of a point written [x, z] (y = 0) or [x, y, z] [m]."""
+    return (point[0], 0.0, point[1]) if len(point) == 2 else (point[0], point[1], point[2])
+
+
+def xz(point: tuple[float, ...]) -> tuple[float, float]:
+    """[x, z] of a point written [x, z] or [x, y, z] [m] (its projection on the paper's vertical plane)."""
+    return (point[0], point[-1])
+
+
 # ----------------------------------------------------------------------------------------------------------
 # the parts
 # ----------------------------------------------------------------------------------------------------------
@@ -98,17 +133,30 @@ class LeaderSpec:
         velocity_mps: constant part of p_l_dot (x, z) [m/s].
         sine_amplitude_mps: amplitude of the sine part (x, z) [m/s].
         sine_omega_rad_s: its angular frequency [rad/s], >= 0.
+        path: 3-D only (``docs/three-d.md``): the leader's path (:class:`testbed.scenario.leader_path.LeaderPathSpec`);
+            given, the scenario is 3-D and the four fields above must keep their defaults.  None: no path (2-D, or
+            a 3-D scenario's straight level leader from ``initial_position_m`` at ``velocity_mps``).
+
+    In a 3-D scenario ``initial_position_m`` may be [x, y, z]; :meth:`position` and its siblings stay the paper's
+    (x, z) integrator (a 3-D flight reads :attr:`testbed.plan.three_d.ThreeDPlan.path` instead).
     """
 
-    initial_position_m: tuple[float, float] = (10.0, 0.0)
+    initial_position_m: tuple[float, float] | tuple[float, float, float] = (10.0, 0.0)
     velocity_mps: tuple[float, float] = (30.0, 0.0)
     sine_amplitude_mps: tuple[float, float] = (0.0, 0.1)
     sine_omega_rad_s: float = 0.2
+    path: LeaderPathSpec | None = field(default=None, metadata=OMIT_IF_NONE)
 
     def __post_init__(self) -> None:
-        for name in ("initial_position_m", "velocity_mps", "sine_amplitude_mps"):
+        object.__setattr__(self, "initial_position_m", _point(self.initial_position_m, "initial_position_m"))
+        for name in ("velocity_mps", "sine_amplitude_mps"):
             object.__setattr__(self, name, _floats(getattr(self, name), 2, name))
         object.__setattr__(self, "sine_omega_rad_s", float(self.sine_omega_rad_s))
+
+    @property
+    def initial_position_xz(self) -> tuple[float, float]:
+        """p_l(0) (x, z) [m]: the point's projection on the vertical plane (y dropped)."""
+        return xz(self.initial_position_m)
 
     def _parts(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         tt = np.asarray(t, dtype=float)[..., None]
@@ -117,7 +165,7 @@ class LeaderSpec:
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """p_l(t) [m]: shape (2,) for a scalar t [s], t.shape + (2,) for an array."""
         tt, v, a, w = self._parts(t)
-        p = np.asarray(self.initial_position_m) + v * tt
+        p = np.asarray(self.initial_position_xz) + v * tt
         if w != 0.0:
             p = p + a * (2.0 * np.sin(0.5 * w * tt) ** 2) / w  # (1 - cos x) without cancellation
         return p
@@ -149,17 +197,33 @@ class FollowerSpec:
         airspeed_mps: V_i(0) [m/s]; the follower starts trimmed at this airspeed and ``gamma_rad``.
         gamma_rad: gamma_i(0) [rad].
         name: label; "" = ``uav<i>`` (1-based).
+        course_rad: 3-D only: chi_i(0) [rad], CCW from +x seen from above; None = the leader's initial course
+            (what :meth:`Scenario.resolved` writes in a 3-D scenario).
+
+    ``position_m`` and ``slot_m`` are [x, z] (2-D, or y = 0 in 3-D) or [x, y, z] (3-D: y to the LEFT of +x, and of
+    the leader's course for a slot); a follower point with three components makes the scenario 3-D.
     """
 
-    position_m: tuple[float, float]
-    slot_m: tuple[float, float]
+    position_m: tuple[float, float] | tuple[float, float, float]
+    slot_m: tuple[float, float] | tuple[float, float, float]
     airspeed_mps: float = 30.0
     gamma_rad: float = 0.0
     name: str = ""
+    course_rad: float | None = field(default=None, metadata=OMIT_IF_NONE)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "position_m", _floats(self.position_m, 2, "position_m"))
-        object.__setattr__(self, "slot_m", _floats(self.slot_m, 2, "slot_m"))
+        object.__setattr__(self, "position_m", _point(self.position_m, "position_m"))
+        object.__setattr__(self, "slot_m", _point(self.slot_m, "slot_m"))
+
+    @property
+    def three_d(self) -> bool:
+        """Either point has three components."""
+        return len(self.position_m) == 3 or len(self.slot_m) == 3
+
+    @property
+    def height_m(self) -> float:
+        """z of the start [m] (the last component)."""
+        return self.position_m[-1]
 
 
 @dataclass(frozen=True)
@@ -270,9 +334,33 @@ class Scenario:
     realism: RealismOptions | None = None
     controller: ControllerParams = field(default_factory=ControllerParams)
     disturbances: DisturbancesSpec = field(default_factory=DisturbancesSpec)
+    formation_frame: FormationFrame | None = field(default=None, metadata=OMIT_IF_NONE)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "followers", tuple(self.followers))
+
+    @property
+    def three_d(self) -> bool:
+        """A 3-D scenario: ``leader.path`` is given or some follower point has three components
+        (``/work/contract3d.md``, docs/three-d.md).  Every 2-D code path is taken only when this is False."""
+        return self.leader.path is not None or any(f.three_d for f in self.followers)
+
+    @property
+    def rotating(self) -> bool:
+        """3-D: the slots turn with the leader's course (``formation_frame`` leader, the default)."""
+        return self.three_d and (self.formation_frame or "leader") == "leader"
+
+    def initial_positions_3d(self) -> np.ndarray:
+        """p_i(0), (n, 3) [m] [x, y, z], inertial ([x, z] points have y = 0)."""
+        return np.array([xyz(f.position_m) for f in self.followers], dtype=float).reshape(-1, 3)
+
+    def slot_offsets_3d(self) -> np.ndarray:
+        """d_il, (n, 3) [m] [x, y, z] in the leader's frame, in the order of ``followers``."""
+        return np.array([xyz(f.slot_m) for f in self.followers], dtype=float).reshape(-1, 3)
+
+    def leader_initial_course_rad(self) -> float:
+        """chi_L(0) [rad]: the path's initial course, 0 for a straight leader along +x."""
+        return self.leader.path.initial_course_rad if self.leader.path is not None else 0.0
 
     @property
     def n(self) -> int:
@@ -285,16 +373,16 @@ class Scenario:
         return tuple(f.name or f"uav{i + 1}" for i, f in enumerate(self.followers))
 
     def initial_positions(self) -> np.ndarray:
-        """p_i(0), (n, 2) [m], inertial."""
-        return np.array([f.position_m for f in self.followers], dtype=float).reshape(-1, 2)
+        """p_i(0), (n, 2) [m], inertial (x, z) (a 3-D point's y dropped)."""
+        return np.array([xz(f.position_m) for f in self.followers], dtype=float).reshape(-1, 2)
 
     def initial_positions_lfrf(self) -> np.ndarray:
         """p_bar_i(0) = p_i(0) - p_l(0), (n, 2) [m], LFRF: what Algorithm 1 reads."""
-        return self.initial_positions() - np.asarray(self.leader.initial_position_m)
+        return self.initial_positions() - np.asarray(self.leader.initial_position_xz)
 
     def slot_offsets(self) -> np.ndarray:
-        """d_il, (n, 2) [m], LFRF, in the order of ``followers``."""
-        return np.array([f.slot_m for f in self.followers], dtype=float).reshape(-1, 2)
+        """d_il, (n, 2) [m], LFRF (x, z), in the order of ``followers``."""
+        return np.array([xz(f.slot_m) for f in self.followers], dtype=float).reshape(-1, 2)
 
     def effective_graph(self) -> GraphSpec:
         """``graph``, or the default chain when it is None."""
@@ -325,9 +413,16 @@ class Scenario:
         formation (the path timing, the bounds derived from the airframe) is added by
         :func:`testbed.plan.flight_plan.plan_flight`.  ``realism`` stays as it is (None depends on the plant
         chosen at run time).  Idempotent."""
-        return dataclasses.replace(
+        out = dataclasses.replace(
             self,
             graph=self.effective_graph(),
             controller=self.effective_controller(),
             disturbances=self.disturbances.resolved(),
         )
+        if not self.three_d:
+            return out
+        chi0 = self.leader_initial_course_rad()
+        followers = tuple(
+            f if f.course_rad is not None else dataclasses.replace(f, course_rad=chi0) for f in self.followers
+        )
+        return dataclasses.replace(out, followers=followers, formation_frame=self.formation_frame or "leader")

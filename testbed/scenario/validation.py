@@ -27,6 +27,7 @@ from testbed.scenario.spec import (
     Scenario,
     ScenarioAssumptionError,
 )
+from testbed.scenario.three_d import build_path, check_three_d, check_two_d, starts_in_leader_frame
 
 __all__ = ["validate", "fmt"]
 
@@ -132,6 +133,12 @@ def validate(scenario: Scenario, source: str = "") -> None:
     # -- leader -------------------------------------------------------------------------------
     if not (s.leader.sine_omega_rad_s >= 0.0):
         fail("leader.sine_omega_rad_s", s.leader.sine_omega_rad_s, "must be >= 0 rad/s (0 = no sine)")
+    path = None
+    if s.three_d:  # 3-D only: the 2-D checks below read the x-z part of each point
+        check_three_d(s, fail)
+        path = build_path(s, source)
+    else:
+        check_two_d(s, fail)
 
     # -- followers ----------------------------------------------------------------------------
     if s.n < 1:
@@ -160,7 +167,7 @@ def validate(scenario: Scenario, source: str = "") -> None:
                 f.gamma_rad,
                 f"|gamma| must be < envelope.gamma_max_rad = {fmt(env.gamma_max_rad)} rad",
             )
-        height = s.origin_altitude_m + f.position_m[1]
+        height = s.origin_altitude_m + f.height_m
         if not (height > env.altitude_min_m):
             fail(
                 f"{p}.position_m",
@@ -170,7 +177,8 @@ def validate(scenario: Scenario, source: str = "") -> None:
             )
     try:
         if s.assignment == "ray_scan_published":
-            check_assumptions(s.initial_positions_lfrf(), s.slot_offsets())
+            starts = s.initial_positions_lfrf() if path is None else starts_in_leader_frame(s, path)[:, [0, 2]]
+            check_assumptions(starts, s.slot_offsets())
     except AssumptionError as exc:
         prefix = f"{source}: " if source else ""
         raise ScenarioAssumptionError(
@@ -235,7 +243,7 @@ def _check_disturbances(s: Scenario, fail) -> None:
             fail("disturbances.links", "(its links)", str(exc).removeprefix("links: "))
     if d.wind is not None and d.wind.turbulence is not None:
         try:
-            d.wind.turbulence.parameters(s.origin_altitude_m + s.leader.initial_position_m[1])
+            d.wind.turbulence.parameters(s.origin_altitude_m + s.leader.initial_position_m[-1])
         except ConfigError as exc:
             fail("disturbances.wind.turbulence.w20_mps", d.wind.turbulence.w20_mps, str(exc).partition(": ")[2])
 

@@ -178,7 +178,8 @@ def test_specs_coerce_sequences_to_float_tuples():
     assert f.position_m == (-8.0, -8.0) and f.slot_m == (2.5, -5.0)
     assert Scenario(name="x", followers=[f]).followers == (f,)
     with pytest.raises(ConfigError, match="slot_m"):
-        FollowerSpec(position_m=(0, 0), slot_m=(1, 2, 3))
+        FollowerSpec(position_m=(0, 0), slot_m=(1, 2, 3, 4))
+    assert FollowerSpec(position_m=(0, 0), slot_m=(1, 2, 3)).three_d  # [x, y, z] makes a 3-D follower
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -200,7 +201,10 @@ def test_dump_load_round_trip_with_every_default_written(tmp_path):
     assert again == s
     assert again.realism == RealismOptions(servo=False, stall_rate=40.0)
     plain = yaml.safe_load(text)
-    assert list(plain) == list(Scenario.__dataclass_fields__)  # every field, in declaration order
+    three_d_only = [k for k, f in Scenario.__dataclass_fields__.items() if f.metadata.get("omit_if_none")]
+    assert three_d_only == ["formation_frame"]
+    # every field, in declaration order, but the 3-D-only ones (None in 2-D: left out, so 2-D dumps are unchanged)
+    assert list(plain) == [k for k in Scenario.__dataclass_fields__ if k not in three_d_only]
     assert plain["graph"] == {"pinned": [1], "edges": [[1, 2], [2, 3], [3, 4]]}
     assert plain["controller"]["velocity"]["thrust"]["t_max"] == 100.0
     assert plain["envelope"] == {
