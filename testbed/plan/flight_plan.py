@@ -29,7 +29,8 @@ from fdm_bridge import environment_at, load_airframe
 from testbed.plan.derived_defaults import derive_controller, leader_path, speed_command_band, transit_times
 from testbed.plan.formation import MIN_PATH_M, Formation, plan_formation
 from testbed.plan.nominal import nominal_airframe
-from testbed.plan.preflight import Finding, check_plan, is_feasible, verdict
+from testbed.plan.preflight import Finding, check_plan, check_plan_3d, is_feasible, verdict
+from testbed.plan.three_d import ThreeDPlan, longitudinal_scenario, plan_three_d, slot_tracks
 from testbed.scenario.schema import config_error
 from testbed.scenario.spec import Scenario
 from testbed.scenario.validation import fmt, validate
@@ -48,6 +49,9 @@ class FlightPlan:
         nominal: the nominal airframe the controller assumes, at the scenario's origin altitude.
         thrust_max_n: the largest thrust the airframe and the limits allow [N].
         findings: the pre-flight check's findings, ``ok`` and ``risky``.
+        three_d: the 3-D plan (:class:`testbed.plan.three_d.ThreeDPlan`); None for every 2-D scenario.  In 3-D,
+            ``formation`` is the longitudinal geometry the paper's law reads: b (n, 2) and c (n,) in the
+            (along-track, vertical) plane of each slot's track, slot_offsets the slots' (x, z).
     """
 
     scenario: Scenario
@@ -55,6 +59,7 @@ class FlightPlan:
     nominal: NominalAirframe
     thrust_max_n: float
     findings: tuple[Finding, ...]
+    three_d: ThreeDPlan | None = None
 
     @property
     def feasible(self) -> bool:
@@ -107,6 +112,8 @@ def plan_flight(scenario: Scenario, source: str = "", formation: Formation | Non
     def fail(path: str, value: Any, allowed: str) -> None:
         raise config_error(source, path, value, allowed)
 
+    if s.three_d:
+        return _plan_flight_3d(s, source, fail)
     _check_leader_path(s, fail)
     if formation is None:
         formation = _planned_formation(s, fail)
@@ -116,6 +123,67 @@ def plan_flight(scenario: Scenario, source: str = "", formation: Formation | Non
     flown = dataclasses.replace(s, controller=derive_controller(s, nominal, thrust_max, formation))
     findings = tuple(check_plan(flown, formation, nominal, thrust_max))
     return FlightPlan(flown, formation, nominal, thrust_max, findings)
+
+
+def _plan_flight_3d(s: Scenario, source: str, fail) -> FlightPlan:
+    """plan_flight of a 3-D scenario: the 3-D plan and its longitudinal formation (:func:`plan_three_d`), the path
+    flown in formation, the bounds derived on the longitudinal scenario (:func:`longitudinal_scenario`), the
+    pre-flight check with the turn findings (:func:`testbed.plan.preflight.check_plan_3d`)."""
+    try:
+        three, formation = plan_three_d(s, source)
+    except AssumptionError as exc:
+        fail("followers[*].position_m", "(starts and slots)", f"{exc} (in 3-D); move their starts or slots apart")
+    airframe = load_airframe()
+    nominal = nominal_airframe(airframe, environment_at(s.origin_altitude_m))
+    thrust_max = min(s.limits.thrust_max_n, airframe.thrust_max_n)
+    projected = longitudinal_scenario(s, three, formation)
+    _check_path_3d(s, projected, three, fail)
+    controller = derive_controller(projected, nominal, thrust_max, formation)
+    flown = dataclasses.replace(s, controller=controller)
+    projected = dataclasses.replace(projected, controller=controller)
+    findings = tuple(check_plan_3d(projected, formation, nominal, thrust_max, three, airframe))
+    return FlightPlan(flown, formation, nominal, thrust_max, findings, three)
+
+
+def _check_path_3d(s: Scenario, projected: Scenario, three: ThreeDPlan, fail) -> None:
+    """The 3-D leader's path over [0, duration] (1001 samples or one per second, whichever is more): its speed inside
+    the speed band, its flight-path angle inside the limits, every slot above the lowest height."""
+    t = np.linspace(0.0, s.duration_s, max(1001, int(math.ceil(s.duration_s)) + 1))
+    path = three.path
+    name = "leader.path.speed_mps" if s.leader.path is not None else "leader.velocity_mps"
+    value = s.leader.path.speed_mps if s.leader.path is not None else list(s.leader.velocity_mps)
+    lo, hi = speed_command_band(projected)
+    lo, hi = max(lo, s.envelope.airspeed_min_mps), min(hi, s.envelope.airspeed_max_mps)
+    speed = path.speed(t)
+    for k, bad in ((int(np.argmin(speed)), speed.min() <= lo), (int(np.argmax(speed)), speed.max() >= hi)):
+        if bad:
+            fail(
+                name,
+                value,
+                f"the leader flies at {fmt(speed[k])} m/s at t = {fmt(t[k])} s; the followers fly its speed, so it "
+                f"must stay inside ({fmt(lo)}, {fmt(hi)}) m/s (envelope airspeeds and controller.speed_command_limits, "
+                "widened about the leader's initial speed when derived_bounds)",
+            )
+    gamma = np.arcsin(np.clip(path.climb_rate(t) / speed, -1.0, 1.0))
+    g_lim = min(s.envelope.gamma_max_rad, s.controller.flight_path_command_limit)
+    k = int(np.argmax(np.abs(gamma)))
+    if abs(gamma[k]) >= g_lim:
+        fail(
+            name,
+            value,
+            f"the leader's flight-path angle is {fmt(gamma[k])} rad at t = {fmt(t[k])} s; it must stay inside "
+            f"+-{fmt(g_lim)} rad (envelope.gamma_max_rad and controller.flight_path_command_limit)",
+        )
+    height = s.origin_altitude_m + slot_tracks(path, three.slots_m, three.rotating, t).position[..., 2]
+    k, j = (int(x) for x in np.unravel_index(int(np.argmin(height)), height.shape))
+    if height[k, j] <= s.envelope.altitude_min_m:
+        slot = int(three.slot_numbers[j]) - 1
+        fail(
+            f"followers[{slot}].slot_m",
+            list(s.followers[slot].slot_m),
+            f"this slot is {fmt(height[k, j])} m above ground at t = {fmt(t[k])} s (origin_altitude_m + leader z + "
+            f"slot z); must stay above envelope.altitude_min_m = {fmt(s.envelope.altitude_min_m)} m",
+        )
 
 
 def replan(plan: FlightPlan, source: str = "command line", **changes: Any) -> FlightPlan:

@@ -28,6 +28,7 @@ findings, and a flight keeps them in ``summary.json`` under ``"preflight"`` (the
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -47,7 +48,19 @@ from testbed.plan.derived_defaults import (  # E: varpi(t) at its floor after E 
 )
 from testbed.plan.formation import Formation, start_drift
 
-__all__ = ["Finding", "check_plan", "is_feasible", "verdict", "COLLINEAR_ANGLE_DEG", "ENVELOPE_E_FOLDINGS"]
+__all__ = [
+    "Finding",
+    "check_plan",
+    "check_plan_3d",
+    "check_turns",
+    "stall_speed",
+    "lift_coefficient_max",
+    "is_feasible",
+    "verdict",
+    "COLLINEAR_ANGLE_DEG",
+    "ENVELOPE_E_FOLDINGS",
+    "STALL_SPEED_MARGIN",
+]
 
 Level = Literal["ok", "risky"]
 
@@ -554,4 +567,194 @@ def check_plan(scenario, formation: Formation, nominal: NominalAirframe, thrust_
         *_check_observer(scenario, paths),
         *_check_starts(paths, radius),
         *_check_start_drift(scenario, paths),
+    ]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 3-D: the turns (docs/three-d.md, "Pre-flight findings for turns")
+# ----------------------------------------------------------------------------------------------------------
+
+STALL_SPEED_MARGIN = 1.2
+"""A slot must fly at least this times the stall speed at its load factor (FAR 25.107's V_2 >= 1.2 V_s: the least
+margin over the stall that certification asks of a climbing aircraft)."""
+
+
+@functools.lru_cache(maxsize=8)
+def lift_coefficient_max(airframe) -> float:
+    """CL_max of ``airframe`` (:class:`fdm_bridge.Airframe`): the largest CL(alpha) of the aircraft's lift with its
+    stall blend (the XML's ``aero/stall``, :class:`fdm_bridge.options.RealismOptions` defaults M = 50, alpha_0 =
+    0.4712 rad), over alpha in [0, 0.8] rad on a 0.1 mrad grid, at zero elevator and pitch rate."""
+    from fdm_bridge.aero import airframe_record, lift_coefficient_alpha, stall_record
+    from fdm_bridge.options import RealismOptions
+
+    record, stall = airframe_record(airframe), stall_record(RealismOptions())
+    return max(lift_coefficient_alpha(float(a), record, stall) for a in np.arange(0.0, 0.8, 1e-4))
+
+
+def stall_speed(airframe, density_kg_m3: float, load_factor, g: float = 9.80665) -> np.ndarray:
+    """V_s(n) = sqrt(2 n m g / (rho S CL_max)) [m/s] at load factor n (scalar or array)."""
+    cl = lift_coefficient_max(airframe)
+    n = np.asarray(load_factor, dtype=float)
+    return np.sqrt(2.0 * n * airframe.mass_kg * g / (density_kg_m3 * airframe.wing_area_m2 * cl))
+
+
+def _radius_for_speed(d: float, v_h: float, climb: float, limit: float, outer: bool) -> float:
+    """The least turn radius [m] at which a slot d [m] outside (``outer``) or inside the turn keeps its speed
+    sqrt((V_h (1 +- d / R))^2 + h'^2) below (outer) or above (inner) ``limit``; inf when none does."""
+    ratio = math.sqrt(max(limit * limit - climb * climb, 0.0)) / v_h
+    if outer:
+        return d / (ratio - 1.0) if ratio > 1.0 else math.inf
+    return d / (1.0 - ratio) if ratio < 1.0 else math.inf
+
+
+def _radius_for_bank(d: float, v_h: float, g: float, bank_limit: float) -> float:
+    """The least level radius [m] at which a slot d [m] outside the turn banks below ``bank_limit``:
+    tan(phi) = V_h^2 (1 + d / R) / (g R), i.e. g tan(phi) R^2 - V_h^2 R - V_h^2 d = 0."""
+    k = g * math.tan(bank_limit)
+    v2 = v_h * v_h
+    return (v2 + math.sqrt(v2 * v2 + 4.0 * k * v2 * max(d, 0.0))) / (2.0 * k)
+
+
+def _ceil_to(x: float, step: float) -> float:
+    return math.ceil(x / step) * step if math.isfinite(x) else x
+
+
+def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg_m3: float) -> list[Finding]:
+    """Each slot's speed and bank along the 3-D path against the speed band, the stall speed and the bank limit.
+
+    The slots' velocity and acceleration are :func:`controller.slot_frame.slot_states` (rotating or not) at
+    max(1001, 10 per second) samples over [0, duration]; in a steady level turn of radius R a slot d_out outside
+    it flies V_L (1 + d_out / R) and banks atan(omega_L V_i / g) (docs/three-d.md).  Risky, one line per slot and
+    check (``turn_speed``, ``turn_stall``, ``turn_bank``), with the numbers and the remedies: the radius that clears
+    it (rounded up to 10 m), the leader's speed, the formation's width, or ``formation_frame: inertial`` (slots that
+    do not turn fly the leader's speed and bank).  One ``ok`` line when every slot clears."""
+    from controller.slot_frame import coordinated_bank
+    from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD
+    from testbed.plan.three_d import slot_tracks
+    from testbed.scenario.leader_path import G
+
+    path = three.path
+    t = np.linspace(0.0, scenario.duration_s, max(1001, int(math.ceil(10.0 * scenario.duration_s)) + 1))
+    omega = path.course_rate(t)
+    if not np.any(omega != 0.0):
+        return [Finding("ok", "turn", "the leader's path does not turn during the flight")]
+    tracks = slot_tracks(path, three.slots_m, three.rotating, t)
+    speed = np.linalg.norm(tracks.velocity, axis=-1)  # (K, n)
+    bank = np.abs(coordinated_bank(tracks.velocity, tracks.acceleration, G))
+    load = 1.0 / np.cos(bank)  # n = 1 / cos(phi), level
+    stall = STALL_SPEED_MARGIN * stall_speed(airframe, density_kg_m3, load, G)
+    lo, hi = band
+    bank_limit = DEFAULT_BANK_LIMIT_RAD
+    k_turn = int(np.argmax(np.abs(omega)))
+    v_h = float(np.hypot(*path.velocity(t[k_turn])[:2]))
+    climb = float(path.climb_rate(t[k_turn]))
+    radius = v_h / abs(float(omega[k_turn]))
+    sign = 1.0 if omega[k_turn] > 0.0 else -1.0  # a left turn (chi' > 0) has its centre on +y: outward is -y
+    v_l = float(path.speed(t[k_turn]))
+    where = f"in the tightest turn (R = {radius:.4g} m at V_L = {v_l:.4g} m/s, t = {t[k_turn]:.4g} s)"
+    out: list[Finding] = []
+    for j in range(three.slots_m.shape[0]):
+        who = f"follower {j + 1} (slot {int(three.slot_numbers[j])}"
+        d_out = -sign * float(three.slots_m[j, 1])
+        kh, kl, kb = int(np.argmax(speed[:, j])), int(np.argmin(speed[:, j] - stall[:, j])), int(np.argmax(bank[:, j]))
+        frame = "; or formation_frame: inertial (the slots fly the leader's speed and bank)" if three.rotating else ""
+        if speed[kh, j] >= hi:
+            r_need = _ceil_to(_radius_for_speed(max(d_out, 0.0), v_h, climb, hi, outer=True), 10.0)
+            out.append(
+                Finding(
+                    "risky",
+                    "turn_speed",
+                    f"{who}, {d_out:.3g} m outside the turn) flies {speed[kh, j]:.4g} m/s at t = {t[kh]:.4g} s "
+                    f"(V_L (1 + d_out / R)) {where}, above the speed band's {hi:.4g} m/s; remedy: a radius of at least "
+                    f"{r_need:.4g} m, a leader slower than {v_h * hi / speed[kh, j]:.4g} m/s, the slot within "
+                    f"{radius * (hi / v_h - 1.0):.3g} m of the leader's track{frame}",
+                )
+            )
+        low = max(lo, float(stall[kl, j]))
+        if speed[kl, j] <= low:
+            d_in = max(sign * float(three.slots_m[j, 1]), 0.0)
+            r_need = _ceil_to(_radius_for_speed(d_in, v_h, climb, low, outer=False), 10.0)
+            code = "turn_stall" if stall[kl, j] >= lo else "turn_speed"
+            what = (
+                f"below {STALL_SPEED_MARGIN:g} x its stall speed at n = {load[kl, j]:.3g} ({stall[kl, j]:.4g} m/s; "
+                f"CL_max {lift_coefficient_max(airframe):.3g})"
+                if code == "turn_stall"
+                else f"below the speed band's {lo:.4g} m/s"
+            )
+            out.append(
+                Finding(
+                    "risky",
+                    code,
+                    f"{who}, {d_in:.3g} m inside the turn) flies {speed[kl, j]:.4g} m/s at t = {t[kl]:.4g} s "
+                    f"(V_L (1 - d_in / R)) {where}, {what}; remedy: a radius of at least {r_need:.4g} m, a faster "
+                    f"leader, the slot within {radius * (1.0 - low / v_h):.3g} m of the leader's track{frame}",
+                )
+            )
+        if bank[kb, j] >= bank_limit:
+            r_need = _ceil_to(_radius_for_bank(max(d_out, 0.0), v_h, G, bank_limit), 10.0)
+            v_max = math.sqrt(G * math.tan(bank_limit) * radius * radius / (radius + max(d_out, 0.0)))
+            width = G * math.tan(bank_limit) * radius * radius / (v_h * v_h) - radius
+            out.append(
+                Finding(
+                    "risky",
+                    "turn_bank",
+                    f"{who}, {d_out:.3g} m outside the turn) banks {math.degrees(bank[kb, j]):.3g} deg at "
+                    f"t = {t[kb]:.4g} s (atan(omega_L V_i / g)) {where}, beyond the bank limit "
+                    f"{math.degrees(bank_limit):.3g} deg; remedy: a radius of at least {r_need:.4g} m, a leader slower "
+                    f"than {v_max:.4g} m/s, the slot within {width:.3g} m outside the leader's track{frame}",
+                )
+            )
+    if not out:
+        out.append(
+            Finding(
+                "ok",
+                "turn",
+                f"every slot {where} flies {speed.min():.4g} to {speed.max():.4g} m/s inside the band "
+                f"({lo:.4g}, {hi:.4g}) m/s and above {STALL_SPEED_MARGIN:g} x stall, banking at most "
+                f"{math.degrees(bank.max()):.3g} deg (limit {math.degrees(bank_limit):.3g} deg)",
+            )
+        )
+    return out
+
+
+def _check_clearance_3d(three, radius: float) -> list[Finding]:
+    """The 3-D paths start -> slot (leader's frame at t = 0) against the collision radius."""
+    eps = three.eps_bar_3d
+    if eps.size < 2:
+        return [Finding("ok", "clearance", "one follower: no other path")]
+    k = int(np.argmin(eps))
+    if eps[k] < radius:
+        return [
+            Finding(
+                "risky",
+                "clearance",
+                f"follower {k + 1}'s 3-D path to its slot passes {eps[k]:.3g} m from another follower's, inside the "
+                f"collision radius {radius:g} m; remedy: move the starts or slots apart",
+            )
+        ]
+    return [Finding("ok", "clearance", f"the 3-D paths keep at least {eps[k]:.3g} m apart (radius {radius:g} m)")]
+
+
+def check_plan_3d(
+    projected, formation: Formation, nominal: NominalAirframe, thrust_max_n: float, three, airframe
+) -> list[Finding]:
+    """The pre-flight findings of a 3-D flight: the 3-D clearance, the 2-D checks that read the longitudinal
+    geometry (authority, envelope, observer, start drift) on ``projected``
+    (:func:`testbed.plan.three_d.longitudinal_scenario`), and :func:`check_turns`."""
+    from fdm_bridge import environment_at
+    from testbed.plan.derived_defaults import speed_command_band
+
+    f = formation
+    paths = _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c, f.synchronised, f.sync_clearance)
+    lo, hi = speed_command_band(projected)
+    env = projected.envelope
+    band = (max(lo, env.airspeed_min_mps), min(hi, env.airspeed_max_mps))
+    density = environment_at(projected.origin_altitude_m).density_kg_m3
+    return [
+        *_check_clearance_3d(three, projected.collision_radius_m),
+        *_check_authority(projected, paths, nominal, thrust_max_n),
+        *_check_envelope(projected, paths),
+        *_check_observer(projected, paths),
+        *_check_start_drift(projected, paths),
+        *check_turns(projected, three, band, airframe, density),
     ]

@@ -1,0 +1,21 @@
+name: orbit
+description: >-
+  3-D: four followers join a V behind a leader that flies 10 s straight, then one full left orbit of
+  radius 300 m at 30 m/s (bank 17 deg); the slots turn with the leader's course (formation_frame: leader).
+duration_s: 90.0
+origin_altitude_m: 300.0
+leader:
+  path:
+    initial_position_m: [0.0, 0.0, 50.0]
+    initial_course_rad: 0.0
+    speed_mps: 30.0
+    segments:
+      - {kind: straight, duration_s: 10.0}
+      - {kind: orbit, radius_m: 300.0, direction: left, circles: 1}
+followers:
+  - {name: left1, position_m: [-25.0, 12.0, 52.0], slot_m: [-10.0, 10.0, 0.0]}
+  - {name: right1, position_m: [-26.0, -13.0, 48.0], slot_m: [-10.0, -10.0, 0.0]}
+  - {name: left2, position_m: [-36.0, 22.0, 55.0], slot_m: [-20.0, 20.0, 0.0]}
+  - {name: right2, position_m: [-35.0, -21.0, 46.0], slot_m: [-20.0, -20.0, 0.0]}
+assignment: capt
+formation_frame: leader

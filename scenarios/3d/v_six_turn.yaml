@@ -1,0 +1,25 @@
+name: v_six_turn
+description: >-
+  3-D: a V of six behind the leader through a 90 deg left turn on 400 m at 28 m/s (bank 11 deg); the
+  outermost slots, 15 m to each side, fly 28 (1 +- 15 / 400) m/s in the turn.
+duration_s: 60.0
+origin_altitude_m: 300.0
+leader:
+  path:
+    initial_position_m: [0.0, 0.0, 50.0]
+    speed_mps: 28.0
+    segments:
+      - {kind: straight, duration_s: 10.0}
+      - {kind: turn, radius_m: 400.0, angle_rad: 1.5707963267948966, direction: left}
+      - {kind: straight, duration_s: 10.0}
+followers:
+  - {name: left1, position_m: [-20.0, 6.0, 51.0], slot_m: [-5.0, 5.0, 0.0], airspeed_mps: 28.0}
+  - {name: right1, position_m: [-21.0, -4.0, 49.0], slot_m: [-5.0, -5.0, 0.0], airspeed_mps: 28.0}
+  - {name: left2, position_m: [-26.0, 12.0, 53.0], slot_m: [-10.0, 10.0, 0.0], airspeed_mps: 28.0}
+  - {name: right2, position_m: [-25.0, -11.0, 47.0], slot_m: [-10.0, -10.0, 0.0], airspeed_mps: 28.0}
+  - {name: left3, position_m: [-31.0, 16.0, 52.0], slot_m: [-15.0, 15.0, 0.0], airspeed_mps: 28.0}
+  - {name: right3, position_m: [-30.0, -17.0, 48.0], slot_m: [-15.0, -15.0, 0.0], airspeed_mps: 28.0}
+assignment: capt
+graph:
+  pinned: [1, 2]
+  edges: [[1, 3], [3, 5], [2, 4], [4, 6]]
