@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from controller.errors import ConfigError
+from testbed.analysis.segments import has_three_d, segment_figures
 
 __all__ = [
     "conditions_metrics",
@@ -504,7 +505,8 @@ def summarize(
         ``region_excess_max_m`` (see :func:`region_excess`); ``ppc_margin_min``: min of
         1 - |l| / l_bound (< 0 means a violation); ``per_follower``: list of {"uav", "slot",
         "final_error_m", "convergence_time_s", "min_separation_m"} (min over time of the distance
-        to any other follower); ``divergence``.
+        to any other follower); ``divergence``; and, only for a log with the 3-D columns ``segment_kind`` and
+        ``e_slot``, ``three_d`` (:func:`testbed.analysis.segments.segment_figures`).
         Non-finite values (e.g. a diverged run) are ignored by the reductions and reported as
         None where nothing finite is left.
 
@@ -595,6 +597,8 @@ def summarize(
         "per_follower": per_follower,
         "divergence": None if divergence is None else dict(divergence),
     }
+    if has_three_d(log):  # 3-D only: a 2-D summary has no such key (testbed.analysis.segments)
+        summary["three_d"] = segment_figures(log).as_dict()
     return _plain(summary)
 
 

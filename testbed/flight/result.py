@@ -18,6 +18,7 @@ from typing import Any, TypedDict
 
 import pandas as pd
 
+from testbed.analysis.segments import ThreeDSummary
 from testbed.files.writing import json_safe
 from testbed.plan.flight_plan import FlightPlan
 
@@ -117,6 +118,8 @@ class FlightSummary(Mapping[str, Any]):
     signal: str | None
     conditions: Mapping[str, Any] | None
     _mapping: Mapping[str, Any] = field(repr=False, compare=False)
+    three_d: ThreeDSummary | None = None
+    """3-D flights only (``summary.json``'s ``three_d``, :mod:`testbed.analysis.segments`); None (and no key) in 2-D."""
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> FlightSummary:
@@ -170,6 +173,7 @@ class FlightSummary(Mapping[str, Any]):
             signal=data.get("signal"),
             conditions=data.get("conditions"),
             _mapping=dict(data),
+            three_d=None if data.get("three_d") is None else ThreeDSummary.from_dict(data["three_d"]),
         )
 
     def as_dict(self) -> dict[str, Any]:
