@@ -88,11 +88,14 @@ class FollowerSegments:
     @classmethod
     def from_dict(cls, data: Any) -> FollowerSegments:
         seg = data.get("segments", {})
+        straight, turn, roll = (SegmentErrors.from_dict(seg.get(k, {})) for k in SEGMENT_KINDS)
         return cls(
             int(data["uav"]),
             _opt(data.get("converged_from_s")),
             _opt(data.get("time_to_converge_s")),
-            *(SegmentErrors.from_dict(seg.get(k, {})) for k in SEGMENT_KINDS),
+            straight,
+            turn,
+            roll,
             _opt(data.get("max_abs_e_cross_m")),
             _opt(data.get("inside_cross_bound_fraction")),
         )
@@ -151,8 +154,9 @@ def segment_figures(log: pd.DataFrame, convergence_m: float = SEGMENT_CONVERGENC
             last_bad = np.flatnonzero(bad)
             t_c = float(t[last_bad[-1] + 1]) if last_bad.size else float(t[0])
         after = t >= t_c if t_c is not None else np.zeros(t.size, dtype=bool)
-        kinds = [_errors(e[after & (kind == k)]) for k in range(len(SEGMENT_KINDS))]
-        max_cross = frac = None
+        straight, turn, roll = (_errors(e[after & (kind == k)]) for k in range(len(SEGMENT_KINDS)))
+        max_cross: float | None = None
+        frac: float | None = None
         if lateral:
             ec = np.abs(rows["e_cross"].to_numpy(dtype=float))
             ok = np.isfinite(ec)
@@ -161,5 +165,6 @@ def segment_figures(log: pd.DataFrame, convergence_m: float = SEGMENT_CONVERGENC
                 cb = rows["cross_bound"].to_numpy(dtype=float)
                 ok = ok & np.isfinite(cb)
                 frac = float(np.mean(ec[ok] <= cb[ok])) if ok.any() else None
-        per.append(FollowerSegments(int(uav), t_c, None if t_c is None else t_c - t0, *kinds, max_cross, frac))
+        since = None if t_c is None else t_c - t0
+        per.append(FollowerSegments(int(uav), t_c, since, straight, turn, roll, max_cross, frac))
     return ThreeDSummary(float(convergence_m), tuple(per))
