@@ -598,25 +598,63 @@ def stall_speed(airframe, density_kg_m3: float, load_factor, g: float = 9.80665)
     return np.sqrt(2.0 * n * airframe.mass_kg * g / (density_kg_m3 * airframe.wing_area_m2 * cl))
 
 
-def _radius_for_speed(d: float, v_h: float, climb: float, limit: float, outer: bool) -> float:
-    """The least turn radius [m] at which a slot d [m] outside (``outer``) or inside the turn keeps its speed
-    sqrt((V_h (1 +- d / R))^2 + h'^2) below (outer) or above (inner) ``limit``; inf when none does."""
-    ratio = math.sqrt(max(limit * limit - climb * climb, 0.0)) / v_h
-    if outer:
-        return d / (ratio - 1.0) if ratio > 1.0 else math.inf
-    return d / (1.0 - ratio) if ratio < 1.0 else math.inf
+@dataclass(frozen=True)
+class _TurnSlot:
+    """A slot in a steady turn of radius R [m] at horizontal speed V_h [m/s] and climb rate h' [m/s]: d_out [m]
+    outside the turn, d_x [m] ahead of the leader.  It flies a circle about the turn's centre at the leader's rate
+    omega = V_h / R: V_i,h = V_h sqrt((1 + d_out / R)^2 + (d_x / R)^2) (V_L (1 + d_out / R) for d_x = 0),
+    V_i = sqrt(V_i,h^2 + h'^2), tan(phi_i) = omega V_i / g."""
+
+    d_out: float
+    d_x: float
+    climb: float
+
+    def speed(self, radius: float, v_h: float) -> float:
+        scale = math.hypot(1.0 + self.d_out / radius, self.d_x / radius)
+        return math.hypot(v_h * scale, self.climb)
+
+    def bank(self, radius: float, v_h: float, g: float) -> float:
+        return math.atan(v_h / radius * self.speed(radius, v_h) / g)
+
+    def with_d_out(self, d_out: float) -> _TurnSlot:
+        return _TurnSlot(d_out, self.d_x, self.climb)
 
 
-def _radius_for_bank(d: float, v_h: float, g: float, bank_limit: float) -> float:
-    """The least level radius [m] at which a slot d [m] outside the turn banks below ``bank_limit``:
-    tan(phi) = V_h^2 (1 + d / R) / (g R), i.e. g tan(phi) R^2 - V_h^2 R - V_h^2 d = 0."""
-    k = g * math.tan(bank_limit)
-    v2 = v_h * v_h
-    return (v2 + math.sqrt(v2 * v2 + 4.0 * k * v2 * max(d, 0.0))) / (2.0 * k)
+def _threshold(ok, lo: float, hi: float, want_high: bool) -> float:
+    """The boundary [lo, hi] of a monotone predicate ``ok`` by 60 bisections: the least x with ok(x) (``want_high``:
+    ok holds above it) or the largest (ok holds below it); inf / nan when ok holds nowhere in [lo, hi]."""
+    if not ok(hi if want_high else lo):
+        return math.inf if want_high else math.nan
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if ok(mid) == want_high:
+            hi = mid
+        else:
+            lo = mid
+    return hi if want_high else lo
 
 
 def _ceil_to(x: float, step: float) -> float:
     return math.ceil(x / step) * step if math.isfinite(x) else x
+
+
+def _remedies(slot: _TurnSlot, radius: float, v_h: float, ok_at) -> str:
+    """The remedy numbers for a slot whose check ``ok_at(slot, radius, v_h)`` fails: the least radius (rounded up to
+    10 m), the leader's horizontal speed and the slot's offset that would clear it, each alone."""
+    r_need = _ceil_to(_threshold(lambda r: ok_at(slot, r, v_h), radius, 100.0 * radius, True), 10.0)
+    faster = ok_at(slot, radius, 1.5 * v_h) and not ok_at(slot, radius, 0.5 * v_h)
+    if faster:
+        v_need = _threshold(lambda v: ok_at(slot, radius, v), 0.5 * v_h, 1.5 * v_h, True)
+        speed = f"a leader faster than {v_need:.4g} m/s"
+    else:
+        v_need = _threshold(lambda v: ok_at(slot, radius, v), 0.1 * v_h, v_h, False)
+        speed = f"a leader slower than {v_need:.4g} m/s"
+    d = abs(slot.d_out)
+    side = "outside" if slot.d_out >= 0.0 else "inside"
+    sign = 1.0 if slot.d_out >= 0.0 else -1.0
+    d_need = _threshold(lambda x: ok_at(slot.with_d_out(sign * x), radius, v_h), 0.0, d, False)
+    width = f"the slot within {d_need:.3g} m {side} the leader's track" if math.isfinite(d_need) else ""
+    return ", ".join(x for x in (f"a radius of at least {r_need:.4g} m", speed, width) if x)
 
 
 def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg_m3: float) -> list[Finding]:
@@ -624,10 +662,12 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
 
     The slots' velocity and acceleration are :func:`controller.slot_frame.slot_states` (rotating or not) at
     max(1001, 10 per second) samples over [0, duration]; in a steady level turn of radius R a slot d_out outside
-    it flies V_L (1 + d_out / R) and banks atan(omega_L V_i / g) (docs/three-d.md).  Risky, one line per slot and
-    check (``turn_speed``, ``turn_stall``, ``turn_bank``), with the numbers and the remedies: the radius that clears
-    it (rounded up to 10 m), the leader's speed, the formation's width, or ``formation_frame: inertial`` (slots that
-    do not turn fly the leader's speed and bank).  One ``ok`` line when every slot clears."""
+    it flies V_L (1 + d_out / R) (with its offset d_x ahead, V_L sqrt((1 + d_out / R)^2 + (d_x / R)^2)) and banks
+    atan(omega_L V_i / g) (docs/three-d.md).  Risky, one line per slot and check (``turn_speed``, ``turn_stall``,
+    ``turn_bank``), with the numbers and the remedies computed in the path's tightest turn (:class:`_TurnSlot`):
+    the radius that clears it (rounded up to 10 m), the leader's speed, the slot's offset across the track, or
+    ``formation_frame: inertial`` (slots that do not turn fly the leader's speed and bank).  One ``ok`` line when
+    every slot clears."""
     from controller.slot_frame import coordinated_bank
     from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD
     from testbed.plan.three_d import slot_tracks
@@ -652,56 +692,58 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
     sign = 1.0 if omega[k_turn] > 0.0 else -1.0  # a left turn (chi' > 0) has its centre on +y: outward is -y
     v_l = float(path.speed(t[k_turn]))
     where = f"in the tightest turn (R = {radius:.4g} m at V_L = {v_l:.4g} m/s, t = {t[k_turn]:.4g} s)"
+    frame = "; or formation_frame: inertial (the slots fly the leader's speed and bank)" if three.rotating else ""
+    stall_1 = float(stall_speed(airframe, density_kg_m3, 1.0, G))
     out: list[Finding] = []
     for j in range(three.slots_m.shape[0]):
         who = f"follower {j + 1} (slot {int(three.slot_numbers[j])}"
-        d_out = -sign * float(three.slots_m[j, 1])
+        d_out = -sign * float(three.slots_m[j, 1]) if three.rotating else 0.0
+        slot = _TurnSlot(d_out, float(three.slots_m[j, 0]) if three.rotating else 0.0, climb)
         kh, kl, kb = int(np.argmax(speed[:, j])), int(np.argmin(speed[:, j] - stall[:, j])), int(np.argmax(bank[:, j]))
-        frame = "; or formation_frame: inertial (the slots fly the leader's speed and bank)" if three.rotating else ""
         if speed[kh, j] >= hi:
-            r_need = _ceil_to(_radius_for_speed(max(d_out, 0.0), v_h, climb, hi, outer=True), 10.0)
+            fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.speed(r, v) < hi)
             out.append(
                 Finding(
                     "risky",
                     "turn_speed",
                     f"{who}, {d_out:.3g} m outside the turn) flies {speed[kh, j]:.4g} m/s at t = {t[kh]:.4g} s "
-                    f"(V_L (1 + d_out / R)) {where}, above the speed band's {hi:.4g} m/s; remedy: a radius of at least "
-                    f"{r_need:.4g} m, a leader slower than {v_h * hi / speed[kh, j]:.4g} m/s, the slot within "
-                    f"{radius * (hi / v_h - 1.0):.3g} m of the leader's track{frame}",
+                    f"(V_L (1 + d_out / R)) {where}, above the speed band's {hi:.4g} m/s; remedy: {fix}{frame}",
                 )
             )
         low = max(lo, float(stall[kl, j]))
         if speed[kl, j] <= low:
-            d_in = max(sign * float(three.slots_m[j, 1]), 0.0)
-            r_need = _ceil_to(_radius_for_speed(d_in, v_h, climb, low, outer=False), 10.0)
-            code = "turn_stall" if stall[kl, j] >= lo else "turn_speed"
+            stalls = stall[kl, j] >= lo
+            fix = _remedies(
+                slot,
+                radius,
+                v_h,
+                lambda sl, r, v: (
+                    sl.speed(r, v) > max(lo, STALL_SPEED_MARGIN * stall_1 / math.sqrt(math.cos(sl.bank(r, v, G))))
+                ),
+            )
             what = (
                 f"below {STALL_SPEED_MARGIN:g} x its stall speed at n = {load[kl, j]:.3g} ({stall[kl, j]:.4g} m/s; "
                 f"CL_max {lift_coefficient_max(airframe):.3g})"
-                if code == "turn_stall"
+                if stalls
                 else f"below the speed band's {lo:.4g} m/s"
             )
             out.append(
                 Finding(
                     "risky",
-                    code,
-                    f"{who}, {d_in:.3g} m inside the turn) flies {speed[kl, j]:.4g} m/s at t = {t[kl]:.4g} s "
-                    f"(V_L (1 - d_in / R)) {where}, {what}; remedy: a radius of at least {r_need:.4g} m, a faster "
-                    f"leader, the slot within {radius * (1.0 - low / v_h):.3g} m of the leader's track{frame}",
+                    "turn_stall" if stalls else "turn_speed",
+                    f"{who}, {-d_out:.3g} m inside the turn) flies {speed[kl, j]:.4g} m/s at t = {t[kl]:.4g} s "
+                    f"(V_L (1 - d_in / R)) {where}, {what}; remedy: {fix}{frame}",
                 )
             )
         if bank[kb, j] >= bank_limit:
-            r_need = _ceil_to(_radius_for_bank(max(d_out, 0.0), v_h, G, bank_limit), 10.0)
-            v_max = math.sqrt(G * math.tan(bank_limit) * radius * radius / (radius + max(d_out, 0.0)))
-            width = G * math.tan(bank_limit) * radius * radius / (v_h * v_h) - radius
+            fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.bank(r, v, G) < bank_limit)
             out.append(
                 Finding(
                     "risky",
                     "turn_bank",
                     f"{who}, {d_out:.3g} m outside the turn) banks {math.degrees(bank[kb, j]):.3g} deg at "
                     f"t = {t[kb]:.4g} s (atan(omega_L V_i / g)) {where}, beyond the bank limit "
-                    f"{math.degrees(bank_limit):.3g} deg; remedy: a radius of at least {r_need:.4g} m, a leader slower "
-                    f"than {v_max:.4g} m/s, the slot within {width:.3g} m outside the leader's track{frame}",
+                    f"{math.degrees(bank_limit):.3g} deg; remedy: {fix}{frame}",
                 )
             )
     if not out:

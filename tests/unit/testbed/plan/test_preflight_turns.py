@@ -1,0 +1,101 @@
+"""The pre-flight findings for turns (testbed.plan.preflight.check_turns): a feasible turn, an infeasible one,
+and the remedies' numbers clear it."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import pytest
+
+from fdm_bridge import environment_at, load_airframe
+from testbed.plan.flight_plan import plan_flight
+from testbed.plan.preflight import STALL_SPEED_MARGIN, lift_coefficient_max, stall_speed
+from testbed.scenario.leader_path import G
+from testbed.scenario.loading import load_scenario
+
+
+def _scenario(radius, width=40.0, speed=30.0, frame="leader"):
+    return {
+        "name": "wide_turn",
+        "duration_s": 40.0,
+        "assignment": "capt",
+        "formation_frame": frame,
+        "leader": {
+            "path": {
+                "initial_position_m": [0.0, 0.0, 50.0],
+                "speed_mps": speed,
+                "segments": [
+                    {"kind": "straight", "duration_s": 5.0},
+                    {"kind": "turn", "radius_m": radius, "angle_rad": 1.5, "direction": "left"},
+                ],
+            }
+        },
+        "followers": [
+            {"position_m": [-25.0, width + 3.0, 50.0], "slot_m": [-10.0, width, 0.0], "airspeed_mps": speed},
+            {"position_m": [-26.0, -width - 2.0, 51.0], "slot_m": [-10.0, -width, 0.0], "airspeed_mps": speed},
+        ],
+    }
+
+
+def _turn_findings(plan):
+    return [f for f in plan.findings if f.code.startswith("turn")]
+
+
+def test_a_narrow_formation_in_a_wide_turn_is_ok():
+    plan = plan_flight(load_scenario(_scenario(400.0, width=10.0)))
+    (finding,) = _turn_findings(plan)
+    assert finding.level == "ok" and "R = 400" in finding.message
+    # 10 m outside a 400 m turn at 30 m/s and 10 m behind the leader: omega = 30 / 400 = 0.075 rad/s, the slot's
+    # velocity V_L + omega x d = (30 +- 0.75, 0.75) in the leader's frame: sqrt(30.75^2 + 0.75^2) = 30.759 m/s,
+    # sqrt(29.25^2 + 0.75^2) = 29.2596 m/s
+    assert "29.26 to 30.76 m/s" in finding.message
+
+
+def test_a_wide_formation_in_a_tight_turn_is_risky_and_the_remedies_clear_it():
+    # R = 140 m at 30 m/s (R_min 131.1 m), slots 40 m each side and 10 m behind: omega = 30 / 140 rad/s, the outer
+    # slot (the left turn's outside is -y) flies |(30 + 40 omega, 10 omega)| = 38.63 m/s, above the band's 38 m/s,
+    # banking atan(omega 38.63 / g) = 40.2 deg > 35 deg; the inner one |(30 - 40 omega, 10 omega)| = 21.54 m/s,
+    # below the band's 22 m/s
+    omega = 30.0 / 140.0
+    outer, inner = math.hypot(30.0 + 40.0 * omega, 10.0 * omega), math.hypot(30.0 - 40.0 * omega, 10.0 * omega)
+    plan = plan_flight(load_scenario(_scenario(140.0)))
+    risky = [f for f in _turn_findings(plan) if f.level == "risky"]
+    assert sorted(f.code for f in risky) == ["turn_bank", "turn_speed", "turn_speed"], [f.line() for f in risky]
+    messages = " ".join(f.message for f in risky)
+    assert f"flies {outer:.4g} m/s" in messages and f"flies {inner:.4g} m/s" in messages
+    bank = next(f for f in risky if f.code == "turn_bank")
+    assert f"banks {math.degrees(math.atan(omega * outer / G)):.3g} deg" in bank.message
+    assert "formation_frame: inertial" in bank.message
+    radii = [float(re.search(r"a radius of at least ([0-9.e+]+) m", f.message).group(1)) for f in risky]
+    for finding, radius in zip(risky, radii):  # each remedy's radius clears its own finding
+        again = plan_flight(load_scenario(_scenario(radius)))
+        assert not any(f.code == finding.code and f.message[:12] == finding.message[:12] for f in again.findings)
+    cleared = plan_flight(load_scenario(_scenario(max(radii))))
+    assert all(f.level == "ok" for f in _turn_findings(cleared)), [f.line() for f in _turn_findings(cleared)]
+    inertial = plan_flight(load_scenario(_scenario(140.0, frame="inertial")))
+    assert all(f.level == "ok" for f in _turn_findings(inertial))
+
+
+def test_the_slower_leader_and_narrower_formation_remedies_clear_the_bank():
+    plan = plan_flight(load_scenario(_scenario(140.0)))
+    bank = next(f for f in plan.findings if f.code == "turn_bank")
+    v_max = float(re.search(r"a leader slower than ([0-9.]+) m/s", bank.message).group(1))
+    width = float(re.search(r"the slot within ([0-9.]+) m outside", bank.message).group(1))
+    # printed to 4 and 3 significant digits: a step of 0.1 below them clears the rounding
+    slower = plan_flight(load_scenario(_scenario(140.0, speed=math.floor(v_max * 10) / 10 - 0.1)))
+    assert not any(f.code == "turn_bank" for f in slower.findings)
+    narrower = plan_flight(load_scenario(_scenario(140.0, width=math.floor(width * 10) / 10 - 0.1)))
+    assert not any(f.code == "turn_bank" for f in narrower.findings)
+
+
+def test_stall_speed_from_the_airframe():
+    airframe = load_airframe()
+    cl = lift_coefficient_max(airframe)
+    # the stall blend's peak lies near alpha_0 = 0.4712 rad, below the linear CL0 + CL_alpha alpha_0
+    assert 1.0 < cl < airframe.coefficients.CL0 + airframe.coefficients.CL_alpha * 0.4712
+    rho = environment_at(300.0).density_kg_m3
+    v1 = float(stall_speed(airframe, rho, 1.0))
+    assert v1 == pytest.approx(math.sqrt(2 * airframe.mass_kg * G / (rho * airframe.wing_area_m2 * cl)))
+    assert float(stall_speed(airframe, rho, 2.0)) == pytest.approx(math.sqrt(2.0) * v1)
+    assert STALL_SPEED_MARGIN * v1 < 22.0  # the default speed band's floor is above 1.2 V_s: the band binds first
