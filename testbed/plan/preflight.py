@@ -657,6 +657,23 @@ def _remedies(slot: _TurnSlot, radius: float, v_h: float, ok_at) -> str:
     return ", ".join(x for x in (f"a radius of at least {r_need:.4g} m", speed, width) if x)
 
 
+def _roll_rate_fix(path, slot: np.ndarray, t: float, bank_limit: float, g: float) -> float:
+    """The leader's bank rate [rad/s] below which the slot's bank at t (in a roll ramp) stays within the limit: the
+    roll ramp's omega_L' scales with the bank rate (omega_L' = g d(tan phi)/dt / V), so the slot's acceleration is
+    a_L + f omega_L' x R d + omega_L x (omega_L x R d) at the fraction f of today's rate (bisection on f)."""
+    from controller.slot_frame import coordinated_bank, slot_states
+
+    tt = np.array([t])
+    args = (path.position(tt), path.velocity(tt), path.acceleration(tt), path.course(tt), path.course_rate(tt))
+
+    def ok(f: float) -> bool:
+        st = slot_states(*args, f * path.course_acceleration(tt), slot[None, :], True)
+        return bool(abs(coordinated_bank(st.velocity, st.acceleration, g)[0, 0]) < bank_limit)
+
+    f = _threshold(ok, 0.0, 1.0, False)
+    return f * path.limits.max_bank_rate_rad_s if math.isfinite(f) else 0.0
+
+
 def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg_m3: float) -> list[Finding]:
     """Each slot's speed and bank along the 3-D path against the speed band, the stall speed and the bank limit.
 
@@ -736,13 +753,23 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
                 )
             )
         if bank[kb, j] >= bank_limit:
-            fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.bank(r, v, G) < bank_limit)
+            in_roll = three.rotating and str(path.segment_kind(t[kb])) == "roll"
+            if in_roll:  # the roll ramp's omega_L' x R d term (independent of R: omega_L' = g phi_rate / V)
+                rate = _roll_rate_fix(path, three.slots_m[j], float(t[kb]), bank_limit, G)
+                fix = (
+                    f"a gentler roll, leader.path.limits.max_bank_rate_rad_s at most {rate:.3g} rad/s (the slot, "
+                    f"{float(np.linalg.norm(three.slots_m[j, :2])):.3g} m from the leader, feels omega_L' |d| across "
+                    "its track in the roll ramp), or the slot nearer the leader"
+                )
+            else:
+                fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.bank(r, v, G) < bank_limit)
+            law = "in a roll ramp" if in_roll else "(atan(omega_L V_i / g))"
             out.append(
                 Finding(
                     "risky",
                     "turn_bank",
                     f"{who}, {d_out:.3g} m outside the turn) banks {math.degrees(bank[kb, j]):.3g} deg at "
-                    f"t = {t[kb]:.4g} s (atan(omega_L V_i / g)) {where}, beyond the bank limit "
+                    f"t = {t[kb]:.4g} s {law} {where}, beyond the bank limit "
                     f"{math.degrees(bank_limit):.3g} deg; remedy: {fix}{frame}",
                 )
             )
