@@ -137,7 +137,7 @@ def _plan_flight_3d(s: Scenario, source: str, fail) -> FlightPlan:
     nominal = nominal_airframe(airframe, environment_at(s.origin_altitude_m))
     thrust_max = min(s.limits.thrust_max_n, airframe.thrust_max_n)
     projected = longitudinal_scenario(s, three, formation)
-    _check_path_3d(s, projected, three, fail)
+    _check_path_3d(s, projected, three, formation, fail)
     controller = derive_controller(projected, nominal, thrust_max, formation)
     flown = dataclasses.replace(s, controller=controller)
     projected = dataclasses.replace(projected, controller=controller)
@@ -145,7 +145,7 @@ def _plan_flight_3d(s: Scenario, source: str, fail) -> FlightPlan:
     return FlightPlan(flown, formation, nominal, thrust_max, findings, three)
 
 
-def _check_path_3d(s: Scenario, projected: Scenario, three: ThreeDPlan, fail) -> None:
+def _check_path_3d(s: Scenario, projected: Scenario, three: ThreeDPlan, formation: Formation, fail) -> None:
     """The 3-D leader's path over [0, duration] (1001 samples or one per second, whichever is more): its speed inside
     the speed band, its flight-path angle inside the limits, every slot above the lowest height."""
     t = np.linspace(0.0, s.duration_s, max(1001, int(math.ceil(s.duration_s)) + 1))
@@ -177,7 +177,7 @@ def _check_path_3d(s: Scenario, projected: Scenario, three: ThreeDPlan, fail) ->
     height = s.origin_altitude_m + slot_tracks(path, three.slots_m, three.rotating, t).position[..., 2]
     k, j = (int(x) for x in np.unravel_index(int(np.argmin(height)), height.shape))
     if height[k, j] <= s.envelope.altitude_min_m:
-        slot = int(three.slot_numbers[j]) - 1
+        slot = int(formation.slot_numbers[j]) - 1
         fail(
             f"followers[{slot}].slot_m",
             list(s.followers[slot].slot_m),

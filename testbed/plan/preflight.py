@@ -711,9 +711,10 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
     where = f"in the tightest turn (R = {radius:.4g} m at V_L = {v_l:.4g} m/s, t = {t[k_turn]:.4g} s)"
     frame = "; or formation_frame: inertial (the slots fly the leader's speed and bank)" if three.rotating else ""
     stall_1 = float(stall_speed(airframe, density_kg_m3, 1.0, G))
+    numbers = three.slot_numbers if three.slot_numbers is not None else np.arange(1, three.slots_m.shape[0] + 1)
     out: list[Finding] = []
     for j in range(three.slots_m.shape[0]):
-        who = f"follower {j + 1} (slot {int(three.slot_numbers[j])}"
+        who = f"follower {j + 1} (slot {int(numbers[j])}"
         d_out = -sign * float(three.slots_m[j, 1]) if three.rotating else 0.0
         slot = _TurnSlot(d_out, float(three.slots_m[j, 0]) if three.rotating else 0.0, climb)
         kh, kl, kb = int(np.argmax(speed[:, j])), int(np.argmin(speed[:, j] - stall[:, j])), int(np.argmax(bank[:, j]))
@@ -786,9 +787,8 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
     return out
 
 
-def _check_clearance_3d(three, radius: float) -> list[Finding]:
-    """The 3-D paths start -> slot (leader's frame at t = 0) against the collision radius."""
-    eps = three.eps_bar_3d
+def _check_clearance_3d(eps: np.ndarray, radius: float) -> list[Finding]:
+    """The 3-D paths start -> slot (leader's frame at t = 0; eps_bar_i, (n,) [m]) against the collision radius."""
     if eps.size < 2:
         return [Finding("ok", "clearance", "one follower: no other path")]
     k = int(np.argmin(eps))
@@ -820,7 +820,7 @@ def check_plan_3d(
     band = (max(lo, env.airspeed_min_mps), min(hi, env.airspeed_max_mps))
     density = environment_at(projected.origin_altitude_m).density_kg_m3
     return [
-        *_check_clearance_3d(three, projected.collision_radius_m),
+        *_check_clearance_3d(formation.eps_bar, projected.collision_radius_m),
         *_check_authority(projected, paths, nominal, thrust_max_n),
         *_check_envelope(projected, paths),
         *_check_observer(projected, paths),

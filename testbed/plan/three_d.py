@@ -25,7 +25,7 @@ from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD, DEFAULT_ROLL_TAU_S
 from testbed.plan.formation import C_WITHIN_B, MIN_PATH_M, Formation
 from testbed.scenario.leader_path import G, LeaderPath
 from testbed.scenario.spec import FollowerSpec, LeaderSpec, Scenario
-from testbed.scenario.three_d import build_path, starts_in_leader_frame, wrap_angle
+from testbed.scenario.three_d import build_path, leader_frame, starts_in_leader_frame, wrap_angle
 
 __all__ = [
     "ThreeDPlan",
@@ -46,13 +46,15 @@ class ThreeDPlan:
     Attributes:
         path: the leader's path (a straight one when the scenario gives no ``leader.path``).
         rotating: the slots turn with the leader's course (``formation_frame == "leader"``).
-        slots_m: (n, 3) [m] [ahead, left, up] slot of each follower after assignment, in the leader's frame.
+        slots_m: (n, 3) [m] [ahead, left, up] slot of each follower after assignment, in the leader's frame (with
+            ``formation_frame: inertial``, the slots' inertial offsets, as ``slot_states(rotating=False)`` reads them).
         starts_m: (n, 3) [m] inertial start of each follower.
         start_course_rad: (n,) [rad] each follower's course at t = 0.
         lateral_bound_m: (n,) [m] initial half-width of follower i's cross-track envelope: its cross-track offset
             from its slot's track at t = 0 plus :func:`course_drift` of its course offset.
         lateral_bound_final_m: (n,) [m] its final half-width (the scenario's convergence threshold).
-        slot_numbers: (n,) 1-based slot of each follower (``followers[slot - 1].slot_m``).
+        slot_numbers: (n,) 1-based slot of each follower (``followers[slot - 1].slot_m``); beyond the contract, with
+            ``eps_bar_3d``, and optional so that the contract's seven fields build one.
         eps_bar_3d: (n,) [m] smallest 3-D distance from follower i's segment start -> slot (leader's frame at t = 0)
             to every other follower's.
     """
@@ -64,8 +66,8 @@ class ThreeDPlan:
     start_course_rad: np.ndarray
     lateral_bound_m: np.ndarray
     lateral_bound_final_m: np.ndarray
-    slot_numbers: np.ndarray
-    eps_bar_3d: np.ndarray
+    slot_numbers: np.ndarray | None = None
+    eps_bar_3d: np.ndarray | None = None
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -213,16 +215,17 @@ def plan_three_d(s: Scenario, source: str = "") -> tuple[ThreeDPlan, Formation]:
     path = build_path(s, source)
     chi0 = float(path.course(0.0))
     starts_lf = starts_in_leader_frame(s, path)
-    slots_all = s.slot_offsets_3d()
-    slot = assign_3d(starts_lf, slots_all, s.assignment, lane_width=s.collision_radius_m)
-    slots = slots_all[slot]
     rotating = s.rotating
+    slots_given = s.slot_offsets_3d()  # the leader's frame (rotating), or inertial offsets (formation_frame inertial)
+    slots_all = slots_given if rotating else leader_frame(slots_given, np.zeros(3), chi0)
+    slot = assign_3d(starts_lf, slots_all, s.assignment, lane_width=s.collision_radius_m)
+    slots = slots_all[slot]  # in the leader's frame at t = 0
     n = s.n
     # -- longitudinal: b_i with the start margin, c_i from 3-D clearances -------------------------------------
     speed = np.array([f.airspeed_mps for f in s.followers], dtype=float)
     gamma = np.array([f.gamma_rad for f in s.followers], dtype=float)
     course = np.array([f.course_rad if f.course_rad is not None else chi0 for f in s.followers], dtype=float)
-    track = slot_tracks(path, slots, rotating, np.zeros(1))
+    track = slot_tracks(path, slots_given[slot], rotating, np.zeros(1))
     v_slot = track.velocity[0]  # (n, 3)
     chi_slot = np.arctan2(v_slot[:, 1], v_slot[:, 0])
     along = speed * np.cos(gamma) * np.cos(wrap_angle(course - chi0))
@@ -257,7 +260,7 @@ def plan_three_d(s: Scenario, source: str = "") -> tuple[ThreeDPlan, Formation]:
     drift = course_drift(speed * np.cos(gamma), course - chi_slot)
     final = np.full(n, s.convergence_threshold_m)
     lateral = np.maximum(final, cross0 + drift)
-    three = ThreeDPlan(path, rotating, slots, starts_m, course, lateral, final, slot + 1, eps)
+    three = ThreeDPlan(path, rotating, slots_given[slot], starts_m, course, lateral, final, slot + 1, eps)
     return three, formation
 
 

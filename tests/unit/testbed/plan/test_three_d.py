@@ -163,3 +163,28 @@ def test_line_abreast_keeps_c_positive_and_the_envelope_holds_the_offset():
     lat = plan.three_d.lateral_bound_m
     drift = course_drift(np.array([30.0]), np.array([0.2]))[0]
     assert lat[0] == pytest.approx(15.0 + drift) and lat[1] == pytest.approx(15.0)
+
+
+@pytest.mark.parametrize("frame", ["leader", "inertial"])
+def test_the_slots_frame_on_a_leader_that_starts_on_another_course(frame):
+    """The leader starts on course 90 deg (along +y).  A slot d: in the leader's frame (rotating) it lies at
+    p_L + R(90 deg) d, in the inertial frame at p_L + d; each follower starts 12 m behind its slot along the leader's
+    course (-y), so b_i = (-12, 0) and the cross-track offset is 0 in both frames."""
+    chi0 = math.pi / 2
+    slots = [(-10.0, 10.0, 0.0), (-10.0, -10.0, 0.0), (-20.0, 0.0, 5.0)]
+    c, s = math.cos(chi0), math.sin(chi0)
+    p_l = np.array([0.0, 0.0, 50.0])
+    followers = []
+    for d in slots:
+        d = np.array(d)
+        p_slot = p_l + (np.array([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]]) if frame == "leader" else d)
+        start = p_slot + np.array([12.0 * math.cos(chi0 + math.pi), 12.0 * math.sin(chi0 + math.pi), 0.0])
+        followers.append({"position_m": start.tolist(), "slot_m": list(d)})
+    path = {"initial_position_m": p_l.tolist(), "initial_course_rad": chi0, "segments": []}
+    data = {"name": "course", "leader": {"path": path}, "assignment": "capt", "formation_frame": frame}
+    plan = plan_flight(load_scenario({**data, "followers": followers}))
+    assert plan.three_d.rotating == (frame == "leader")
+    np.testing.assert_array_equal(plan.formation.slot_numbers, [1, 2, 3])
+    np.testing.assert_allclose(plan.formation.b, [[-12.0, 0.0]] * 3, atol=1e-9)
+    np.testing.assert_allclose(plan.three_d.slots_m, np.array(slots))
+    np.testing.assert_allclose(plan.three_d.lateral_bound_m, plan.scenario.convergence_threshold_m)
