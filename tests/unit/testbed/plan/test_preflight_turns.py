@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import pytest
 
@@ -99,3 +100,46 @@ def test_stall_speed_from_the_airframe():
     assert v1 == pytest.approx(math.sqrt(2 * airframe.mass_kg * G / (rho * airframe.wing_area_m2 * cl)))
     assert float(stall_speed(airframe, rho, 2.0)) == pytest.approx(math.sqrt(2.0) * v1)
     assert STALL_SPEED_MARGIN * v1 < 22.0  # the default speed band's floor is above 1.2 V_s: the band binds first
+
+
+def test_formation_check_on_3d_scenarios_and_replan(tmp_path):
+    """``formation check`` goes through plan_flight: a feasible 3-D file exits 0, the wide formation in a tight turn
+    exits 1 with its turn lines; a changed duration re-plans the 3-D part."""
+    import subprocess
+    import sys
+
+    import yaml
+
+    from testbed.plan.flight_plan import replan
+
+    root = Path(__file__).resolve().parents[4]
+    run = [sys.executable, "-m", "testbed.cli.main", "check"]
+    ok = subprocess.run([*run, str(root / "scenarios" / "3d" / "v_six_turn.yaml")], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(yaml.safe_dump(_scenario(140.0)))
+    risky = subprocess.run([*run, str(wide)], capture_output=True, text=True)
+    assert risky.returncode == 1 and "risky turn_bank" in risky.stdout
+    plan = plan_flight(load_scenario(root / "scenarios" / "3d" / "orbit.yaml"))
+    shorter = replan(plan, duration_s=8.0)
+    assert shorter.three_d is not None and shorter.scenario.duration_s == 8.0
+    assert "does not turn" in next(
+        f.message for f in shorter.findings if f.code == "turn"
+    )  # the orbit rolls in at 9.4 s
+
+
+def test_a_slot_below_the_stall_margin_is_found_and_the_radius_clears_it():
+    # envelope down to 10 m/s, so the band's floor (1.2 x 10 and the leader's 22 - 8 m/s) is 14 m/s, below
+    # 1.2 V_s = 18.9 m/s: at 22 m/s on 150 m the slot 40 m inside flies |(22 - 40 omega, 10 omega)| = 16.2 m/s
+    def scenario(radius):
+        data = _scenario(radius, speed=22.0)
+        data["envelope"] = {"airspeed_min_mps": 10.0}
+        return load_scenario(data)
+
+    plan = plan_flight(scenario(150.0))
+    (stall,) = [f for f in plan.findings if f.code == "turn_stall"]
+    omega = 22.0 / 150.0
+    assert f"flies {math.hypot(22.0 - 40.0 * omega, 10.0 * omega):.4g} m/s" in stall.message
+    assert "CL_max 1.63" in stall.message
+    radius = float(re.search(r"a radius of at least ([0-9.e+]+) m", stall.message).group(1))
+    assert not any(f.code == "turn_stall" for f in plan_flight(scenario(radius)).findings)
