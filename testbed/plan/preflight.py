@@ -28,6 +28,7 @@ findings, and a flight keeps them in ``summary.json`` under ``"preflight"`` (the
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -47,7 +48,19 @@ from testbed.plan.derived_defaults import (  # E: varpi(t) at its floor after E 
 )
 from testbed.plan.formation import Formation, start_drift
 
-__all__ = ["Finding", "check_plan", "is_feasible", "verdict", "COLLINEAR_ANGLE_DEG", "ENVELOPE_E_FOLDINGS"]
+__all__ = [
+    "Finding",
+    "check_plan",
+    "check_plan_3d",
+    "check_turns",
+    "stall_speed",
+    "lift_coefficient_max",
+    "is_feasible",
+    "verdict",
+    "COLLINEAR_ANGLE_DEG",
+    "ENVELOPE_E_FOLDINGS",
+    "STALL_SPEED_MARGIN",
+]
 
 Level = Literal["ok", "risky"]
 
@@ -554,4 +567,263 @@ def check_plan(scenario, formation: Formation, nominal: NominalAirframe, thrust_
         *_check_observer(scenario, paths),
         *_check_starts(paths, radius),
         *_check_start_drift(scenario, paths),
+    ]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 3-D: the turns (docs/three-d.md, "Pre-flight findings for turns")
+# ----------------------------------------------------------------------------------------------------------
+
+STALL_SPEED_MARGIN = 1.2
+"""A slot must fly at least this times the stall speed at its load factor (FAR 25.107's V_2 >= 1.2 V_s: the least
+margin over the stall that certification asks of a climbing aircraft)."""
+
+
+@functools.lru_cache(maxsize=8)
+def lift_coefficient_max(airframe) -> float:
+    """CL_max of ``airframe`` (:class:`fdm_bridge.Airframe`): the largest CL(alpha) of the aircraft's lift with its
+    stall blend (the XML's ``aero/stall``, :class:`fdm_bridge.options.RealismOptions` defaults M = 50, alpha_0 =
+    0.4712 rad), over alpha in [0, 0.8] rad on a 0.1 mrad grid, at zero elevator and pitch rate."""
+    from fdm_bridge.aero import airframe_record, lift_coefficient_alpha, stall_record
+    from fdm_bridge.options import RealismOptions
+
+    record, stall = airframe_record(airframe), stall_record(RealismOptions())
+    return max(lift_coefficient_alpha(float(a), record, stall) for a in np.arange(0.0, 0.8, 1e-4))
+
+
+def stall_speed(airframe, density_kg_m3: float, load_factor, g: float = 9.80665) -> np.ndarray:
+    """V_s(n) = sqrt(2 n m g / (rho S CL_max)) [m/s] at load factor n (scalar or array)."""
+    cl = lift_coefficient_max(airframe)
+    n = np.asarray(load_factor, dtype=float)
+    return np.sqrt(2.0 * n * airframe.mass_kg * g / (density_kg_m3 * airframe.wing_area_m2 * cl))
+
+
+@dataclass(frozen=True)
+class _TurnSlot:
+    """A slot in a steady turn of radius R [m] at horizontal speed V_h [m/s] and climb rate h' [m/s]: d_out [m]
+    outside the turn, d_x [m] ahead of the leader.  It flies a circle about the turn's centre at the leader's rate
+    omega = V_h / R: V_i,h = V_h sqrt((1 + d_out / R)^2 + (d_x / R)^2) (V_L (1 + d_out / R) for d_x = 0),
+    V_i = sqrt(V_i,h^2 + h'^2), tan(phi_i) = omega V_i / g."""
+
+    d_out: float
+    d_x: float
+    climb: float
+
+    def speed(self, radius: float, v_h: float) -> float:
+        scale = math.hypot(1.0 + self.d_out / radius, self.d_x / radius)
+        return math.hypot(v_h * scale, self.climb)
+
+    def bank(self, radius: float, v_h: float, g: float) -> float:
+        return math.atan(v_h / radius * self.speed(radius, v_h) / g)
+
+    def with_d_out(self, d_out: float) -> _TurnSlot:
+        return _TurnSlot(d_out, self.d_x, self.climb)
+
+
+def _threshold(ok, lo: float, hi: float, want_high: bool) -> float:
+    """The boundary [lo, hi] of a monotone predicate ``ok`` by 60 bisections: the least x with ok(x) (``want_high``:
+    ok holds above it) or the largest (ok holds below it); inf / nan when ok holds nowhere in [lo, hi]."""
+    if not ok(hi if want_high else lo):
+        return math.inf if want_high else math.nan
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if ok(mid) == want_high:
+            hi = mid
+        else:
+            lo = mid
+    return hi if want_high else lo
+
+
+def _ceil_to(x: float, step: float) -> float:
+    return math.ceil(x / step) * step if math.isfinite(x) else x
+
+
+def _remedies(slot: _TurnSlot, radius: float, v_h: float, ok_at) -> str:
+    """The remedy numbers for a slot whose check ``ok_at(slot, radius, v_h)`` fails: the least radius (rounded up to
+    10 m), the leader's horizontal speed and the slot's offset that would clear it, each alone."""
+    r_need = _ceil_to(_threshold(lambda r: ok_at(slot, r, v_h), radius, 100.0 * radius, True), 10.0)
+    faster = ok_at(slot, radius, 1.5 * v_h) and not ok_at(slot, radius, 0.5 * v_h)
+    if faster:
+        v_need = _threshold(lambda v: ok_at(slot, radius, v), 0.5 * v_h, 1.5 * v_h, True)
+        speed = f"a leader faster than {v_need:.4g} m/s"
+    else:
+        v_need = _threshold(lambda v: ok_at(slot, radius, v), 0.1 * v_h, v_h, False)
+        speed = f"a leader slower than {v_need:.4g} m/s"
+    d = abs(slot.d_out)
+    side = "outside" if slot.d_out >= 0.0 else "inside"
+    sign = 1.0 if slot.d_out >= 0.0 else -1.0
+    d_need = _threshold(lambda x: ok_at(slot.with_d_out(sign * x), radius, v_h), 0.0, d, False)
+    width = f"the slot within {d_need:.3g} m {side} the leader's track" if math.isfinite(d_need) else ""
+    return ", ".join(x for x in (f"a radius of at least {r_need:.4g} m", speed, width) if x)
+
+
+def _roll_rate_fix(path, slot: np.ndarray, t: float, bank_limit: float, g: float) -> float:
+    """The leader's bank rate [rad/s] below which the slot's bank at t (in a roll ramp) stays within the limit: the
+    roll ramp's omega_L' scales with the bank rate (omega_L' = g d(tan phi)/dt / V), so the slot's acceleration is
+    a_L + f omega_L' x R d + omega_L x (omega_L x R d) at the fraction f of today's rate (bisection on f)."""
+    from controller.slot_frame import coordinated_bank, slot_states
+
+    tt = np.array([t])
+    args = (path.position(tt), path.velocity(tt), path.acceleration(tt), path.course(tt), path.course_rate(tt))
+
+    def ok(f: float) -> bool:
+        st = slot_states(*args, f * path.course_acceleration(tt), slot[None, :], True)
+        return bool(abs(coordinated_bank(st.velocity, st.acceleration, g)[0, 0]) < bank_limit)
+
+    f = _threshold(ok, 0.0, 1.0, False)
+    return f * path.limits.max_bank_rate_rad_s if math.isfinite(f) else 0.0
+
+
+def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg_m3: float) -> list[Finding]:
+    """Each slot's speed and bank along the 3-D path against the speed band, the stall speed and the bank limit.
+
+    The slots' velocity and acceleration are :func:`controller.slot_frame.slot_states` (rotating or not) at
+    max(1001, 10 per second) samples over [0, duration]; in a steady level turn of radius R a slot d_out outside
+    it flies V_L (1 + d_out / R) (with its offset d_x ahead, V_L sqrt((1 + d_out / R)^2 + (d_x / R)^2)) and banks
+    atan(omega_L V_i / g) (docs/three-d.md).  Risky, one line per slot and check (``turn_speed``, ``turn_stall``,
+    ``turn_bank``), with the numbers and the remedies computed in the path's tightest turn (:class:`_TurnSlot`):
+    the radius that clears it (rounded up to 10 m), the leader's speed, the slot's offset across the track, or
+    ``formation_frame: inertial`` (slots that do not turn fly the leader's speed and bank).  One ``ok`` line when
+    every slot clears."""
+    from controller.slot_frame import coordinated_bank
+    from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD
+    from testbed.plan.three_d import slot_tracks
+    from testbed.scenario.leader_path import G
+
+    path = three.path
+    t = np.linspace(0.0, scenario.duration_s, max(1001, int(math.ceil(10.0 * scenario.duration_s)) + 1))
+    omega = path.course_rate(t)
+    if not np.any(omega != 0.0):
+        return [Finding("ok", "turn", "the leader's path does not turn during the flight")]
+    tracks = slot_tracks(path, three.slots_m, three.rotating, t)
+    speed = np.linalg.norm(tracks.velocity, axis=-1)  # (K, n)
+    bank = np.abs(coordinated_bank(tracks.velocity, tracks.acceleration, G))
+    load = 1.0 / np.cos(bank)  # n = 1 / cos(phi), level
+    stall = STALL_SPEED_MARGIN * stall_speed(airframe, density_kg_m3, load, G)
+    lo, hi = band
+    bank_limit = DEFAULT_BANK_LIMIT_RAD
+    k_turn = int(np.argmax(np.abs(omega)))
+    v_h = float(np.hypot(*path.velocity(t[k_turn])[:2]))
+    climb = float(path.climb_rate(t[k_turn]))
+    radius = v_h / abs(float(omega[k_turn]))
+    sign = 1.0 if omega[k_turn] > 0.0 else -1.0  # a left turn (chi' > 0) has its centre on +y: outward is -y
+    v_l = float(path.speed(t[k_turn]))
+    where = f"in the tightest turn (R = {radius:.4g} m at V_L = {v_l:.4g} m/s, t = {t[k_turn]:.4g} s)"
+    frame = "; or formation_frame: inertial (the slots fly the leader's speed and bank)" if three.rotating else ""
+    stall_1 = float(stall_speed(airframe, density_kg_m3, 1.0, G))
+    numbers = three.slot_numbers if three.slot_numbers is not None else np.arange(1, three.slots_m.shape[0] + 1)
+    out: list[Finding] = []
+    for j in range(three.slots_m.shape[0]):
+        who = f"follower {j + 1} (slot {int(numbers[j])}"
+        d_out = -sign * float(three.slots_m[j, 1]) if three.rotating else 0.0
+        slot = _TurnSlot(d_out, float(three.slots_m[j, 0]) if three.rotating else 0.0, climb)
+        kh, kl, kb = int(np.argmax(speed[:, j])), int(np.argmin(speed[:, j] - stall[:, j])), int(np.argmax(bank[:, j]))
+        if speed[kh, j] >= hi:
+            fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.speed(r, v) < hi)
+            out.append(
+                Finding(
+                    "risky",
+                    "turn_speed",
+                    f"{who}, {d_out:.3g} m outside the turn) flies {speed[kh, j]:.4g} m/s at t = {t[kh]:.4g} s "
+                    f"(V_L (1 + d_out / R)) {where}, above the speed band's {hi:.4g} m/s; remedy: {fix}{frame}",
+                )
+            )
+        low = max(lo, float(stall[kl, j]))
+        if speed[kl, j] <= low:
+            stalls = stall[kl, j] >= lo
+            fix = _remedies(
+                slot,
+                radius,
+                v_h,
+                lambda sl, r, v: (
+                    sl.speed(r, v) > max(lo, STALL_SPEED_MARGIN * stall_1 / math.sqrt(math.cos(sl.bank(r, v, G))))
+                ),
+            )
+            what = (
+                f"below {STALL_SPEED_MARGIN:g} x its stall speed at n = {load[kl, j]:.3g} ({stall[kl, j]:.4g} m/s; "
+                f"CL_max {lift_coefficient_max(airframe):.3g})"
+                if stalls
+                else f"below the speed band's {lo:.4g} m/s"
+            )
+            out.append(
+                Finding(
+                    "risky",
+                    "turn_stall" if stalls else "turn_speed",
+                    f"{who}, {-d_out:.3g} m inside the turn) flies {speed[kl, j]:.4g} m/s at t = {t[kl]:.4g} s "
+                    f"(V_L (1 - d_in / R)) {where}, {what}; remedy: {fix}{frame}",
+                )
+            )
+        if bank[kb, j] >= bank_limit:
+            in_roll = three.rotating and str(path.segment_kind(t[kb])) == "roll"
+            if in_roll:  # the roll ramp's omega_L' x R d term (independent of R: omega_L' = g phi_rate / V)
+                rate = _roll_rate_fix(path, three.slots_m[j], float(t[kb]), bank_limit, G)
+                fix = (
+                    f"a gentler roll, leader.path.limits.max_bank_rate_rad_s at most {rate:.3g} rad/s (the slot, "
+                    f"{float(np.linalg.norm(three.slots_m[j, :2])):.3g} m from the leader, feels omega_L' |d| across "
+                    "its track in the roll ramp), or the slot nearer the leader"
+                )
+            else:
+                fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.bank(r, v, G) < bank_limit)
+            law = "in a roll ramp" if in_roll else "(atan(omega_L V_i / g))"
+            out.append(
+                Finding(
+                    "risky",
+                    "turn_bank",
+                    f"{who}, {d_out:.3g} m outside the turn) banks {math.degrees(bank[kb, j]):.3g} deg at "
+                    f"t = {t[kb]:.4g} s {law} {where}, beyond the bank limit "
+                    f"{math.degrees(bank_limit):.3g} deg; remedy: {fix}{frame}",
+                )
+            )
+    if not out:
+        out.append(
+            Finding(
+                "ok",
+                "turn",
+                f"every slot {where} flies {speed.min():.4g} to {speed.max():.4g} m/s inside the band "
+                f"({lo:.4g}, {hi:.4g}) m/s and above {STALL_SPEED_MARGIN:g} x stall, banking at most "
+                f"{math.degrees(bank.max()):.3g} deg (limit {math.degrees(bank_limit):.3g} deg)",
+            )
+        )
+    return out
+
+
+def _check_clearance_3d(eps: np.ndarray, radius: float) -> list[Finding]:
+    """The 3-D paths start -> slot (leader's frame at t = 0; eps_bar_i, (n,) [m]) against the collision radius."""
+    if eps.size < 2:
+        return [Finding("ok", "clearance", "one follower: no other path")]
+    k = int(np.argmin(eps))
+    if eps[k] < radius:
+        return [
+            Finding(
+                "risky",
+                "clearance",
+                f"follower {k + 1}'s 3-D path to its slot passes {eps[k]:.3g} m from another follower's, inside the "
+                f"collision radius {radius:g} m; remedy: move the starts or slots apart",
+            )
+        ]
+    return [Finding("ok", "clearance", f"the 3-D paths keep at least {eps[k]:.3g} m apart (radius {radius:g} m)")]
+
+
+def check_plan_3d(
+    projected, formation: Formation, nominal: NominalAirframe, thrust_max_n: float, three, airframe
+) -> list[Finding]:
+    """The pre-flight findings of a 3-D flight: the 3-D clearance, the 2-D checks that read the longitudinal
+    geometry (authority, envelope, observer, start drift) on ``projected``
+    (:func:`testbed.plan.three_d.longitudinal_scenario`), and :func:`check_turns`."""
+    from fdm_bridge import environment_at
+    from testbed.plan.derived_defaults import speed_command_band
+
+    f = formation
+    paths = _Paths(f.starts, f.slot_offsets, f.slot_numbers, f.c, f.synchronised, f.sync_clearance)
+    lo, hi = speed_command_band(projected)
+    env = projected.envelope
+    band = (max(lo, env.airspeed_min_mps), min(hi, env.airspeed_max_mps))
+    density = environment_at(projected.origin_altitude_m).density_kg_m3
+    return [
+        *_check_clearance_3d(formation.eps_bar, projected.collision_radius_m),
+        *_check_authority(projected, paths, nominal, thrust_max_n),
+        *_check_envelope(projected, paths),
+        *_check_observer(projected, paths),
+        *_check_start_drift(projected, paths),
+        *check_turns(projected, three, band, airframe, density),
     ]
