@@ -67,7 +67,7 @@ from controller.input_channel import (
     channel_start,
     channel_step,
 )
-from controller.jit import jit, jit_inline, optional_field, record_array
+from controller.jit import compiled_entry, jit, jit_inline, optional_field, record_array
 from controller.lateral_guidance import (
     LATERAL_STATE_DTYPE,
     NO_LATERAL,
@@ -914,7 +914,7 @@ def lateral_channel(
         v_c, eps = ppc_cross_track_rate(e_c, rho, rho_rate, G)
         drift = lat["drift_hat"]
         delta = course_offset(v_c - drift, e_a, track.course_rate, V_h, G)
-        lat["drift_hat"] = step_drift_estimate(drift, eps, rho, dt, G)
+        lat["drift_hat"] = step_drift_estimate(drift, e_c, K.lateral_bounds[i, 1], dt, G)
         delta_rate = _differentiate(primed, delta, diff[OFFSET], L.offset_rate)
         d["cross_bound"] = rho
         d["eps_cross"] = eps
@@ -939,8 +939,8 @@ def lateral_channel(
     # the bank's input gain on the course: d(chi')/d(phi) = -g / V_h (wings level), the cross term's g
     channel_step(ch, target, target_rate, e_chi, -G.gravity_mps2 / max(V_h, 1.0), dt, L.bank_channel)
     integral = lat["course_integral"] + dt * e_chi
-    if abs(G.course_integral_gain * integral) <= G.course_integral_limit:  # no wind-up past the held term
-        lat["course_integral"] = integral
+    if abs(e_chi) < G.course_integral_window and abs(G.course_integral_gain * integral) <= G.course_integral_limit:
+        lat["course_integral"] = integral  # conditional integration: no wind-up in a join or past the held term
     if G.law == PPC:
         lat["chi_hat"] = step_lateral_adaptation(e_chi, phi_sq, chi_hat, dt, G)
     d["e_along"] = e_a
@@ -1286,7 +1286,10 @@ class FormationController:
         flight, y, chi, phi: a plant's :data:`fdm_bridge.plant.STATE_3D_DTYPE` array serves)."""
         if self.per_tick:
             self.supply_law_commands(t, state)
-        controller_tick(float(t) - self.t0, True, state, leader.as_array(), self.constants, self.buffers)
+        args = (float(t) - self.t0, True, state, leader.as_array(), self.constants, self.buffers)
+        # the kernel compiled for exactly this record type: a 3-D record extends the 2-D one, and numba's
+        # dispatcher would otherwise reuse a kernel typed on the 2-D record for it (record width subtyping)
+        compiled_entry(controller_tick, *args)(*args)
         return self._commands(), self.buffers.diagnostics
 
     def update(self, t: float, meas: Measurements, leader: LeaderBroadcast) -> tuple[Commands, np.ndarray]:

@@ -20,6 +20,7 @@ Kernels take scalars, parameter records (NamedTuples built by each parameter dat
 from __future__ import annotations
 
 import typing
+import warnings
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -34,6 +35,14 @@ F = TypeVar("F", bound=Callable[..., object])
 
 JIT_ENABLED: bool = not numba.config.DISABLE_JIT  # type: ignore[attr-defined]  # set at import from the environment
 """False when ``NUMBA_DISABLE_JIT=1``: every kernel is then plain Python."""
+
+# A 3-D flight's state record extends the 2-D one (fdm_bridge.plant.STATE_3D_FIELDS: the 2-D fields first), which
+# numba's typing takes for a subtype: when it types a call with the 3-D record it weighs the kernels compiled for the
+# 2-D record too and warns, although it compiles the exact 3-D signature and picks it (an exact match ranks first).
+# Calls from Python that could pick the 2-D kernel go through compiled_entry (the exact signature) instead.
+warnings.filterwarnings(
+    "ignore", message=".*has been considered a subtype of", category=numba.core.errors.NumbaExperimentalFeatureWarning
+)
 
 _njit = numba.njit(cache=True, error_model="numpy")
 _njit_inline = numba.njit(cache=True, error_model="numpy", inline="always")

@@ -8,7 +8,12 @@ course loop and the bank's input channel:
 * ``ppc`` (the paper's style): a prescribed-performance bound rho(t) = (rho_0 - rho_inf) exp(-kappa t) +
   rho_inf on e_c, the transformed error eps = atanh(e_c / rho), the cross-track rate that makes eps decay,
 
-      v_c = (rho' / rho) e_c - k_c rho eps,
+      v_c = (rho' / rho - k_c) e_c,
+
+  the barrier-Lyapunov choice: with W = ln(rho^2 / (rho^2 - e_c^2)) / 2 (which grows without bound at the
+  envelope), e_c' = v_c gives W' = -k_c z^2 / (1 - z^2) <= 0, z = e_c / rho, so a follower inside its envelope
+  stays inside while it flies v_c; outside it (a plant that lags) the law still pushes at k_c e_c, not weaker as
+  rho shrinks.  The transformed error eps = atanh(z) is logged;
 
   turned into a course offset delta = asin((v_c + chi_s' e_a) / V_h) (the rotating slot track adds
   -chi_s' e_a to e_c'), and backstepping from the course command chi_c = chi_s + delta (its rate from a
@@ -22,9 +27,13 @@ course loop and the bank's input channel:
 
 The course loop (both):  e_chi = wrap(chi - chi_c),  chi'_d = chi_c' - k_chi e_chi - k_I int(e_chi) [- RBF],
 and the coordinated turn inverted, tan(phi_d) = -V_h chi'_d / g (docs/three-d.md: chi' = -g tan(phi) / V_h,
-a right turn at phi > 0 decreases chi).  The integral holds the course where the plant's bank falls short of
-the coordinated turn's (a roll loop with a steady error, sideslip), which would otherwise leave a steady
-cross-track error V_h e_chi / k_c.
+a right turn at phi > 0 decreases chi).  Integral action is needed somewhere: where the plant's bank falls short
+of the coordinated turn's (JSBSim's roll loop holds 0.67 deg less at 20 deg) or the estimated slot track's
+course is biased, a proportional loop leaves a steady cross-track error V_h e_chi / k_c.  The ppc law has it on
+the cross-track error (its drift estimate, :func:`step_drift_estimate`), the vector field on the course
+(k_I = k_chi^2 / 20, Beard and McLain's PI course hold); the course integral grows only while |e_chi| < 0.05 rad
+(conditional integration), since a join's first seconds (e_chi of 0.2 rad for seconds) would otherwise wind it up
+and hold the course off for tens of seconds after (measured: 0.02 rad for 25 s).
 
 Gains derived from the roll loop's time constant tau_phi (``LateralParams.record``; docs/three-d.md): a
 first-order bank response under a proportional course loop is critically damped at k_chi = 1 / (4 tau_phi)
@@ -129,6 +138,7 @@ class LateralRecord(NamedTuple):
     course_gain: float  #: k_chi [1/s]
     course_integral_gain: float  #: k_I [1/s^2]
     course_integral_limit: float  #: |k_I int(e_chi)| <= this [rad/s]
+    course_integral_window: float  #: int(e_chi) grows only while |e_chi| < this [rad] (conditional integration)
     cross_track_gain: float  #: k_c [1/s]
     approach_angle_rad: float  #: chi_inf, the largest course offset [rad]
     envelope_decay: float  #: kappa of rho(t) [1/s]
@@ -191,7 +201,10 @@ class LateralParams:
         """The kernel's record; ``envelope_decay``: kappa when the scenario leaves it derived (the longitudinal
         envelope's)."""
         k_chi = self.derived_course_gain
-        k_i = self.course_integral_gain if self.course_integral_gain is not None else k_chi * k_chi / 20.0
+        if self.course_integral_gain is not None:
+            k_i = self.course_integral_gain
+        else:  # the ppc law's drift estimate is its integral action; the vector field's is the course loop's
+            k_i = 0.0 if lateral_law(self.law).code == PPC else k_chi * k_chi / 20.0
         k_c = self.cross_track_gain if self.cross_track_gain is not None else k_chi / 4.0
         return LateralRecord(
             law=lateral_law(self.law).code,
@@ -202,6 +215,7 @@ class LateralParams:
             course_gain=float(k_chi),
             course_integral_gain=float(k_i),
             course_integral_limit=0.1,
+            course_integral_window=0.05,
             cross_track_gain=float(k_c),
             approach_angle_rad=float(self.approach_angle_rad),
             envelope_decay=float(self.envelope_decay if self.envelope_decay is not None else envelope_decay),
@@ -210,7 +224,7 @@ class LateralParams:
             rbf_h=float(self.rbf_h),
             rbf_leak=float(self.rbf_leak),
             drift_gain=float(k_c * k_c / 4.0),
-            drift_limit=2.0,
+            drift_limit=0.5,
             max_course_offset_from_slot=math.radians(60.0),
         )
 
@@ -250,7 +264,7 @@ def ppc_cross_track_rate(e_c: float, rho: float, rho_rate: float, rec: LateralRe
     limit = rec.envelope_ratio_limit
     z = min(max(e_c / rho, -limit), limit)
     eps = 0.5 * math.log((1.0 + z) / (1.0 - z))
-    return (rho_rate / rho) * e_c - rec.cross_track_gain * rho * eps, eps
+    return (rho_rate / rho - rec.cross_track_gain) * e_c, eps
 
 
 @jit
@@ -298,12 +312,14 @@ def step_lateral_adaptation(e_chi: float, phi_sq: float, chi_hat: float, dt: flo
 
 
 @jit
-def step_drift_estimate(drift: float, eps: float, rho: float, dt: float, rec: LateralRecord) -> float:
-    """d_hat' = g_d rho eps, held within +-drift_limit: the adaptive estimate of a constant unmodelled
+def step_drift_estimate(drift: float, e_c: float, rho_inf: float, dt: float, rec: LateralRecord) -> float:
+    """d_hat' = g_d clip(e_c, +-rho_inf), held within +-drift_limit: the adaptive estimate of a constant unmodelled
     cross-track drift d in e_c' = V_h sin(delta) - chi_s' e_a + d (the slot track's course as estimated through the
     graph lags the true one by a tick's turn, and a plant's bank can fall short of the coordinated turn's); the
-    law flies v_c - d_hat.  With V = eps^2 / 2 + (d - d_hat)^2 / (2 g_d rho ...) this is the gradient law of
-    adaptive backstepping (an integral of the cross-track error, weighted by the envelope).  g_d = k_c^2 / 4
-    puts its pole at half the cross-track loop's rate (critically damped PI)."""
-    d = drift + dt * rec.drift_gain * rho * eps
+    law flies v_c - d_hat.  With W + (d - d_hat)^2 / (2 g_d) this is the gradient law of adaptive backstepping
+    near the slot (an integral of the cross-track error); the error is clipped to the final envelope's half-width
+    so that the join's large errors do not wind it up (the drift it is for is a few cm/s: a course bias of 2 mrad
+    at 30 m/s is 0.06 m/s).  g_d = k_c^2 / 4 puts its pole at half the cross-track loop's rate (a critically
+    damped PI)."""
+    d = drift + dt * rec.drift_gain * min(max(e_c, -rho_inf), rho_inf)
     return min(max(d, -rec.drift_limit), rec.drift_limit)

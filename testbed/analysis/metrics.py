@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from controller.errors import ConfigError
+from testbed.analysis.log3d import is_3d
 from testbed.analysis.segments import has_three_d, segment_figures
 
 __all__ = [
@@ -311,12 +312,14 @@ def _first_time_staying(ok: np.ndarray, ticks: np.ndarray) -> np.ndarray:
     return out
 
 
-def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def separation_minima(
+    x: np.ndarray, z: np.ndarray, y: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per-pair and per-tick minima of the pairwise distances, without holding all of them.
 
     Args:
         x, z: positions, shape (T, n) [m], n >= 2; NaN entries (missing or diverged) count as
-            infinitely far.
+            infinitely far.  ``y``: a 3-D flight's, the same shape (None: the x-z plane).
 
     Returns:
         (pair_min, tick_min, tick_pair): pair_min (P,) [m], the minimum over time of each pair's
@@ -332,7 +335,7 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
         return np.empty(0), np.full(T, np.inf), np.zeros((T, 2), dtype=np.intp)
     # Squared distances of follower i to every j > i (contiguous slices, no
     # gather), tick blocks of at most _BLOCK_ELEMENTS elements.  NaN distances count as inf.
-    has_nan = bool(np.isnan(x).any() or np.isnan(z).any())
+    has_nan = bool(np.isnan(x).any() or np.isnan(z).any() or (y is not None and np.isnan(y).any()))
     pair_min = np.full(P, np.inf)  # squared, then rooted below
     tick_min = np.full(T, np.inf)
     tick_i = np.zeros(T, dtype=np.intp)
@@ -347,6 +350,9 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
             dx = xb[:, i + 1 :] - xb[:, i : i + 1]
             dz = zb[:, i + 1 :] - zb[:, i : i + 1]
             d2 = dx * dx + dz * dz  # (K, n - 1 - i)
+            if y is not None:
+                dy = y[k0:k1, i + 1 :] - y[k0:k1, i : i + 1]
+                d2 += dy * dy
             if has_nan:
                 d2[np.isnan(d2)] = np.inf
             seg = slice(offset[i], offset[i + 1])
@@ -362,13 +368,15 @@ def separation_minima(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndar
     return pair_min, tick_min, np.column_stack([tick_i, tick_j])
 
 
-def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarray, radius: float) -> dict[str, Any]:
-    """Minimum separation (global and per follower) and collision intervals, block by block."""
+def _separation(
+    ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarray, radius: float, y: np.ndarray | None = None
+) -> dict[str, Any]:
+    """Minimum separation (global and per follower) and collision intervals, block by block (in 3-D with ``y``)."""
     T, n = x.shape
     if n < 2:
         return {"min": None, "pair": None, "time": None, "collisions": [], "per_follower": [None] * n}
     iu, ju = np.triu_indices(n, k=1)
-    pair_min, tick_min, tick_pair = separation_minima(x, z)
+    pair_min, tick_min, tick_pair = separation_minima(x, z, y)
 
     follower_min = np.full(n, np.inf)
     np.minimum.at(follower_min, iu, pair_min)
@@ -391,6 +399,8 @@ def _separation(ticks: np.ndarray, uavs: np.ndarray, x: np.ndarray, z: np.ndarra
     for q0 in range(0, len(hit), step):
         pairs = hit[q0 : q0 + step]
         d = np.hypot(x[:, iu[pairs]] - x[:, ju[pairs]], z[:, iu[pairs]] - z[:, ju[pairs]])
+        if y is not None:
+            d = np.hypot(d, y[:, iu[pairs]] - y[:, ju[pairs]])
         below = d < radius  # NaN counts as not below
         edge = np.diff(
             np.vstack([np.zeros((1, len(pairs)), bool), below, np.zeros((1, len(pairs)), bool)]).astype(np.int8), axis=0
@@ -520,13 +530,14 @@ def summarize(
     threshold = _check_positive("convergence_threshold_m", convergence_threshold_m)
     tol = _check_positive("region_tolerance_m", region_tolerance_m, allow_zero=True)
 
-    cols = ("x", "z", "e_x", "e_z")
+    three_d = is_3d(log) and "e_slot" in log.columns  # 3-D: distances in space, the error against the moving slot
+    cols = ("x", "z", "e_x", "e_z") + (("y", "e_slot") if three_d else ())
     ticks, uavs, g = log_grid(log, cols)
     n = len(uavs)
 
-    err = np.hypot(g["e_x"], g["e_z"])  # (T, n)
+    err = g["e_slot"] if three_d else np.hypot(g["e_x"], g["e_z"])  # (T, n)
     conv_each = _first_time_staying(err <= threshold, ticks)
-    conv_all = convergence_time(ticks, g["e_x"], g["e_z"], threshold)
+    conv_all = convergence_time(ticks, err, np.zeros_like(err), threshold)  # hypot(|e|, 0) = |e| exactly
     window = ticks >= ticks[-1] - FINAL_WINDOW_S
     with np.errstate(invalid="ignore"):
         w = err[window]
@@ -535,7 +546,7 @@ def summarize(
             counts > 0, np.nansum(np.where(np.isfinite(w), w, 0.0), axis=0) / np.maximum(counts, 1), np.nan
         )
 
-    sep = _separation(ticks, uavs, g["x"], g["z"], radius)
+    sep = _separation(ticks, uavs, g["x"], g["z"], radius, g["y"] if three_d else None)
 
     thrust = log["thrust_cmd_n"].to_numpy(dtype=float)
     elev = log["elevator_cmd_rad"].to_numpy(dtype=float)
@@ -553,7 +564,9 @@ def summarize(
         margin, ppc_violation = np.full(1, np.nan), None
 
     sync = log["sync_progress"] if "sync_progress" in log.columns else np.nan
-    excess = region_excess(log["e_x"], log["e_z"], log["b_x"], log["b_z"], log["c"], sync)
+    # the regions lie in the plane the paper's law flies: x-z in 2-D, along-track and vertical in 3-D
+    along = log["e_along"] if three_d and "e_along" in log.columns else log["e_x"]
+    excess = region_excess(along, log["e_z"], log["b_x"], log["b_z"], log["c"], sync)
     excess_max = _nan_reduce(np.max, excess)
 
     slots: list[int | None] = [None] * n

@@ -55,13 +55,13 @@ def _path(name: str):
     return parse
 
 
-def _count(text: str) -> int:
+def _count(text: str, name: str = "random", low: int = 1) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"random = {text!r}: must be an integer in 1 .. 1000") from None
-    if not 1 <= value <= 1000:
-        raise argparse.ArgumentTypeError(f"random = {text!r}: must be an integer in 1 .. 1000")
+        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. 1000") from None
+    if not low <= value <= 1000:
+        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. 1000")
     return value
 
 
@@ -250,7 +250,24 @@ def _cmd_suite(args: argparse.Namespace) -> int:
         from testbed.studies.formation_set import random_formation
 
         scenarios = [random_formation(k, args.mixing) for k in range(args.random)]
+    if args.three_d:
+        from testbed.studies.formation_generator_3d import generate_formation_3d
+
+        scenarios = [generate_formation_3d(args.seed0 + k) for k in range(args.three_d)]
     rows = run_suite(plants, workers=args.workers, scenarios=scenarios)
+    if args.three_d:
+        from testbed.studies.acceptance_3d import acceptance_table
+
+        table = acceptance_table(rows)
+        print(table, end="")
+        if args.out:
+            write_text_atomic(out, "# 3-D acceptance\n\n" + table)
+            print(f"wrote {out}")
+        return (
+            EXIT_OK
+            if all(r["verdict"] in ("passed",) or r["verdict"].startswith("refused") for r in rows)
+            else EXIT_FAILED
+        )
     table = suite_table(rows)
     print(table, end="")
     if args.out:
@@ -666,6 +683,18 @@ def build_parser() -> argparse.ArgumentParser:
         "instead of the set",
     )
     p.add_argument("--mixing", choices=("light", "heavy"), default="light", help="start-state spread of --random")
+    p.add_argument(
+        "--3d",
+        dest="three_d",
+        type=lambda text: _count(text, "3d"),
+        default=0,
+        metavar="N",
+        help="fly N generated 3-D formations (testbed.studies.formation_generator_3d, seeds from --seed0) and judge "
+        "them by the 3-D acceptance (testbed/studies/acceptance_3d.py)",
+    )
+    p.add_argument(
+        "--seed0", type=lambda text: _count(text, "seed0", 0), default=0, help="first seed of --3d (default 0)"
+    )
     p.set_defaults(func=_cmd_suite)
 
     p = sub.add_parser(

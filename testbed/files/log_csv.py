@@ -96,6 +96,39 @@ BASE_COLUMNS = tuple(c for c in COLUMNS if c not in COMPILED_LAW_FIELDS)
 compute (:data:`controller.law_registry.COMPILED_LAW_FIELDS`: the paper's l_i, eps_i, S_ie, ...)."""
 
 
+THREE_D_COLUMNS = (
+    "y",
+    "chi",
+    "phi",
+    "p",
+    "r",
+    "beta",
+    "aileron_rad",
+    "rudder_rad",
+    "slot_y",
+    "leader_y",
+    "leader_chi",
+    "leader_phi",
+    "segment",
+    "segment_kind",
+    "e_y",
+    "e_slot",
+    "y_des",
+    "chi_slot",
+    "e_along",
+    "e_cross",
+    "cross_bound",
+    "chi_cmd",
+    "bank_cmd_rad",
+    "e_chi",
+    "drift_hat",
+    "bank_desired_rad",
+)
+"""What a 3-D flight's log adds after the law's columns (docs/log-format.md): the lateral state, the slot's y, the
+leader's lateral state and path segment (``segment_kind``: 0 straight, 1 turn, 2 roll-in or roll-out), the error
+against the true moving slot and the lateral channel's terms."""
+
+
 def law_columns(law: PositionLawSpec) -> tuple[str, ...]:
     """The log's columns for a flight of ``law``, before any conditions' columns: :data:`COLUMNS` for the compiled
     laws (the paper's and its comparisons'), :data:`BASE_COLUMNS` and then the law's own for a per-tick law."""

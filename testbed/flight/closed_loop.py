@@ -37,9 +37,17 @@ from typing import NamedTuple
 import numpy as np
 
 from controller.formation_controller import ControllerBuffers, ControllerConstants, FormationController, controller_tick
-from controller.jit import compiled_entry, jit, record_array
+from controller.jit import compiled_entry, jit, optional_field, record_array
 from controller.law_registry import PositionLawSpec, position_law
-from fdm_bridge.plant import STATE_DTYPE, STATE_FIELDS, Plant, advance_period, state_rows
+from fdm_bridge.plant import (
+    STATE_3D_DTYPE,
+    STATE_3D_FIELDS,
+    STATE_DTYPE,
+    STATE_FIELDS,
+    Plant,
+    advance_period,
+    state_rows,
+)
 from testbed.conditions.flight_conditions import (
     ConditionsParts,
     FaultsRecord,
@@ -53,7 +61,7 @@ from testbed.conditions.flight_conditions import (
     sensors_tick,
     wind_tick,
 )
-from testbed.files.log_csv import law_columns
+from testbed.files.log_csv import THREE_D_COLUMNS, law_columns
 from testbed.flight.interrupts import signal_of
 from testbed.flight.result import Divergence
 
@@ -83,6 +91,7 @@ class EnvelopeRecord(NamedTuple):
     gamma_max_rad: float
     origin_altitude_m: float
     altitude_min_m: float
+    bank_max_rad: float = math.radians(60.0)  #: |phi| beyond this leaves the envelope (3-D; a 2-D flight has no phi)
 
 
 # The status codes of the compiled code below are IntEnum classes: numba compiles their members in as
@@ -101,6 +110,7 @@ class Breach(IntEnum):
     STALL = 4
     STEEP = 5
     LOW = 6
+    BANK = 7
 
 
 @jit
@@ -125,6 +135,8 @@ def follower_breach(s, env: EnvelopeRecord) -> Breach:
         return Breach.STEEP
     if env.origin_altitude_m + s["z"] < env.altitude_min_m:
         return Breach.LOW
+    if abs(optional_field(s, "phi")) > env.bank_max_rad:
+        return Breach.BANK
     return Breach.INSIDE
 
 
@@ -139,7 +151,8 @@ def inside_envelope(state: np.ndarray, env: EnvelopeRecord) -> bool:
 
 def envelope_breach(state: np.ndarray, env: EnvelopeRecord) -> str | None:
     """None inside the envelope, else which followers break which limit (the first limit broken)."""
-    codes = np.array([follower_breach(state[i], env) for i in range(state.shape[0])])
+    breach = compiled_entry(follower_breach, state[0], env)  # exactly this record type (a 3-D one extends 2-D's)
+    codes = np.array([breach(state[i], env) for i in range(state.shape[0])])
     if not np.any(codes != Breach.INSIDE):
         return None
     words = {
@@ -149,6 +162,7 @@ def envelope_breach(state: np.ndarray, env: EnvelopeRecord) -> str | None:
         Breach.STALL: f"angle of attack beyond +-{env.alpha_max_rad:g} rad (stall)",
         Breach.STEEP: f"flight-path angle beyond +-{env.gamma_max_rad:g} rad",
         Breach.LOW: f"height below {env.altitude_min_m:g} m (ground contact)",
+        Breach.BANK: f"bank beyond +-{math.degrees(env.bank_max_rad):g} deg",
     }
     code = Breach(codes[codes != Breach.INSIDE].min())
     who = ", ".join(str(i + 1) for i in np.flatnonzero(codes == code))
@@ -159,10 +173,17 @@ def envelope_breach(state: np.ndarray, env: EnvelopeRecord) -> str | None:
 # The log row builder
 # ------------------------------------------------------------------------------------------------
 
-STATIC_FIELDS = ("uav", "slot", "slot_x", "slot_z", "b_x", "b_z", "c")
-"""Per-follower constants of a flight that the log carries (number, slot, slot offset, b_i, c_i)."""
+STATIC_FIELDS = ("uav", "slot", "slot_x", "slot_z", "b_x", "b_z", "c", "slot_y")
+"""Per-follower constants of a flight that the log carries (number, slot, slot offset, b_i, c_i; the slot's y in a
+3-D flight)."""
 STATIC_DTYPE = np.dtype([(name, np.float64) for name in STATIC_FIELDS])
 _SLOT_X = STATIC_FIELDS.index("slot_x")  # slot_z follows it
+_SLOT_Y = STATIC_FIELDS.index("slot_y")
+LEADER_COLUMNS = ("leader_x", "leader_z", "leader_y", "leader_chi", "leader_phi", "segment", "segment_kind")
+"""The leader's log columns, the columns of ``Flight.leader_log`` in this order (a 2-D flight has the first two)."""
+ERROR_COLUMNS = ("e_x", "e_z", "e_y", "e_slot")
+"""The errors against the true slot (a 2-D flight has the first two): p_i - (p_l + d_i), with d_i turned by the
+leader's course in a 3-D flight whose slots turn, and e_slot = |p_i - p_i*|."""
 
 
 class LogSource(IntEnum):
@@ -172,8 +193,8 @@ class LogSource(IntEnum):
     STATIC = 1  #: the flight's per-follower constants (:data:`STATIC_FIELDS`)
     STATE = 2  #: the plant state (:data:`fdm_bridge.plant.STATE_FIELDS`)
     DIAGNOSTICS = 3  #: the controller's diagnostics
-    LEADER = 4  #: the leader's broadcast (leader_x, leader_z)
-    ERROR = 5  #: p_i - (p_l + slot) (e_x, e_z)
+    LEADER = 4  #: the leader (:data:`LEADER_COLUMNS`)
+    ERROR = 5  #: p_i - p_i*, the error against the true slot (:data:`ERROR_COLUMNS`)
     CONDITIONS = 6  #: the conditions' columns (:mod:`testbed.conditions.flight_conditions`)
     LAW = 7  #: a per-tick law's own columns (:attr:`controller.law_registry.PositionLawSpec.columns`)
 
@@ -185,16 +206,20 @@ class LogLayout(NamedTuple):
     field: np.ndarray  #: (columns,) int64, the field's position in its source's record
 
 
-def flight_columns(law: PositionLawSpec, conditions: FlightConditions | None) -> tuple[str, ...]:
-    """The columns of a flight's log, in order: the law's (:func:`testbed.files.log_csv.law_columns`), then the
-    conditions' (docs/log-format.md)."""
-    return law_columns(law) + (conditions.columns if conditions is not None else ())
+def flight_columns(law: PositionLawSpec, conditions: FlightConditions | None, three_d: bool = False) -> tuple[str, ...]:
+    """The columns of a flight's log, in order: the law's (:func:`testbed.files.log_csv.law_columns`), a 3-D
+    flight's (:data:`testbed.files.log_csv.THREE_D_COLUMNS`), then the conditions' (docs/log-format.md)."""
+    return (
+        law_columns(law) + (THREE_D_COLUMNS if three_d else ()) + (conditions.columns if conditions is not None else ())
+    )
 
 
 def log_layout(
     diagnostic_names: tuple[str, ...],
     extra: tuple[str, ...] = (),
     law: PositionLawSpec | None = None,
+    three_d: bool = False,
+    state_fields: tuple[str, ...] = STATE_FIELDS,
 ) -> LogLayout:
     """The layout of the log columns (:func:`flight_columns`: the law's, then ``extra``, the conditions' columns
     from :class:`testbed.conditions.flight_conditions.FlightConditions`' ``extras``) over the static, plant-state,
@@ -203,7 +228,7 @@ def log_layout(
     ``leader_x``/``leader_z`` are the leader's broadcast; ``e_x``/``e_z`` are p_i - (p_l + slot),
     the error against the true leader.  A column with no source is a ValueError.  ``law`` None: the paper's."""
     law = position_law("paper") if law is None else law
-    base = law_columns(law)
+    base = law_columns(law) + (THREE_D_COLUMNS if three_d else ())
     own = () if law.compiled else law.log_columns
     columns = base + tuple(extra)
     source = np.empty(len(columns), np.int64)
@@ -217,12 +242,12 @@ def log_layout(
             source[c], index[c] = LogSource.TIME, 0
         elif name in STATIC_FIELDS:
             source[c], index[c] = LogSource.STATIC, STATIC_FIELDS.index(name)
-        elif name in STATE_FIELDS:
-            source[c], index[c] = LogSource.STATE, STATE_FIELDS.index(name)
-        elif name in ("leader_x", "leader_z"):
-            source[c], index[c] = LogSource.LEADER, ("leader_x", "leader_z").index(name)
-        elif name in ("e_x", "e_z"):
-            source[c], index[c] = LogSource.ERROR, ("e_x", "e_z").index(name)
+        elif name in state_fields:
+            source[c], index[c] = LogSource.STATE, state_fields.index(name)
+        elif name in LEADER_COLUMNS:
+            source[c], index[c] = LogSource.LEADER, LEADER_COLUMNS.index(name)
+        elif name in ERROR_COLUMNS:
+            source[c], index[c] = LogSource.ERROR, ERROR_COLUMNS.index(name)
         elif name in diagnostic_names:
             source[c], index[c] = LogSource.DIAGNOSTICS, diagnostic_names.index(name)
         else:
@@ -257,14 +282,16 @@ class Flight(NamedTuple):
     t0: float  #: the controller's reset time [s]
     n_ticks: int  #: the last tick
     log_every: int
-    leader_positions: np.ndarray  #: (n_ticks + 1, 2) [m]
-    leader_velocities: np.ndarray  #: (n_ticks + 1, 2) [m/s]
-    leader: np.ndarray  #: (2, 2) this tick's broadcast
+    leader_positions: np.ndarray  #: (n_ticks + 1, A) [m], axes (x, z[, y]) (controller/observer.py)
+    leader_velocities: np.ndarray  #: (n_ticks + 1, A) [m/s]
+    leader: np.ndarray  #: (2, A) this tick's broadcast
+    leader_log: np.ndarray  #: (n_ticks + 1, 2 or 7) the leader's log columns (:data:`LEADER_COLUMNS`)
+    rotating: bool  #: the slots turn with the leader's course (3-D)
     envelope: np.ndarray  #: (1,) record array of the EnvelopeRecord
     state: np.ndarray  #: (n,) plant-state records, the state at t
-    state_rows: np.ndarray  #: (8, n) float view of ``state`` (what a plant's read_state fills)
+    state_rows: np.ndarray  #: (8 or 16, n) float view of ``state`` (what a plant's read_state fills)
     static_floats: np.ndarray  #: (n, len(STATIC_FIELDS))
-    state_floats: np.ndarray  #: (n, 8)
+    state_floats: np.ndarray  #: (n, 8 or 16)
     diagnostics_floats: np.ndarray  #: (n, diagnostics) view of the controller's diagnostics
     layout: LogLayout
     block: np.ndarray  #: (rows, columns of flight_columns) the log rows not yet written
@@ -276,14 +303,39 @@ class Flight(NamedTuple):
         np.ndarray
     )  #: (n, extra columns) the conditions' log values of this tick (:mod:`testbed.conditions.flight_conditions`)
     law_values: np.ndarray  #: (n, law columns) a per-tick law's own log values of this tick
-    bank_cmd: np.ndarray  #: (n,) the bank command [rad] advance_period passes (zeros: no 3-D law yet writes it)
+
+
+_STATE_Y = 8  # y's place in a 3-D plant state (fdm_bridge.plant.STATE_3D_FIELDS: the 2-D fields, then y)
 
 
 @jit
-def write_log_rows(flight: Flight, t: float, r0: int) -> None:
-    """One logged tick at time t, a row per follower, into ``flight.block[r0:r0 + n]``: the columns of
+def slot_error(flight: Flight, k: int, i: int, j: int) -> float:
+    """Column j of :data:`ERROR_COLUMNS` for follower i at tick k: p_i - p_i*, the true slot p_i* = p_l + R d_i
+    (R the turn by the leader's course when the slots turn, else the identity; a 2-D flight: p_l + d_i)."""
+    state, static, leader = flight.state_floats, flight.static_floats, flight.leader_log
+    if leader.shape[1] == 2:  # 2-D: x - (leader_x + slot_x), z - (leader_z + slot_z)
+        return state[i, j] - (leader[k, j] + static[i, _SLOT_X + j])
+    dx, dy = static[i, _SLOT_X], static[i, _SLOT_Y]
+    if flight.rotating:
+        c, s = math.cos(leader[k, 3]), math.sin(leader[k, 3])
+        dx, dy = c * dx - s * dy, s * dx + c * dy
+    e_x = state[i, 0] - (leader[k, 0] + dx)
+    e_z = state[i, 1] - (leader[k, 1] + static[i, _SLOT_X + 1])
+    e_y = state[i, _STATE_Y] - (leader[k, 2] + dy)
+    if j == 0:
+        return e_x
+    if j == 1:
+        return e_z
+    if j == 2:
+        return e_y
+    return math.sqrt(e_x * e_x + e_y * e_y + e_z * e_z)
+
+
+@jit
+def write_log_rows(flight: Flight, k: int, t: float, r0: int) -> None:
+    """One logged tick k at time t, a row per follower, into ``flight.block[r0:r0 + n]``: the columns of
     ``flight.layout`` from the float views of the flight's records (static, state, diagnostics, the conditions'
-    extras) and the leader's broadcast ``flight.leader``."""
+    extras), the leader's log row ``flight.leader_log[k]`` and the errors against the true slot."""
     layout, block = flight.layout, flight.block
     static, state, diagnostics, extras = (
         flight.static_floats,
@@ -291,7 +343,6 @@ def write_log_rows(flight: Flight, t: float, r0: int) -> None:
         flight.diagnostics_floats,
         flight.extras,
     )
-    leader_x, leader_z = flight.leader[0, 0], flight.leader[0, 1]
     for i in range(state.shape[0]):
         for c in range(layout.source.shape[0]):
             s = layout.source[c]
@@ -305,13 +356,13 @@ def write_log_rows(flight: Flight, t: float, r0: int) -> None:
             elif s == LogSource.DIAGNOSTICS:
                 v = diagnostics[i, j]
             elif s == LogSource.LEADER:
-                v = leader_x if j == 0 else leader_z
+                v = flight.leader_log[k, j]
             elif s == LogSource.CONDITIONS:
                 v = extras[i, j]
             elif s == LogSource.LAW:
                 v = flight.law_values[i, j]
-            else:  # LogSource.ERROR: x - (leader_x + slot_x), z - (leader_z + slot_z)
-                v = state[i, j] - ((leader_x if j == 0 else leader_z) + static[i, _SLOT_X + j])
+            else:  # LogSource.ERROR
+                v = slot_error(flight, k, i, j)
             block[r0 + i, c] = v
 
 
@@ -358,12 +409,18 @@ def actuate(k: int, flight: Flight, buffers: ControllerBuffers, faults: FaultsRe
 
 
 @jit
-def plant_commands(buffers: ControllerBuffers, faults: FaultsRecord | None) -> tuple[np.ndarray, np.ndarray]:
-    """6. The commands the plant holds, thrust [N] and elevator [rad] (n,): the faults' output, or the
-    controller's commands without faults."""
+def plant_commands(
+    buffers: ControllerBuffers, faults: FaultsRecord | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """6. The commands the plant holds, thrust [N], elevator [rad] and bank [rad] (n,): the faults' output, or the
+    controller's commands without faults (the bank command is the controller's: a 2-D plant ignores it)."""
     if faults is not None:
-        return faults.commands[0], faults.commands[1]
-    return buffers.diagnostics["thrust_cmd_n"], buffers.diagnostics["elevator_cmd_rad"]
+        return faults.commands[0], faults.commands[1], buffers.diagnostics["bank_cmd_rad"]
+    return (
+        buffers.diagnostics["thrust_cmd_n"],
+        buffers.diagnostics["elevator_cmd_rad"],
+        buffers.diagnostics["bank_cmd_rad"],
+    )
 
 
 @jit
@@ -399,10 +456,9 @@ def fly_ticks(
         measure(k, flight, sensors)
         blow(k, flight, wind)
         # 4. control
-        flight.leader[0, 0] = flight.leader_positions[k, 0]
-        flight.leader[0, 1] = flight.leader_positions[k, 1]
-        flight.leader[1, 0] = flight.leader_velocities[k, 0]
-        flight.leader[1, 1] = flight.leader_velocities[k, 1]
+        for a in range(flight.leader.shape[1]):
+            flight.leader[0, a] = flight.leader_positions[k, a]
+            flight.leader[1, a] = flight.leader_velocities[k, a]
         if not full:
             for i in range(n):
                 buffers.diagnostics[i]["V_cmd"] = flight.inner_commands[k, 0, i]
@@ -413,7 +469,7 @@ def fly_ticks(
         actuate(k, flight, buffers, faults)
         # 5. log
         if k % flight.log_every == 0 or k == flight.n_ticks:
-            write_log_rows(flight, t, rows)
+            write_log_rows(flight, k, t, rows)
             rows += n
         if k == flight.n_ticks:
             progress[2] = TickStatus.DONE
@@ -424,8 +480,8 @@ def fly_ticks(
             progress[2] = TickStatus.HOLD
             break
         else:
-            thrust_cmd, elevator_cmd = plant_commands(buffers, faults)
-            advance_period(plant_step, thrust_cmd, elevator_cmd, flight.bank_cmd, flight.state_rows)
+            thrust_cmd, elevator_cmd, bank_cmd = plant_commands(buffers, faults)
+            advance_period(plant_step, thrust_cmd, elevator_cmd, bank_cmd, flight.state_rows)
             if rows + n > flight.block.shape[0]:
                 progress[2] = TickStatus.BLOCK_FULL
                 break
@@ -458,11 +514,17 @@ def run_closed_loop(
     progress: Callable[[float, float], None] | None = None,
     timing: dict | None = None,
     conditions: FlightConditions | None = None,
+    leader_log: np.ndarray | None = None,
+    rotating: bool = False,
 ) -> FlightOutcome:
     """Fly ticks 0 .. n_ticks of ``plant`` under ``controller`` (both reset), logging as it goes.
 
     Args:
-        leader_positions, leader_velocities: the leader's broadcast at every tick, (n_ticks + 1, 2).
+        leader_positions, leader_velocities: the leader's broadcast at every tick, (n_ticks + 1, A), the
+            controller's axes (x, z[, y]).
+        leader_log: a 3-D flight's leader log columns (n_ticks + 1, 7) (:data:`LEADER_COLUMNS`); None: a 2-D
+            flight's, the leader's positions.
+        rotating: a 3-D flight's slots turn with the leader's course (the error columns' true slot).
         static: (n,) records of :data:`STATIC_FIELDS`.
         write_block: receives the logged rows (rows, columns of :func:`flight_columns`) every ``block_ticks`` logged
             ticks and at the end (also after a divergence or an interrupt).
@@ -480,7 +542,11 @@ def run_closed_loop(
     timing.setdefault("ticks", 0)
     n = plant.n
     dt = plant.rates.control_dt_s
-    state = np.zeros(n, STATE_DTYPE)
+    three_d = controller.three_d is not None
+    if three_d != plant.lateral:
+        raise ValueError("a 3-D controller flies a lateral plant, a 2-D one a planar plant")
+    state_fields = STATE_3D_FIELDS if three_d else STATE_FIELDS
+    state = np.zeros(n, STATE_3D_DTYPE if three_d else STATE_DTYPE)
     rows_view = state_rows(state)
     plant.read_state(rows_view)
     diagnostics = controller.buffers.diagnostics
@@ -494,22 +560,25 @@ def run_closed_loop(
         columns, extras, parts = conditions.columns, conditions.extras, conditions.parts
         if parts.wind is not None:  # the plant reads the wind the compiled ticks write
             parts = parts._replace(wind=parts.wind._replace(wind=plant.wind_input))
-    block = np.empty((max(1, block_ticks) * n, len(flight_columns(controller.law, conditions))))
+    block = np.empty((max(1, block_ticks) * n, len(flight_columns(controller.law, conditions, three_d))))
+    positions = np.ascontiguousarray(leader_positions, dtype=float)
     flight = Flight(
         dt=dt,
         t0=controller.t0,
         n_ticks=int(n_ticks),
         log_every=int(log_every),
-        leader_positions=np.ascontiguousarray(leader_positions, dtype=float),
+        leader_positions=positions,
         leader_velocities=np.ascontiguousarray(leader_velocities, dtype=float),
-        leader=np.zeros((2, 2)),
+        leader=np.zeros((2, positions.shape[1])),
+        leader_log=positions if leader_log is None else np.ascontiguousarray(leader_log, dtype=float),
+        rotating=bool(rotating),
         envelope=record_array(envelope),
         state=state,
         state_rows=rows_view,
         static_floats=_floats(static),
         state_floats=_floats(state),
         diagnostics_floats=_floats(diagnostics),
-        layout=log_layout(tuple(diagnostics.dtype.names or ()), columns, controller.law),
+        layout=log_layout(tuple(diagnostics.dtype.names or ()), columns, controller.law, three_d, state_fields),
         block=block,
         inner_commands=(
             np.zeros((0, 2, n)) if inner_commands is None else np.ascontiguousarray(inner_commands, dtype=float)
@@ -517,7 +586,6 @@ def run_closed_loop(
         progress=np.zeros(3, np.int64),
         extras=extras,
         law_values=controller.law_values,
-        bank_cmd=np.zeros(n),
     )
     if plant_step is not None:
         timing["fused"] = True
@@ -545,6 +613,7 @@ def run_closed_loop(
             thrust_cmd, elevator_cmd = parts.faults.commands[0], parts.faults.commands[1]
         else:
             thrust_cmd, elevator_cmd = diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"]
+        bank_cmd = diagnostics["bank_cmd_rad"] if three_d else None
         capacity = block.shape[0] - n  # a block with more rows than this cannot take another tick
         k = 0
         law_tick = -1
@@ -561,7 +630,7 @@ def run_closed_loop(
                 k, rows, status = flight.progress.tolist()
                 advanced = k - k0
                 if plant_step is not None and advanced:
-                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd, flight.bank_cmd)
+                    plant.advanced_externally(advanced, thrust_cmd, elevator_cmd, bank_cmd)
             timing["ticks"] += advanced + (status == TickStatus.DONE)
             if status == TickStatus.OUTSIDE:
                 divergence = Divergence(time_s=k * dt, reason=str(envelope_breach(state, envelope)))
@@ -575,7 +644,7 @@ def run_closed_loop(
             if rows > capacity:  # BLOCK_FULL, or a HOLD with no room for the next tick's rows
                 flush()
             if status == TickStatus.HOLD:
-                plant.advance(thrust_cmd.copy(), elevator_cmd.copy(), flight.bank_cmd.copy() if plant.lateral else None)
+                plant.advance(thrust_cmd.copy(), elevator_cmd.copy(), None if bank_cmd is None else bank_cmd.copy())
                 plant.read_state(rows_view)
             if progress is not None and k >= next_report:
                 progress(k / max(n_ticks, 1), k * dt)
@@ -590,13 +659,17 @@ def run_closed_loop(
     return FlightOutcome(divergence=divergence, interrupted=interrupted)
 
 
-def static_records(slot_numbers: np.ndarray, slot_offsets: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """The (n,) :data:`STATIC_FIELDS` records of a flight."""
+def static_records(
+    slot_numbers: np.ndarray, slot_offsets: np.ndarray, b: np.ndarray, c: np.ndarray, slot_y: np.ndarray | None = None
+) -> np.ndarray:
+    """The (n,) :data:`STATIC_FIELDS` records of a flight (``slot_y``: a 3-D flight's slots' y [m])."""
     n = slot_numbers.size
     static = np.zeros(n, STATIC_DTYPE)
     static["uav"] = np.arange(1, n + 1)
     static["slot"] = slot_numbers
     static["slot_x"], static["slot_z"] = slot_offsets[:, 0], slot_offsets[:, 1]
+    if slot_y is not None:
+        static["slot_y"] = slot_y
     static["b_x"], static["b_z"] = b[:, 0], b[:, 1]
     static["c"] = c
     return static

@@ -26,6 +26,7 @@ import pandas as pd
 
 from controller.errors import ConfigError
 from controller.formation_controller import FormationController, LeaderBroadcast
+from controller.lateral_guidance import LateralParams
 from controller.observer import CommunicationGraph
 from controller.position_error import SlotGeometry
 from fdm_bridge import InitialConditions, NativeTurbulence, TrimError, load_airframe, make_plant, plant_entry
@@ -46,6 +47,8 @@ from testbed.flight.interrupts import signal_of
 from testbed.flight.progress import FlightProgress
 from testbed.flight.result import Divergence, FlightResult, FlightSummary, LoopTiming, Status
 from testbed.plan.flight_plan import FlightPlan, plan_flight, replan
+from testbed.plan.three_d_controller import lateral_setup, three_d_controller_params
+from testbed.plan.three_d_controller import leader_log as leader_of
 from testbed.scenario.loading import dump_scenario, load_scenario
 from testbed.scenario.spec import Scenario
 
@@ -219,6 +222,7 @@ class _Flight:
             s.realism,
             workers=None if self.workers is None else min(self.workers, s.n),
             native_turbulence=native_turbulence(s, self.plant_kind),
+            lateral=plan.three_d is not None,
         )
         dump_scenario(s, self.out / "scenario.resolved.yaml")
         bar: FlightProgress | None = None
@@ -239,9 +243,15 @@ class _Flight:
     def _start(self, plant) -> FormationController:
         """The plant reset to the starts (trimmed, in the wind) and the controller reset to the plant's trim."""
         s, formation, conditions = self.plan.scenario, self.plan.formation, self.conditions
+        three_d = self.plan.three_d
         followers = s.followers
-        x0 = np.array([f.position_m[0] for f in followers])
-        z0 = np.array([f.position_m[1] for f in followers])
+        if three_d is None:
+            x0 = np.array([f.position_m[0] for f in followers])
+            z0 = np.array([f.position_m[1] for f in followers])
+            y0 = chi0 = np.zeros(len(followers))  # a planar plant ignores them
+        else:
+            x0, y0, z0 = three_d.starts_m[:, 0], three_d.starts_m[:, 1], three_d.starts_m[:, 2]
+            chi0 = three_d.start_course_rad
         if conditions is not None and s.disturbances.wind is not None:
             if not plant.wind_enabled:
                 plant.enable_wind()
@@ -253,25 +263,42 @@ class _Flight:
                     z=z0,
                     V=np.array([f.airspeed_mps for f in followers]),
                     gamma=np.array([f.gamma_rad for f in followers]),
+                    y=y0,
+                    chi=chi0,
                 )
             )
         except TrimError as exc:
             if exc.follower is None:
                 raise
             raise _trim_error(self.plan, self.plant_kind, exc) from None
+        params = s.effective_controller()
+        if three_d is not None:
+            params = three_d_controller_params(params, three_d.path)
         controller = FormationController(
-            s.effective_controller(),
+            params,
             self.plan.nominal,
             SlotGeometry(b=formation.b, c=formation.c),
             formation.slot_offsets,
             communication_graph(s),
             self.rates.control_dt_s,
             external_links=conditions is not None and conditions.links is not None,
+            three_d=None
+            if three_d is None
+            else lateral_setup(
+                s.lateral or LateralParams(),
+                three_d.slots_m,
+                three_d.rotating,
+                three_d.lateral_bound_m,
+                three_d.lateral_bound_final_m,
+                params,
+            ),
         )
-        leader = s.leader
-        controller.reset(
-            0.0, LeaderBroadcast(leader.position(0.0), leader.velocity(0.0)), start.thrust_n, start.elevator_rad
-        )
+        if three_d is None:
+            leader = s.leader
+            broadcast = LeaderBroadcast(leader.position(0.0), leader.velocity(0.0))
+        else:
+            broadcast = LeaderBroadcast(three_d.path.position(0.0), three_d.path.velocity(0.0))
+        controller.reset(0.0, broadcast, start.thrust_n, start.elevator_rad)
         return controller
 
     def _fly_logged(self, plant, controller: FormationController, bar: FlightProgress | None) -> None:
@@ -287,8 +314,17 @@ class _Flight:
         timing = self.timing
         loop0 = clock()
         c0 = loop0
+        three_d = self.plan.three_d
+        if three_d is None:
+            leader_positions, leader_velocities = s.leader.position(times), s.leader.velocity(times)
+            leader_log, rotating, slot_y = None, False, None
+        else:  # the controller's axes (x, z, y), controller/observer.py
+            leader_positions = three_d.path.position(times)[:, [0, 2, 1]]
+            leader_velocities = three_d.path.velocity(times)[:, [0, 2, 1]]
+            leader_log = leader_of(three_d.path, times)
+            rotating, slot_y = three_d.rotating, three_d.slots_m[:, 1]
         try:
-            columns = flight_columns(controller.law, conditions)
+            columns = flight_columns(controller.law, conditions, three_d is not None)
             self.sink = (
                 CsvLogWriter(self.out / "log.csv", flush_every=flush_every, columns=columns)
                 if self.log_file
@@ -300,10 +336,14 @@ class _Flight:
                     controller,
                     n_ticks=self.n_ticks,
                     log_every=log_every,
-                    leader_positions=s.leader.position(times),
-                    leader_velocities=s.leader.velocity(times),
+                    leader_positions=leader_positions,
+                    leader_velocities=leader_velocities,
+                    leader_log=leader_log,
+                    rotating=rotating,
                     envelope=envelope_record(s),
-                    static=static_records(formation.slot_numbers, formation.slot_offsets, formation.b, formation.c),
+                    static=static_records(
+                        formation.slot_numbers, formation.slot_offsets, formation.b, formation.c, slot_y
+                    ),
                     write_block=writer.write_block,
                     block_ticks=flush_every,
                     progress=bar,

@@ -22,6 +22,7 @@ import numpy as np
 
 from controller.errors import AssumptionError, ConfigError
 from controller.formation_controller import ControllerParams
+from controller.lateral_guidance import LateralParams
 from controller.observer import CommunicationGraph
 from fdm_bridge.options import PlantRates, RealismOptions
 from testbed.conditions.disturbances_block import DisturbancesSpec
@@ -335,6 +336,9 @@ class Scenario:
     controller: ControllerParams = field(default_factory=ControllerParams)
     disturbances: DisturbancesSpec = field(default_factory=DisturbancesSpec)
     formation_frame: FormationFrame | None = field(default=None, metadata=OMIT_IF_NONE)
+    lateral: LateralParams | None = field(default=None, metadata=OMIT_IF_NONE)
+    """3-D only: the lateral channel's law and gains (:class:`controller.lateral_guidance.LateralParams`; None = its
+    defaults, written out by :meth:`resolved`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "followers", tuple(self.followers))
@@ -425,4 +429,9 @@ class Scenario:
         followers = tuple(
             f if f.course_rad is not None else dataclasses.replace(f, course_rad=chi0) for f in self.followers
         )
-        return dataclasses.replace(out, followers=followers, formation_frame=self.formation_frame or "leader")
+        return dataclasses.replace(
+            out,
+            followers=followers,
+            formation_frame=self.formation_frame or "leader",
+            lateral=self.lateral or LateralParams(),
+        )

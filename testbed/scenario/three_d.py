@@ -80,6 +80,8 @@ def check_two_d(s: Scenario, fail: Fail) -> None:
         )
     if s.formation_frame is not None:
         fail("formation_frame", s.formation_frame, "3-D only (a leader.path or [x, y, z] points); leave it out in 2-D")
+    if s.lateral is not None:
+        fail("lateral", "{...}", "3-D only (a leader.path or [x, y, z] points): a 2-D flight has no lateral channel")
     for i, f in enumerate(s.followers):
         if f.course_rad is not None:
             fail(

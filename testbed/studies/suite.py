@@ -79,12 +79,33 @@ def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
     try:
         validate(scenario, name)
         plan = plan_flight(scenario, name)
+        if plan.three_d is not None and not plan.feasible:  # an infeasible turn may be refused (issue 23)
+            return refused_row(scenario, plant, "; ".join(f.line() for f in plan.risky))
         result = fly_plan(plan, plant)
     except ConfigError as exc:
         return refused_row(scenario, plant, str(exc))
     scenario = plan.scenario
     s = result.summary
     lim = scenario.limits
+    if plan.three_d is not None:
+        from testbed.studies.acceptance_3d import judge_3d
+
+        assert scenario.lateral is not None  # a resolved 3-D scenario has its lateral law written out
+        figures = judge_3d(
+            result.log,
+            s,
+            thrust_limits=(lim.thrust_min_n, lim.thrust_max_n),
+            elevator_max_rad=lim.elevator_max_rad,
+            bank_max_rad=scenario.lateral.bank_limit_rad,
+        )
+        broken3 = figures.pop("broken")
+        return {
+            "formation": name,
+            "n": scenario.n,
+            "plant": plant,
+            **figures,
+            "verdict": "passed" if not broken3 else "failed: " + ", ".join(broken3),
+        }
     broken = keeps_promises(s, (lim.thrust_min_n, lim.thrust_max_n, lim.elevator_max_rad))
     return {
         "formation": name,

@@ -27,6 +27,7 @@ from controller.lateral_guidance import (
 from controller.position_error import SlotGeometry
 from controller.slot_frame import slot_states
 from controller.slot_track import slot_track
+from fdm_bridge.plant import STATE_3D_DTYPE
 from tests.unit.controller.test_distributed import DT, GRAPH, LEADER0, NOMINAL, SLOTS, STARTS, leader
 
 G = 9.80665
@@ -100,6 +101,7 @@ def test_the_envelope_decays_from_rho_0_to_rho_inf():
 def test_derived_gains_follow_the_roll_time_constant():
     rec = LateralParams(roll_time_constant_s=0.4).record(rotating=True, gravity_mps2=G, envelope_decay=0.2)
     assert rec.course_gain == pytest.approx(1 / 1.6) and rec.cross_track_gain == pytest.approx(1 / 6.4)
+    assert rec.course_integral_gain == 0.0  # the ppc law integrates the cross-track error instead
 
 
 def test_wrap():
@@ -109,9 +111,8 @@ def test_wrap():
 
 # -- the controller in 3-D -------------------------------------------------------------------------------------
 
-# lateral fields first: a record whose first fields are another's is a numba subtype of it, and a kernel typed on
-# the 2-D record would be reused for it (fdm_bridge.plant.STATE_3D_FIELDS is ordered so for the same reason)
-STATE = np.dtype([(k, float) for k in ("y", "chi", "phi", "x", "z", "V", "gamma", "alpha", "q")])
+# a lateral plant's state records
+STATE = STATE_3D_DTYPE
 
 
 def controller(three_d: bool, law: str = "ppc") -> FormationController:

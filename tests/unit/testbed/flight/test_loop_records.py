@@ -63,7 +63,10 @@ def test_the_plant_holds_the_controllers_commands_without_faults():
     class Buffers(NamedTuple):  # plant_commands reads only the diagnostics of the controller's buffers
         diagnostics: np.ndarray
 
-    diagnostics = np.zeros(3, [("thrust_cmd_n", np.float64), ("elevator_cmd_rad", np.float64)])
+    fields = ("thrust_cmd_n", "elevator_cmd_rad", "bank_cmd_rad")
+    diagnostics = np.zeros(3, [(name, np.float64) for name in fields])
     diagnostics["thrust_cmd_n"], diagnostics["elevator_cmd_rad"] = [1.0, 2.0, 3.0], [-0.1, -0.2, -0.3]
-    thrust, elevator = plant_commands(Buffers(diagnostics), None)
+    diagnostics["bank_cmd_rad"] = [0.1, 0.0, -0.2]
+    thrust, elevator, bank = plant_commands(Buffers(diagnostics), None)
     assert thrust.tolist() == [1.0, 2.0, 3.0] and elevator.tolist() == [-0.1, -0.2, -0.3]
+    assert bank.tolist() == [0.1, 0.0, -0.2]

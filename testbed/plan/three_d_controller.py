@@ -1,0 +1,75 @@
+"""What a 3-D flight's controller is given: the lateral set-up, the observer's gains for the leader's turns, and
+the leader's log columns (docs/three-d.md, "The law in 3-D").
+
+The observer's top level must dominate the leader's acceleration (controller/observer.py: gamma_1 > a_bar).  The
+paper's straight leader accelerates at 0.02 m/s^2 and the 2-D default (0.1 m/s^2) holds it five times over; a
+turning leader accelerates at V^2 / R (3.6 m/s^2 at 30 m/s on 250 m), so a 3-D flight sets gamma_1 to
+``OBSERVER_ACCELERATION_MARGIN`` times the path's bound (:meth:`LeaderPath.derivative_bounds`), and never below the
+2-D default.  Without it the followers' velocity estimates lag the turning leader's (by 0.02 rad of course at
+250 m, measured), and every slot a follower flies is off by that lag.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from controller.formation_controller import ControllerParams, ThreeDSetup
+from controller.lateral_guidance import LateralParams
+from controller.observer import ObserverLevelGains
+from testbed.scenario.leader_path import LeaderPath
+
+__all__ = ["OBSERVER_ACCELERATION_MARGIN", "SEGMENT_KINDS", "three_d_controller_params", "lateral_setup", "leader_log"]
+
+OBSERVER_ACCELERATION_MARGIN = 1.5
+"""gamma_1 = this times the leader path's acceleration bound (module docstring)."""
+
+SEGMENT_KINDS = ("straight", "turn", "roll")
+"""The codes of the log's ``segment_kind``: its index here (:meth:`LeaderPath.segment_kind`)."""
+
+
+def three_d_controller_params(params: ControllerParams, path: LeaderPath) -> ControllerParams:
+    """``params`` with the observer's top-level sign gain raised to dominate the path's acceleration."""
+    a_bar = path.derivative_bounds().acceleration_mps2
+    v = params.observer.velocity
+    gamma = max(v.gamma, OBSERVER_ACCELERATION_MARGIN * a_bar)
+    if gamma == v.gamma:
+        return params
+    observer = dataclasses.replace(
+        params.observer, velocity=ObserverLevelGains(alpha=v.alpha, beta=v.beta, gamma=gamma)
+    )
+    return dataclasses.replace(params, observer=observer)
+
+
+def lateral_setup(
+    lateral: LateralParams,
+    slots_m: np.ndarray,
+    rotating: bool,
+    lateral_bound_m: np.ndarray,
+    lateral_bound_final_m: np.ndarray,
+    params: ControllerParams,
+) -> ThreeDSetup:
+    """The controller's 3-D set-up; the cross-track envelope decays at the longitudinal envelope's kappa unless the
+    scenario gives its own."""
+    return ThreeDSetup(
+        params=lateral,
+        slots=np.asarray(slots_m, dtype=float),
+        rotating=bool(rotating),
+        lateral_bound=np.asarray(lateral_bound_m, dtype=float),
+        lateral_bound_final=np.asarray(lateral_bound_final_m, dtype=float),
+        envelope_decay=float(params.performance.kappa),
+    )
+
+
+def leader_log(path: LeaderPath, times: np.ndarray) -> np.ndarray:
+    """The leader's log columns at ``times`` (K,) [s]: (K, 7) x, z, y [m], course chi, bank phi [rad], segment
+    (its index), segment kind (:data:`SEGMENT_KINDS`), in :data:`testbed.flight.closed_loop.LEADER_COLUMNS` order."""
+    p = path.position(times)
+    kinds = np.asarray(path.segment_kind(times))
+    code = np.zeros(len(times))
+    for c, name in enumerate(SEGMENT_KINDS):
+        code[kinds == name] = c
+    return np.column_stack(
+        [p[:, 0], p[:, 2], p[:, 1], path.course(times), path.bank(times), path.segment_index(times), code]
+    )
