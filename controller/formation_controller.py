@@ -125,7 +125,7 @@ from controller.rbf import PAPER_BASIS, RBFBasis, RBFRecord, phi_norm_sq
 from controller.saturation_asbc import AsbcParams
 from controller.saturation_dsbc import DsbcParams
 from controller.saturation_none import clip_to_interval
-from controller.slot_track import SlotTrack, slot_track
+from controller.slot_track import SlotTrack, course_rate_of, slot_track
 from controller.velocity_loop import (
     VelocityAdaptation,
     VelocityLoopParams,
@@ -219,8 +219,8 @@ class DifferentiatorSetRecord(NamedTuple):
 # Columns of the (n, 6) differentiator state and of the (n, 2) filter state.
 SPEED, THRUST, FLIGHT_PATH, ALPHA, PITCH_RATE, ELEVATOR = range(6)
 ALPHA_FILTER, ELEVATOR_FILTER = range(2)
-# Columns of the (n, 4) lateral differentiator state.
-LEADER_VX, LEADER_VY, OFFSET, BANK = range(4)
+# Columns of the (n, 5) lateral differentiator state.
+LEADER_VX, LEADER_VY, OFFSET, BANK, LEADER_OMEGA = range(5)
 
 
 @dataclass(frozen=True)
@@ -383,6 +383,7 @@ class LateralConstants(NamedTuple):
     guidance: LateralRecord
     bank_channel: ChannelRecord  #: the bank's input channel: the improved dynamic system (ppc) or a clip
     leader_acceleration: DifferentiatorRecord  #: differentiates the leader's horizontal velocity estimate
+    leader_course_acceleration: DifferentiatorRecord  #: differentiates its course rate omega_L (omega_L')
     offset_rate: DifferentiatorRecord  #: differentiates the course offset delta (ppc)
     bank_rate: DifferentiatorRecord  #: differentiates the desired bank (the channel's u_d_dot)
     bank_feasible_limit: float  #: |phi_d| held below this when the channel holds it feasible (IDSBC) [rad]
@@ -416,6 +417,7 @@ class ThreeDSetup:
             guidance=p.record(rotating=self.rotating, gravity_mps2=gravity_mps2, envelope_decay=self.envelope_decay),
             bank_channel=channel_record(lateral_law(p.law).bank_channel, p.bank_dynamics(), params.dsbc, params.asbc),
             leader_acceleration=_linear(20.0, 20.0).record(dt),
+            leader_course_acceleration=_linear(20.0, 0.5).record(dt),
             offset_rate=_linear(10.0, 2.0).record(dt),
             bank_rate=_linear(20.0, 0.5).record(dt),
             bank_feasible_limit=p.bank_limit_rad * (1.0 - 2.0 * params.input_margin),
@@ -530,7 +532,7 @@ class ControllerBuffers(NamedTuple):
     ticks: np.ndarray  #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
     diagnostics: np.ndarray  #: (n,) DIAGNOSTICS_DTYPE
     lateral: np.ndarray  #: (n,) LATERAL_STATE_DTYPE, the lateral channel's own states (3-D)
-    lateral_differentiators: np.ndarray  #: (n, 4) DIFFERENTIATOR_DTYPE: LEADER_VX, LEADER_VY, OFFSET, BANK
+    lateral_differentiators: np.ndarray  #: (n, 5) DIFFERENTIATOR_DTYPE: LEADER_VX, LEADER_VY, OFFSET, BANK, LEADER_OMEGA
     bank_channel: np.ndarray  #: (n,) CHANNEL_DTYPE, the bank's input channel (3-D)
 
 
@@ -548,7 +550,7 @@ def _new_buffers(n: int, n_edges: int, axes: int = 2) -> ControllerBuffers:
         ticks=np.zeros(1, np.int64),
         diagnostics=np.zeros(n, DIAGNOSTICS_DTYPE),
         lateral=np.zeros(n, LATERAL_STATE_DTYPE),
-        lateral_differentiators=np.zeros((n, 4), DIFFERENTIATOR_DTYPE),
+        lateral_differentiators=np.zeros((n, 5), DIFFERENTIATOR_DTYPE),
         bank_channel=np.zeros(n, CHANNEL_DTYPE),
     )
 
@@ -862,6 +864,7 @@ def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerCons
     vx, vy = est[1, 0, i], est[1, AXIS_Y, i]
     ax = _differentiate(primed, vx, diff[LEADER_VX], L.leader_acceleration)
     ay = _differentiate(primed, vy, diff[LEADER_VY], L.leader_acceleration)
+    omega_rate = _differentiate(primed, course_rate_of(vx, vy, ax, ay), diff[LEADER_OMEGA], L.leader_course_acceleration)
     track = slot_track(
         est[0, 0, i],
         est[0, AXIS_Y, i],
@@ -871,6 +874,7 @@ def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerCons
         est[1, 1, i],
         ax,
         ay,
+        omega_rate,
         K.slots[i, 0],
         K.slots[i, 1],
         K.slots[i, 2],

@@ -5,7 +5,11 @@ a_L its differentiators give), its slot d_i in the leader's frame (docs/three-d.
 d_z above) is, with omega_L = chi_L' the leader's course rate (chi_L' = (v_x a_y - v_y a_x) / |v_h|^2):
 
     r = R(chi_L) d_i,   p_i* = p_L + r,   v_i* = v_L + omega_L z_hat x r
-    a_i* = a_L - omega_L^2 r_h  (omega_L' dropped: it acts only in a roll-in or roll-out)
+    a_i* = a_L + omega_L' z_hat x r - omega_L^2 r_h
+
+(omega_L' acts in a roll-in or roll-out: a slot 30 m behind a leader rolling at 15 deg/s at 29 m/s is pushed
+across at omega_L' 30 m = 2.6 m/s^2, which the slot's course rate must carry; the follower estimates omega_L' by
+differentiating its omega_L)
 
 (``rotating=False``: r = d_i, v_i* = v_L, a_i* = a_L, inertial slots).  :mod:`controller.slot_frame` computes
 the same states vectorised over time for analysis; the tests hold one against the other.
@@ -63,13 +67,15 @@ def slot_track(
     vz: float,
     ax: float,
     ay: float,
+    omega_rate: float,
     dx: float,
     dy: float,
     dz: float,
     rotating: bool,
 ) -> SlotTrack:
-    """The slot d = (dx, dy, dz) [m] of a leader at (px, py, pz) [m] with velocity (vx, vy, vz) [m/s] and
-    horizontal acceleration (ax, ay) [m/s^2] (module docstring)."""
+    """The slot d = (dx, dy, dz) [m] of a leader at (px, py, pz) [m] with velocity (vx, vy, vz) [m/s],
+    horizontal acceleration (ax, ay) [m/s^2] and course acceleration ``omega_rate`` = omega_L' [rad/s^2] (module
+    docstring)."""
     omega = course_rate_of(vx, vy, ax, ay)
     if rotating:
         chi_l = math.atan2(vy, vx)
@@ -78,8 +84,8 @@ def slot_track(
         ry = s * dx + c * dy
         svx = vx - omega * ry
         svy = vy + omega * rx
-        sax = ax - omega * omega * rx
-        say = ay - omega * omega * ry
+        sax = ax - omega_rate * ry - omega * omega * rx
+        say = ay + omega_rate * rx - omega * omega * ry
     else:
         rx, ry = dx, dy
         svx, svy, sax, say = vx, vy, ax, ay

@@ -47,7 +47,7 @@ from testbed.flight.interrupts import signal_of
 from testbed.flight.progress import FlightProgress
 from testbed.flight.result import Divergence, FlightResult, FlightSummary, LoopTiming, Status
 from testbed.plan.flight_plan import FlightPlan, plan_flight, replan
-from testbed.plan.three_d_controller import lateral_setup, three_d_controller_params
+from testbed.plan.three_d_controller import lateral_setup
 from testbed.plan.three_d_controller import leader_log as leader_of
 from testbed.scenario.loading import dump_scenario, load_scenario
 from testbed.scenario.spec import Scenario
@@ -272,8 +272,6 @@ class _Flight:
                 raise
             raise _trim_error(self.plan, self.plant_kind, exc) from None
         params = s.effective_controller()
-        if three_d is not None:
-            params = three_d_controller_params(params, three_d.path)
         controller = FormationController(
             params,
             self.plan.nominal,

@@ -31,6 +31,7 @@ from testbed.plan.formation import MIN_PATH_M, Formation, plan_formation
 from testbed.plan.nominal import nominal_airframe
 from testbed.plan.preflight import Finding, check_plan, check_plan_3d, is_feasible, verdict
 from testbed.plan.three_d import ThreeDPlan, longitudinal_scenario, plan_three_d, slot_tracks
+from testbed.plan.three_d_controller import three_d_controller_params
 from testbed.scenario.schema import config_error
 from testbed.scenario.spec import Scenario
 from testbed.scenario.validation import fmt, validate
@@ -138,7 +139,7 @@ def _plan_flight_3d(s: Scenario, source: str, fail) -> FlightPlan:
     thrust_max = min(s.limits.thrust_max_n, airframe.thrust_max_n)
     projected = longitudinal_scenario(s, three, formation)
     _check_path_3d(s, projected, three, formation, fail)
-    controller = derive_controller(projected, nominal, thrust_max, formation)
+    controller = three_d_controller_params(derive_controller(projected, nominal, thrust_max, formation), three.path)
     flown = dataclasses.replace(s, controller=controller)
     projected = dataclasses.replace(projected, controller=controller)
     findings = tuple(check_plan_3d(projected, formation, nominal, thrust_max, three, airframe))

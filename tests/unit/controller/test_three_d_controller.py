@@ -39,18 +39,20 @@ G = 9.80665
 @pytest.mark.parametrize("rotating", [True, False])
 def test_the_slot_track_is_the_vectorised_slot_kinematics(rotating):
     # controller.slot_frame computes p*, v*, a* vectorised (with the omega' term, zero here: a steady turn);
-    # slot_track the same per follower from (p, v, a_h).  Same formulas in another arrangement: 1e-12 relative.
+    # slot_track the same per follower from (p, v, a_h, omega').  Same formulas in another arrangement: 1e-12
+    # relative (the course rate 1e-9: a quotient of differences).
     rng = np.random.default_rng(3)
     for _ in range(50):
         V, chi, omega = rng.uniform(20, 35), rng.uniform(-np.pi, np.pi), rng.uniform(-0.2, 0.2)
+        omega_rate = rng.uniform(-0.1, 0.1)  # a roll ramp's course acceleration
         vz = rng.uniform(-2, 2)
         p = rng.uniform(-500, 500, 3)
         v = np.array([V * np.cos(chi), V * np.sin(chi), vz])
         a = np.array([-omega * v[1], omega * v[0], 0.0])  # a steady turn at rate omega
         d = rng.uniform(-30, 30, 3)
-        ref = slot_states(p[None], v[None], a[None], np.array([chi]), np.array([omega]), np.zeros(1), d[None],
-                          rotating=rotating)  # fmt: skip
-        tr = slot_track(*p, *v, a[0], a[1], *d, rotating)
+        ref = slot_states(p[None], v[None], a[None], np.array([chi]), np.array([omega]), np.array([omega_rate]),
+                          d[None], rotating=rotating)  # fmt: skip
+        tr = slot_track(*p, *v, a[0], a[1], omega_rate, *d, rotating)
         np.testing.assert_allclose([tr.x, tr.y, tr.z], ref.position[0, 0], rtol=1e-12, atol=1e-9)
         vs = ref.velocity[0, 0]
         assert tr.speed_h == pytest.approx(math.hypot(vs[0], vs[1]), rel=1e-12)
@@ -59,7 +61,7 @@ def test_the_slot_track_is_the_vectorised_slot_kinematics(rotating):
         rate = (vs[0] * acc[1] - vs[1] * acc[0]) / (vs[0] ** 2 + vs[1] ** 2)
         assert tr.course_rate == pytest.approx(rate, rel=1e-9, abs=1e-12)
         assert tr.leader_course_rate == pytest.approx(omega, rel=1e-12, abs=1e-15)
-        if rotating:  # every point fixed in a frame turning at omega has course rate omega
+        if rotating and omega_rate == 0.0:  # every point fixed in a frame turning steadily has course rate omega
             assert tr.course_rate == pytest.approx(omega, rel=1e-9, abs=1e-12)
 
 
