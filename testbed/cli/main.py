@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from controller.errors import ConfigError, FormationError
+from controller.lateral_guidance import lateral_law_names
 from testbed.flight.interrupts import exit_code
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ENVIRONMENT = 0, 1, 2, 3
@@ -254,6 +255,15 @@ def _cmd_suite(args: argparse.Namespace) -> int:
         from testbed.studies.formation_generator_3d import generate_formation_3d
 
         scenarios = [generate_formation_3d(args.seed0 + k) for k in range(args.three_d)]
+        if args.lateral_law is not None:  # the same formations under another lateral law (a comparison)
+            import dataclasses
+
+            from controller.lateral_guidance import LateralParams
+
+            scenarios = [
+                dataclasses.replace(s, lateral=dataclasses.replace(s.lateral or LateralParams(), law=args.lateral_law))
+                for s in scenarios
+            ]
     rows = run_suite(plants, workers=args.workers, scenarios=scenarios)
     if args.three_d:
         from testbed.studies.acceptance_3d import acceptance_table
@@ -694,6 +704,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--seed0", type=lambda text: _count(text, "seed0", 0), default=0, help="first seed of --3d (default 0)"
+    )
+    p.add_argument(
+        "--lateral-law",
+        choices=lateral_law_names(),
+        default=None,
+        help="fly the --3d formations with this lateral law (controller/lateral_guidance.py; default: the "
+        "scenario's, ppc)",
     )
     p.set_defaults(func=_cmd_suite)
 
