@@ -254,14 +254,18 @@ def _cmd_suite(args: argparse.Namespace) -> int:
         from testbed.studies.formation_generator_3d import generate_formation_3d
 
         scenarios = [generate_formation_3d(args.seed0 + k) for k in range(args.three_d)]
+    if args.scenarios:  # every file loaded (and refused in one line) before any flight
+        scenarios = [_load(str(p)) for p in args.scenarios]
     rows = run_suite(plants, workers=args.workers, scenarios=scenarios)
-    if args.three_d:
+    if args.three_d or args.scenarios:
         from testbed.studies.acceptance_3d import acceptance_table
 
         table = acceptance_table(rows)
         print(table, end="")
-        if args.out:
-            write_text_atomic(out, "# 3-D acceptance\n\n" + table)
+        if args.out:  # a page with the marker keeps what precedes it (docs/three-d-results.md)
+            marker = "<!-- 3-D table -->"
+            head = text.split(marker)[0] + marker + "\n" if marker in text else "# 3-D acceptance\n\n"
+            write_text_atomic(out, head + table)
             print(f"wrote {out}")
         return (
             EXIT_OK
@@ -694,6 +698,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--seed0", type=lambda text: _count(text, "seed0", 0), default=0, help="first seed of --3d (default 0)"
+    )
+    p.add_argument(
+        "--scenarios",
+        nargs="+",
+        type=_path("scenarios"),
+        metavar="FILE",
+        help="fly these 3-D scenario files instead (e.g. scenarios/3d/*.yaml) and judge them by the 3-D acceptance "
+        "like --3d; with --out, a page holding '<!-- 3-D table -->' keeps the text before it",
     )
     p.set_defaults(func=_cmd_suite)
 

@@ -107,17 +107,20 @@ def _num(value: Any, fmt: str) -> str:
 
 
 def acceptance_table(rows: list[dict[str, Any]]) -> str:
-    """The markdown table of a set of 3-D flights and the pass count per plant."""
+    """The markdown table of a set of 3-D flights and the pass count per plant.  The last two figures are the worst
+    follower's (:func:`testbed.studies.suite.follower_figures`): max |e_cross| over the flight, and the RMS slot error
+    in the leader's steady turns after it converged ("-": no follower has one, e.g. a flight without turns)."""
     lines = [
         "| formation | n | plant | within 1 m [s] | turn max after 40 s [m] | roll max after 40 s [m] "
-        "| min separation [m] | bank max [deg] | verdict |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| min separation [m] | bank max [deg] | max abs e_cross [m] | turn RMS [m] | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['formation']} | {r['n']} | {r['plant']} | {_num(r.get('converged_s'), '.1f')} "
             f"| {_num(r.get('turn_max_m'), '.2f')} | {_num(r.get('roll_max_m'), '.2f')} "
-            f"| {_num(r.get('min_separation_m'), '.2f')} | {_num(r.get('bank_max_deg'), '.1f')} | {r['verdict']} |"
+            f"| {_num(r.get('min_separation_m'), '.2f')} | {_num(r.get('bank_max_deg'), '.1f')} "
+            f"| {_num(r.get('e_cross_max_m'), '.2f')} | {_num(r.get('turn_rms_m'), '.2f')} | {r['verdict']} |"
         )
     lines.append("")
     for plant in sorted({r["plant"] for r in rows}):

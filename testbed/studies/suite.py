@@ -104,6 +104,7 @@ def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
             "n": scenario.n,
             "plant": plant,
             **figures,
+            **follower_figures(s.get("three_d")),
             "verdict": "passed" if not broken3 else "failed: " + ", ".join(broken3),
         }
     broken = keeps_promises(s, (lim.thrust_min_n, lim.thrust_max_n, lim.elevator_max_rad))
@@ -119,6 +120,22 @@ def fly_formation(job: tuple[Any, str]) -> dict[str, Any]:
         "ppc_margin": s.get("ppc_margin_min"),
         "region_excess_m": s.get("region_excess_max_m"),
         "verdict": "kept" if not broken else "broken: " + ", ".join(broken),
+    }
+
+
+def _worst(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return max(known) if known else None
+
+
+def follower_figures(three_d: Mapping[str, Any] | None) -> dict[str, float | None]:
+    """The worst follower's per-kind figures of ``summary["three_d"]`` (testbed.analysis.segments): the largest
+    max |e_cross| over the flight, and the largest RMS slot error in the leader's steady turns after that follower
+    converged (None when no follower has one)."""
+    per = list(three_d["per_follower"]) if three_d else []
+    return {
+        "e_cross_max_m": _worst([f.get("max_abs_e_cross_m") for f in per]),
+        "turn_rms_m": _worst([f.get("segments", {}).get("turn", {}).get("rms_m") for f in per]),
     }
 
 
