@@ -255,7 +255,12 @@ def _cmd_suite(args: argparse.Namespace) -> int:
 
         scenarios = [generate_formation_3d(args.seed0 + k) for k in range(args.three_d)]
     if args.scenarios:  # every file loaded (and refused in one line) before any flight
+        if args.three_d or args.random:
+            raise ConfigError("--scenarios: flies the files given, not with --3d or --random")
         scenarios = [_load(str(p)) for p in args.scenarios]
+        flat = [str(p) for p, s in zip(args.scenarios, scenarios, strict=True) if not s.three_d]
+        if flat:  # the 3-D acceptance reads the 3-D columns; a 2-D file belongs in `formation suite`'s own table
+            raise ConfigError(f"--scenarios = {flat[0]!r}: a 2-D scenario; --scenarios judges 3-D files only")
     rows = run_suite(plants, workers=args.workers, scenarios=scenarios)
     if args.three_d or args.scenarios:
         from testbed.studies.acceptance_3d import acceptance_table

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from testbed.cli.main import main
+import pytest
+
+from testbed.cli.main import EXIT_BAD_INPUT, main
 from testbed.studies.suite import follower_figures
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,3 +41,16 @@ def test_follower_figures_take_the_worst_follower_and_skip_the_unknown() -> None
     }
     assert follower_figures(three_d) == {"e_cross_max_m": 1.5, "turn_rms_m": 0.4}
     assert follower_figures(None) == {"e_cross_max_m": None, "turn_rms_m": None}
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (("--scenarios", str(ROOT / "scenarios" / "paper_diamond.yaml")), "a 2-D scenario"),
+        (("--scenarios", str(CLIMB), "--3d", "2"), "not with --3d or --random"),
+    ],
+)
+def test_scenarios_refuses_a_2d_file_and_a_second_source_before_flying(capsys, argv, says) -> None:
+    assert main(["suite", *argv]) == EXIT_BAD_INPUT
+    captured = capsys.readouterr()
+    assert says in captured.err and len(captured.err.strip().splitlines()) == 1 and not captured.out
