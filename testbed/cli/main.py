@@ -255,23 +255,35 @@ def _cmd_suite(args: argparse.Namespace) -> int:
         from testbed.studies.formation_generator_3d import generate_formation_3d
 
         scenarios = [generate_formation_3d(args.seed0 + k) for k in range(args.three_d)]
-        if args.lateral_law is not None:  # the same formations under another lateral law (a comparison)
-            import dataclasses
+    if args.scenarios:  # every file loaded (and refused in one line) before any flight
+        if args.three_d or args.random:
+            raise ConfigError("--scenarios: flies the files given, not with --3d or --random")
+        scenarios = [_load(str(p)) for p in args.scenarios]
+        flat = [str(p) for p, s in zip(args.scenarios, scenarios, strict=True) if not s.three_d]
+        if flat:  # the 3-D acceptance reads the 3-D columns; a 2-D file belongs in `formation suite`'s own table
+            raise ConfigError(f"--scenarios = {flat[0]!r}: a 2-D scenario; --scenarios judges 3-D files only")
+    if args.lateral_law is not None:  # the same formations under another lateral law (a comparison)
+        if not (args.three_d or args.scenarios):
+            raise ConfigError("--lateral-law: chooses the lateral law of --3d or --scenarios formations only")
+        import dataclasses
 
-            from controller.lateral_guidance import LateralParams
+        from controller.lateral_guidance import LateralParams
 
-            scenarios = [
-                dataclasses.replace(s, lateral=dataclasses.replace(s.lateral or LateralParams(), law=args.lateral_law))
-                for s in scenarios
-            ]
+        assert scenarios is not None
+        scenarios = [
+            dataclasses.replace(s, lateral=dataclasses.replace(s.lateral or LateralParams(), law=args.lateral_law))
+            for s in scenarios
+        ]
     rows = run_suite(plants, workers=args.workers, scenarios=scenarios)
-    if args.three_d:
+    if args.three_d or args.scenarios:
         from testbed.studies.acceptance_3d import acceptance_table
 
         table = acceptance_table(rows)
         print(table, end="")
-        if args.out:
-            write_text_atomic(out, "# 3-D acceptance\n\n" + table)
+        if args.out:  # a page with the marker keeps what precedes it (docs/three-d-results.md)
+            marker = "<!-- 3-D table -->"
+            head = text.split(marker)[0] + marker + "\n" if marker in text else "# 3-D acceptance\n\n"
+            write_text_atomic(out, head + table)
             print(f"wrote {out}")
         return (
             EXIT_OK
@@ -709,8 +721,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--lateral-law",
         choices=lateral_law_names(),
         default=None,
-        help="fly the --3d formations with this lateral law (controller/lateral_guidance.py; default: the "
-        "scenario's, ppc)",
+        help="fly the --3d or --scenarios formations with this lateral law (controller/lateral_guidance.py; "
+        "default: the scenario's, ppc)",
+    )
+    p.add_argument(
+        "--scenarios",
+        nargs="+",
+        type=_path("scenarios"),
+        metavar="FILE",
+        help="fly these 3-D scenario files instead (e.g. scenarios/3d/*.yaml) and judge them by the 3-D acceptance "
+        "like --3d; with --out, a page holding '<!-- 3-D table -->' keeps the text before it",
     )
     p.set_defaults(func=_cmd_suite)
 
