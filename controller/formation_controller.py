@@ -746,7 +746,12 @@ def flight_path_subsystem(
     alpha_cmd = alpha_command(e4, gamma_rate - Z * alpha, Z, gamma_cmd_rate, u.phi_sq, fa, P.flight_path, r)
     e5 = alpha - alpha_cmd
     alpha_cmd_rate = _differentiate(primed, alpha_cmd, diff[ALPHA], D.alpha)
-    q_cmd = pitch_rate_command(e4, e5, -gamma_rate, Z, alpha_cmd_rate, u.phi_sq, fa, P.flight_path, r)
+    # In a banked turn the wind axes pitch at q_w = g sin(phi)^2 cos(gamma) / (V cos(phi)) (= -chi' cos(gamma)
+    # sin(phi) with chi' = -g tan(phi) / V): alpha' = q - q_w - gamma', so the body must pitch q_w more to hold
+    # alpha (docs/three-d.md, "The law in 3-D").  0.0 wings level (sin 0 = 0): the 2-D law's q_bar bit for bit.
+    sin_bank = math.sin(optional_field(m, "phi"))
+    turn_pitch = nom.gravity_mps2 * sin_bank * sin_bank * math.cos(gamma) / (V * cos_bank)
+    q_cmd = pitch_rate_command(e4, e5, -gamma_rate, Z, alpha_cmd_rate, u.phi_sq, fa, P.flight_path, r) + turn_pitch
     e6 = q - q_cmd
     e6_law = e6 - u.zeta_2 if P.elevator_channel.compensates_error else e6
     q_cmd_rate = _differentiate(primed, q_cmd, diff[PITCH_RATE], D.pitch_rate)

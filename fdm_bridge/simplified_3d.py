@@ -177,7 +177,9 @@ def derivatives_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> Fo
         planar.V,  # (3)
         gamma_dot,
         chi_dot,
-        s.q - gamma_dot,  # (6)
+        # (6) with the wind axes' pitch in the turn, q_w = -chi' cos(gamma) sin(phi): a body holding alpha in a
+        # banked turn pitches at q = q_w (module docstring; + 0.0 wings level, so (6) bit for bit there)
+        s.q - gamma_dot + chi_dot * math.cos(gamma) * sin_phi,
         planar.q,  # (7)
         (bank_cmd - s.phi) / P.roll_tau_s,  # the roll response
         planar.thrust,
@@ -254,6 +256,7 @@ class TurnTrim:
     alpha_rad: float
     elevator_rad: float
     thrust_n: float
+    pitch_rate_rad_s: float  #: q = q_w = -chi_dot cos(gamma) sin(phi), the body's pitch in the turn [rad/s]
     lift_n: float
     load_factor: float
     density_kg_m3: float
@@ -267,9 +270,10 @@ class TurnTrim:
         return asdict(self)
 
     def state(self, x: float = 0.0, y: float = 0.0, z: float = 0.0, chi: float = 0.0) -> FollowerState3D:
-        """The trimmed state at position (x, y, z) [m] and course chi [rad] (q = 0, thrust and elevator acting)."""
+        """The trimmed state at position (x, y, z) [m] and course chi [rad] (q = q_w, thrust and elevator acting)."""
         return FollowerState3D(
-            x, y, z, self.airspeed_mps, self.gamma_rad, chi, self.alpha_rad, 0.0, self.bank_rad, self.thrust_n,
+            x, y, z, self.airspeed_mps, self.gamma_rad, chi, self.alpha_rad, self.pitch_rate_rad_s, self.bank_rad,
+            self.thrust_n,
             self.elevator_rad,
         )  # fmt: skip
 
@@ -342,11 +346,18 @@ def trim_coordinated_turn(
         if bank_rad > bank_limit_rad:
             raise ConfigError(f"bank_rad = {bank_rad!r}: beyond the bank limit {deg:g} deg: {flies}")
 
-    def state(u, phi: float) -> FollowerState3D:
-        return FollowerState3D(0.0, 0.0, 0.0, V, gamma, 0.0, float(u[0]), 0.0, phi, float(u[2]), float(u[1]))
+    def state(u, phi: float, q: float = 0.0) -> FollowerState3D:
+        return FollowerState3D(0.0, 0.0, 0.0, V, gamma, 0.0, float(u[0]), q, phi, float(u[2]), float(u[1]))
 
     def rates(u, phi: float) -> FollowerState3D:
-        s = state(u, phi)
+        # the body pitches at the turn's q_w = -chi' cos(gamma) sin(phi) (alpha' = 0): a fixed point in q (CL_q q
+        # moves chi' by parts in 1e-4 of q_w; five rounds reach it to rounding)
+        q = 0.0
+        for _ in range(5):
+            s = state(u, phi, q)
+            d = derivatives_3d(s, Inputs3D(s.thrust, s.elevator, phi), record)
+            q = -d.chi * math.cos(gamma) * math.sin(phi)
+        s = state(u, phi, q)
         return derivatives_3d(s, Inputs3D(s.thrust, s.elevator, phi), record)
 
     def trim_at(phi: float) -> np.ndarray:
@@ -375,7 +386,8 @@ def trim_coordinated_turn(
     d = rates(u, phi)
     alpha, elevator, thrust = (float(v) for v in u)
     p = record.plant
-    lift, _, _ = longitudinal_forces(V, alpha, 0.0, elevator, p.density_kg_m3, p.airframe, p.stall)
+    pitch_rate = -d.chi * math.cos(gamma) * math.sin(phi)  # q_w, the fixed point rates() flew
+    lift, _, _ = longitudinal_forces(V, alpha, pitch_rate, elevator, p.density_kg_m3, p.airframe, p.stall)
     if d.chi == 0.0:
         raise TrimError(f"no coordinated turn at V = {V:g} m/s and bank {phi!r} rad: the course does not change")
     return TurnTrim(
@@ -390,6 +402,7 @@ def trim_coordinated_turn(
         alpha_rad=alpha,
         elevator_rad=elevator,
         thrust_n=thrust,
+        pitch_rate_rad_s=pitch_rate,
         lift_n=float(lift),
         load_factor=float((lift + thrust * math.sin(alpha)) / (airframe.mass_kg * g)),
         density_kg_m3=environment.density_kg_m3,

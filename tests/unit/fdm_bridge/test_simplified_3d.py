@@ -159,20 +159,22 @@ def test_one_full_circle_closes(xml_airframe, isa_300m, direction):
 
 
 def _turn_thrust_closed_form(airframe, env, V, n):
-    """The level-turn thrust from the coefficients alone (not the kernel): with q = 0, M = 0 gives the elevator
-    delta = -(Cm0 + Cm_alpha alpha) / Cm_de, the drag polar D = qS (CD_p + k (CL0 + CL_alpha alpha)^2) and
-    T = D / cos(alpha); the normal balance qS (CL0 + CL_alpha alpha + CL_de delta) + D tan(alpha) = n m g is
-    then one equation in alpha, solved here by bisection to 1e-15 rad."""
+    """The level-turn thrust from the coefficients alone (not the kernel): the body pitches at the turn's
+    q_w = g sin(phi)^2 / (V cos(phi)) = g (n - 1 / n) / V (n = 1 / cos(phi)), q_hat = c q_w / (2 V); M = 0 gives the
+    elevator delta = -(Cm0 + Cm_alpha alpha + Cm_q q_hat) / Cm_de, the drag polar D = qS (CD_p + k (CL0 +
+    CL_alpha alpha)^2) and T = D / cos(alpha); the normal balance qS (CL0 + CL_alpha alpha + CL_q q_hat + CL_de
+    delta) + D tan(alpha) = n m g is then one equation in alpha, solved here by bisection to 1e-15 rad."""
     c, k = airframe.coefficients, airframe.induced_drag_factor
     qS = 0.5 * env.density_kg_m3 * V * V * airframe.wing_area_m2
     W = airframe.mass_kg * env.gravity_mps2
+    q_hat = airframe.chord_m * env.gravity_mps2 * (n - 1.0 / n) / V / (2.0 * V)
 
     def drag(a):
         return qS * (c.CD_p + k * (c.CL0 + c.CL_alpha * a) ** 2)
 
     def normal(a):
-        delta = -(c.Cm0 + c.Cm_alpha * a) / c.Cm_de
-        return qS * (c.CL0 + c.CL_alpha * a + c.CL_de * delta) + drag(a) * math.tan(a) - n * W
+        delta = -(c.Cm0 + c.Cm_alpha * a + c.Cm_q * q_hat) / c.Cm_de
+        return qS * (c.CL0 + c.CL_alpha * a + c.CL_q * q_hat + c.CL_de * delta) + drag(a) * math.tan(a) - n * W
 
     alpha = brentq(normal, -0.2, 0.4, xtol=1e-15)
     return drag(alpha) / math.cos(alpha), qS, drag(alpha) - qS * c.CD_p
