@@ -9,6 +9,9 @@ leader:
     initial_position_m: [0.0, 0.0, 50.0]
     initial_course_rad: 0.0
     speed_mps: 30.0
+    # the largest bank rate at which no slot asks more than half the airframe's along-track authority in a roll
+    # ramp (pre-flight turn_acceleration; docs/three-d.md)
+    limits: {max_bank_rate_rad_s: 0.0786}
     segments:
       - {kind: straight, duration_s: 10.0}
       - {kind: orbit, radius_m: 300.0, direction: left, circles: 1}

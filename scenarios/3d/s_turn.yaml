@@ -8,6 +8,9 @@ leader:
   path:
     initial_position_m: [0.0, 0.0, 50.0]
     speed_mps: 30.0
+    # the largest bank rate at which no slot asks more than half the airframe's along-track authority in a roll
+    # ramp (pre-flight turn_acceleration; docs/three-d.md)
+    limits: {max_bank_rate_rad_s: 0.0654}
     segments:
       - {kind: straight, duration_s: 10.0}
       - {kind: turn, radius_m: 350.0, angle_rad: 1.5707963267948966, direction: left}

@@ -8,6 +8,9 @@ leader:
   path:
     initial_position_m: [0.0, 0.0, 50.0]
     speed_mps: 30.0
+    # the largest bank rate at which no slot asks more than half the airframe's along-track authority in a roll
+    # ramp (pre-flight turn_acceleration; docs/three-d.md)
+    limits: {max_bank_rate_rad_s: 0.2017}
     segments:
       - kind: waypoints
         radius_m: 200.0

@@ -53,6 +53,13 @@ __all__ = [
     "check_plan",
     "check_plan_3d",
     "check_turns",
+    "check_turn_acceleration",
+    "check_start_crossing",
+    "closest_approach",
+    "slot_authority",
+    "start_horizon_s",
+    "start_velocities",
+    "ACCELERATION_MARGIN",
     "stall_speed",
     "lift_coefficient_max",
     "is_feasible",
@@ -826,4 +833,216 @@ def check_plan_3d(
         *_check_observer(projected, paths),
         *_check_start_drift(projected, paths),
         *check_turns(projected, three, band, airframe, density),
+        *check_turn_acceleration(projected, three, nominal, thrust_max_n),
+        *check_start_crossing(projected, three, projected.collision_radius_m),
     ]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 3-D: crossing starts and the slots' along-track acceleration (docs/three-d.md, "Feasibility of the starts and
+# the roll ramps")
+# ----------------------------------------------------------------------------------------------------------
+
+
+def start_horizon_s(tau_s: float | None = None) -> float:
+    """T [s] over which two starts fly straight before the lateral loop turns them: three time constants of the
+    roll lag plus the course loop, 3 (tau_phi + 1 / k_chi) with k_chi = 1 / (4 tau_phi)
+    (:mod:`controller.lateral_guidance`), i.e. 15 tau_phi = 4.5 s at tau_phi = 0.3 s: by then the course loop has
+    removed 95 % of a course offset; before it the starts' motion is their start velocities'."""
+    from fdm_bridge.simplified_3d import DEFAULT_ROLL_TAU_S
+
+    tau = DEFAULT_ROLL_TAU_S if tau_s is None else float(tau_s)
+    return 3.0 * (tau + 4.0 * tau)
+
+
+def start_velocities(speed_mps, course_rad, gamma_rad) -> np.ndarray:
+    """Inertial velocities (n, 3) [m/s] [x, y, up] of starts at airspeed, course and flight-path angle (n,) each."""
+    v, chi, gam = (np.asarray(x, dtype=float) for x in (speed_mps, course_rad, gamma_rad))
+    h = v * np.cos(gam)
+    return np.column_stack([h * np.cos(chi), h * np.sin(chi), v * np.sin(gam)])
+
+
+def closest_approach(starts: np.ndarray, velocities: np.ndarray, horizon_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The least distance [m] and its time [s] over t in [0, horizon] of every pair moving in straight lines from
+    ``starts`` at ``velocities`` (n, 3) each: (n, n) each, inf / 0 on the diagonal.  Exact: |r0 + v t| is least at
+    t = -r0.v / |v|^2, clipped to [0, horizon]."""
+    p, v = np.asarray(starts, dtype=float), np.asarray(velocities, dtype=float)
+    r0 = p[None, :, :] - p[:, None, :]
+    dv = v[None, :, :] - v[:, None, :]
+    vv = np.sum(dv * dv, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(vv > 0.0, -np.sum(r0 * dv, axis=-1) / np.where(vv > 0.0, vv, 1.0), 0.0)
+    t = np.clip(t, 0.0, float(horizon_s))
+    d = np.linalg.norm(r0 + t[..., None] * dv, axis=-1)
+    n = p.shape[0]
+    d[np.arange(n), np.arange(n)] = np.inf
+    return np.asarray(d), np.asarray(t)
+
+
+def check_start_crossing(projected, three, radius: float) -> list[Finding]:
+    """``start_crossing``: two starts whose straight-line motion at their start velocities (course, airspeed,
+    gamma) comes within the collision radius within :func:`start_horizon_s`, before the lateral loop can turn
+    them (risky, one line per pair, at most :data:`MAX_PAIR_LINES`)."""
+    n = three.starts_m.shape[0]
+    if n < 2:
+        return []
+    horizon = start_horizon_s()
+    speed = np.array([f.airspeed_mps for f in projected.followers], dtype=float)
+    gamma = np.array([f.gamma_rad for f in projected.followers], dtype=float)
+    vel = start_velocities(speed, three.start_course_rad, gamma)
+    d, t = closest_approach(three.starts_m, vel, horizon)
+    pairs = sorted((float(d[i, j]), i, j) for i in range(n) for j in range(i + 1, n) if d[i, j] < radius)
+    out: list[Finding] = []
+    for dist, i, j in pairs[:MAX_PAIR_LINES]:
+        gap = float(np.linalg.norm(three.starts_m[i] - three.starts_m[j]))
+        closing = float(np.linalg.norm(vel[i] - vel[j]))
+        courses = math.degrees(
+            abs(float(np.angle(np.exp(1j * (three.start_course_rad[i] - three.start_course_rad[j])))))
+        )
+        out.append(
+            Finding(
+                "risky",
+                "start_crossing",
+                f"followers {i + 1} and {j + 1} start {gap:.3g} m apart on courses {courses:.3g} deg apart (relative "
+                f"speed {closing:.3g} m/s): flown straight they come {dist:.3g} m apart at t = {float(t[i, j]):.3g} s, "
+                f"inside the collision radius {radius:g} m before the lateral loop turns them (horizon "
+                f"{horizon:.3g} s = 3 (tau_phi + 1 / k_chi)); remedy: spread the starts "
+                f"(>= {radius + closing * horizon:.3g} m apart) or align their courses",
+            )
+        )
+    if len(pairs) > MAX_PAIR_LINES:
+        out.append(Finding("risky", "start_crossing", f"and {len(pairs) - MAX_PAIR_LINES} more crossing pairs"))
+    if not pairs:
+        k = np.unravel_index(int(np.argmin(d)), d.shape)
+        out.append(
+            Finding(
+                "ok",
+                "start_crossing",
+                f"flown straight at their start velocities for {horizon:.3g} s the starts keep >= {float(d[k]):.3g} m "
+                f"apart (followers {min(k) + 1} and {max(k) + 1}; collision radius {radius:g} m)",
+            )
+        )
+    return out
+
+
+ACCELERATION_MARGIN = 0.5
+"""A slot may ask for at most this fraction of the airframe's along-track authority (idle-thrust deceleration,
+full-thrust acceleration): the longitudinal loop flies the slot's speed change as a ramp and must keep the other
+half to correct the position error it builds (the thrust lag, the observer's error) and to cover the nominal
+drag model's error; with none left over the follower falls behind (measured: 4 m at 3.2 m/s^2 asked against
+~1 m/s^2)."""
+
+
+def slot_authority(nominal: NominalAirframe, thrust_max_n: float, speed, gamma, load) -> tuple[np.ndarray, np.ndarray]:
+    """(deceleration at zero thrust, acceleration at full thrust) [m/s^2] of the nominal airframe at airspeed,
+    flight-path angle and load factor (arrays): D/m + g sin(gamma) and (T_max - D)/m - g sin(gamma), with
+    D = 0.5 rho V^2 S (CD_p + k CL^2), CL = n m g / (0.5 rho V^2 S)."""
+    v, gam, n = (np.asarray(x, dtype=float) for x in (speed, gamma, load))
+    qs = 0.5 * nominal.density_kg_m3 * v * v * nominal.wing_area_m2
+    cl = n * nominal.mass_kg * nominal.gravity_mps2 / qs
+    drag = qs * (nominal.CD_p + nominal.k_induced * cl * cl) / nominal.mass_kg
+    g_sin = nominal.gravity_mps2 * np.sin(gam)
+    return drag + g_sin, thrust_max_n / nominal.mass_kg - drag - g_sin
+
+
+ACCELERATION_FLOOR_MPS2 = 0.01
+"""Along-track accelerations below this [m/s^2] are the sampled path's rounding (a steady turn's slot keeps its
+speed): asked of an airframe with no authority left (a descent at idle that cannot brake) they are not counted."""
+
+
+REMEDY_BACKOFF = 0.98
+"""The remedy's bank rate is this fraction of the largest one the samples allow: a slower ramp is sampled at other
+instants (its states are the same course rates at a proportionally smaller omega_L'), which moves the sampled
+maximum by up to a percent; 2 % under it the remedy clears when checked again (tested)."""
+
+
+def _ratio(demand: np.ndarray, available: np.ndarray) -> np.ndarray:
+    """demand / available, inf where nothing is available and more than the floor is asked (0 below it)."""
+    big = demand > ACCELERATION_FLOOR_MPS2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(available > 0.0, demand / np.where(available > 0.0, available, 1.0), np.where(big, np.inf, 0.0))
+
+
+def check_turn_acceleration(projected, three, nominal: NominalAirframe, thrust_max_n: float) -> list[Finding]:
+    """``turn_acceleration``: each slot's along-track acceleration a_t = v.a / |v| along the 3-D path
+    (:func:`controller.slot_frame.slot_states`, the samples of :func:`check_turns`) against
+    :data:`ACCELERATION_MARGIN` x :func:`slot_authority` at the slot's speed, flight-path angle and load factor.  In
+    a rotating formation a slot d_y across the leader's track flies V_L (1 + d_y / R); in a roll ramp its speed
+    changes at d_y omega_L', omega_L' = g phi_rate / V.  The remedy is the largest
+    ``leader.path.limits.max_bank_rate_rad_s`` that clears every slot: a_t = A + f B exactly in the fraction f of
+    today's rate (the slot's velocity does not depend on omega_L', its acceleration is linear in it), or a
+    narrower formation."""
+    from controller.slot_frame import coordinated_bank, slot_states
+    from testbed.scenario.leader_path import G
+
+    path = three.path
+    t = np.linspace(0.0, projected.duration_s, max(1001, int(math.ceil(10.0 * projected.duration_s)) + 1))
+    if not three.rotating or not np.any(path.course_acceleration(t) != 0.0):
+        return []
+    args = (path.position(t), path.velocity(t), path.acceleration(t), path.course(t), path.course_rate(t))
+    full = slot_states(*args, path.course_acceleration(t), three.slots_m, True)
+    none = slot_states(*args, 0.0 * path.course_acceleration(t), three.slots_m, True)
+    speed = np.linalg.norm(full.velocity, axis=-1)  # (K, n)
+    unit = full.velocity / speed[..., None]
+    a_full = np.sum(unit * full.acceleration, axis=-1)
+    a_none = np.sum(unit * none.acceleration, axis=-1)
+    gamma = np.arcsin(np.clip(full.velocity[..., 2] / speed, -1.0, 1.0))
+    load = 1.0 / np.cos(coordinated_bank(full.velocity, full.acceleration, G))
+    brake, accel = slot_authority(nominal, thrust_max_n, speed, gamma, load)
+    lim_b, lim_a = ACCELERATION_MARGIN * brake, ACCELERATION_MARGIN * accel
+    excess = np.maximum(_ratio(-a_full, lim_b), _ratio(a_full, lim_a))  # > 1: beyond the margin
+    rate = path.limits.max_bank_rate_rad_s
+    b = a_full - a_none  # the roll ramp's share at today's rate
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f_b = np.where(b < 0.0, (lim_b + a_none) / -b, np.inf)
+        f_a = np.where(b > 0.0, (lim_a - a_none) / b, np.inf)
+    f_ok = np.minimum(f_b, f_a)
+    f_all = REMEDY_BACKOFF * float(np.min(f_ok))
+    out: list[Finding] = []
+    numbers = three.slot_numbers if three.slot_numbers is not None else np.arange(1, three.slots_m.shape[0] + 1)
+    for j in range(three.slots_m.shape[0]):
+        k = int(np.argmax(excess[:, j]))
+        if excess[k, j] <= 1.0:
+            continue
+        decel = a_full[k, j] < 0.0
+        what = "decelerate" if decel else "accelerate"
+        avail = brake[k, j] if decel else accel[k, j]
+        how = (
+            "zero thrust: D/m + g sin(gamma)"
+            if decel
+            else f"full thrust {thrust_max_n:g} N: (T_max - D)/m - g sin(gamma)"
+        )
+        d_y = float(three.slots_m[j, 1])
+        f_j = float(np.min(f_ok[:, j]))
+        if f_all > 0.0 and math.isfinite(f_all):
+            fix = (
+                f"leader.path.limits.max_bank_rate_rad_s <= {math.floor(1e4 * f_all * rate) / 1e4:.4g} rad/s "
+                f"({math.degrees(f_all * rate):.3g} deg/s, clears every slot)"
+            )
+            narrow = f", or the slot within {abs(d_y) * min(1.0, max(f_j, 0.0)):.3g} m of the leader's track"
+        else:
+            fix = "a path whose speed changes less (no bank rate clears it)"
+            narrow = ", or a narrower formation"
+        out.append(
+            Finding(
+                "risky",
+                "turn_acceleration",
+                f"follower {j + 1} (slot {int(numbers[j])}, {d_y:.3g} m across the leader's track) must {what} "
+                f"{abs(a_full[k, j]):.3g} m/s^2 along track at t = {t[k]:.4g} s ({path.segment_kind(t[k])}, "
+                f"V = {speed[k, j]:.4g} m/s; in a roll ramp d_y omega_L', omega_L' = g phi_rate / V, phi_rate = "
+                f"{math.degrees(rate):.3g} deg/s), beyond {ACCELERATION_MARGIN:g} x the {avail:.3g} m/s^2 of {how}; "
+                f"remedy: {fix}{narrow}",
+            )
+        )
+    if not out:
+        kk, jj = (int(x) for x in np.unravel_index(int(np.argmax(excess)), excess.shape))
+        out.append(
+            Finding(
+                "ok",
+                "turn_acceleration",
+                f"the slots' along-track acceleration stays within {ACCELERATION_MARGIN:g} x the airframe's "
+                f"(at most {100.0 * float(excess[kk, jj]):.0f} % of it: follower {jj + 1}, {a_full[kk, jj]:.3g} m/s^2 "
+                f"at t = {t[kk]:.4g} s)",
+            )
+        )
+    return out

@@ -40,7 +40,7 @@ def _scenario(radius, width=40.0, speed=30.0, frame="leader"):
 
 
 def _turn_findings(plan):
-    return [f for f in plan.findings if f.code.startswith("turn")]
+    return [f for f in plan.findings if f.code.startswith("turn") and f.code != "turn_acceleration"]
 
 
 def test_a_narrow_formation_in_a_wide_turn_is_ok():
