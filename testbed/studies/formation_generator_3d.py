@@ -5,25 +5,34 @@
 * **the path** (:data:`PATH_KINDS`): a turn (90-180 deg), an orbit (one circle), an S-turn (two opposite turns of
   60-90 deg), a climbing or a descending turn (90-180 deg at 1-2 m/s), or a waypoint path with two 90 deg corners;
   speed V in [22, 35] m/s, radius R in [150, 600] m, every turn banking at most :data:`LEADER_BANK_FRACTION` of the
-  35 deg limit, R >= V^2 / (0.95 g tan(35 deg)); a random initial course; straights of 8 s before and after.
+  35 deg limit, R >= V^2 / (0.95 g tan(35 deg)); a random initial course; a first straight of 40 s
+  (:data:`~testbed.studies.acceptance_3d.CONVERGE_BY_S`, when the acceptance starts judging the turns) plus half
+  the roll-in, so that the first roll-in begins after 40 s, and a last one of :data:`END_STRAIGHT_S` plus half the
+  roll-out (a waypoint path's legs as much longer).
 * **the shape** (:data:`SHAPES`): V, diamond, echelon, line abreast, column, box, stacked; 3 to 16 followers.
   Slots are ``spacing_m`` apart (:func:`slot_spacing`): 5 collision radii, and at least the airframe's span plus
   two collision radii (2.9 m + 2 m for the Aerosonde), so that wingtips clear by two radii; every slot behind the
   leader (x <= -spacing).
 * **the starts**: each follower's slot moved by one offset common to the formation (4-14 m back, up to +-6 m across
   and +-3 m up) and its own jitter (+-:data:`START_JITTER_FRACTION` of the spacing per axis), at most
-  :data:`MAX_START_OFFSET_M` = 20 m from its slot; its course up to 20 deg off the leader's.  The common offset
-  keeps the paths start -> slot nearly parallel, one spacing apart, so they do not touch; a draw whose 3-D paths
-  pass closer than two collision radii is replaced by the next one.
+  :data:`MAX_START_OFFSET_M` = 20 m from its slot; its course one offset common to the formation (within 20 deg of
+  the leader's) plus its own jitter (:func:`course_jitter`: neighbours cannot close to the collision radius within
+  the lateral loop's reaction, :func:`testbed.plan.preflight.start_horizon_s`).  The common offsets keep the paths
+  start -> slot nearly parallel, one spacing apart, so they do not touch; a draw whose 3-D paths pass closer than
+  two collision radii, or whose starts flown straight come within one (the ``start_crossing`` finding), is
+  replaced by the next one.
 * **the radius and the roll against the formation**: the formation's widest slot must fly the turn inside the speed
   band and the bank limit (the pre-flight turn findings, :func:`testbed.plan.preflight.check_turns`); in a roll ramp
   a slot |d| from the leader feels omega_L' |d| across its track, omega_L' = g phi_rate / V whatever the radius, so
-  the path's bank rate starts at :data:`ROLL_SHARE` tan(35 deg) V / |d|_max (at most 15 deg/s); then the radius
-  is raised by 10 % and the bank rate lowered by 10 % per step until :func:`testbed.plan.flight_plan.plan_flight`
-  has no risky turn finding, up to 600 m, else the draw is replaced.
+  the path's bank rate starts at :data:`ROLL_SHARE` tan(35 deg) V / |d|_max (at most 15 deg/s) and at most
+  :func:`acceleration_bank_rate` (there the slot's speed changes at d_y omega_L', which the airframe must fly
+  within half its idle-thrust deceleration and full-thrust acceleration: the ``turn_acceleration`` finding); then
+  the radius is raised by 10 % and the bank rate lowered by 10 % per step until
+  :func:`testbed.plan.flight_plan.plan_flight` has no risky turn finding (a path too short for its rolls raises the
+  radius alone), up to 600 m, else the draw is replaced.
 
 The result is a resolved, validated :class:`~testbed.scenario.spec.Scenario` that loads (its resolved dump round-trips)
-and plans.  It does not fly until the 3-D law is wired (``docs/three-d.md``).
+and plans (``docs/three-d.md``).
 """
 
 from __future__ import annotations
@@ -35,12 +44,21 @@ from typing import Any, Literal
 import numpy as np
 
 from controller.errors import ConfigError
-from fdm_bridge import load_airframe
+from fdm_bridge import environment_at, load_airframe
 from testbed.plan.flight_plan import plan_flight
+from testbed.plan.nominal import nominal_airframe
+from testbed.plan.preflight import (
+    ACCELERATION_MARGIN,
+    closest_approach,
+    slot_authority,
+    start_horizon_s,
+    start_velocities,
+)
 from testbed.plan.three_d import assign_3d, segment_distances_3d
 from testbed.scenario.leader_path import G, LeaderPathSpec, PathLimits, SegmentSpec
-from testbed.scenario.spec import FollowerSpec, LeaderSpec, Scenario
+from testbed.scenario.spec import FollowerSpec, LeaderSpec, LimitsSpec, Scenario
 from testbed.scenario.validation import validate
+from testbed.studies.acceptance_3d import CONVERGE_BY_S
 from testbed.studies.formation_generator import tree_graph
 
 __all__ = [
@@ -48,6 +66,8 @@ __all__ = [
     "SHAPES",
     "MAX_START_OFFSET_M",
     "START_JITTER_FRACTION",
+    "course_jitter",
+    "acceleration_bank_rate",
     "LEADER_BANK_FRACTION",
     "slot_spacing",
     "shape_slots",
@@ -59,7 +79,8 @@ SHAPES: tuple[str, ...] = ("v", "diamond", "echelon", "line_abreast", "column", 
 MAX_START_OFFSET_M = 20.0
 """No start further than this from its slot [m] (the issue's 20 m)."""
 MAX_COURSE_OFFSET_RAD = math.radians(20.0)
-"""No start course further than this from the leader's initial course [rad] (the issue's 20 deg)."""
+"""No start course further than this from the leader's initial course [rad] (the issue's 20 deg): the formation's
+common course offset is drawn within it, each follower's own jitter (:func:`course_jitter`) added."""
 START_JITTER_FRACTION = 0.15
 """Each start's own jitter, per axis, as a fraction of the slot spacing (the paths stay >= 0.7 spacing apart)."""
 LEADER_BANK_FRACTION = 0.95
@@ -73,6 +94,39 @@ fraction of tan(35 deg) for the ramp's omega_L' x R d alone: omega_L' = g phi_ra
 phi_rate), so phi_rate <= ROLL_SHARE tan(35 deg) V / |d| (at most the path's default 15 deg/s).  Independent of the
 radius: a wide rotating formation needs a gentle roll, not a wide turn."""
 _MAX_DRAWS = 50
+END_STRAIGHT_S = 8.0
+"""The straight after the last turn [s], past its roll-out."""
+
+
+def course_jitter(speed_mps: float, spacing_m: float, collision_radius_m: float) -> float:
+    """Each follower's own start-course jitter [rad] (+- this about the formation's common course): two neighbours
+    start at least (1 - 2 START_JITTER_FRACTION) spacing apart and, courses 2 j apart, close at most at
+    2 V sin(j) <= 2 V j; flown straight for the lateral loop's reaction T
+    (:func:`testbed.plan.preflight.start_horizon_s`, 4.5 s) they must keep the collision radius:
+    j = ((1 - 2 START_JITTER_FRACTION) spacing - r) / (2 V T) (0.45 deg at 35 m/s, 0.72 deg at 22 m/s with the
+    Aerosonde's 5 m spacing).  Measured without it (courses drawn each within +-20 deg): neighbours 5 m apart on
+    courses 40 deg apart close at 16 m/s and collide in the first second."""
+    gap = (1.0 - 2.0 * START_JITTER_FRACTION) * spacing_m - collision_radius_m
+    return max(0.0, gap) / (2.0 * speed_mps * start_horizon_s())
+
+
+def acceleration_bank_rate(
+    speed_mps: float, radius_m: float, reach_y_m: float, climb_mps: float, nominal, thrust_max_n: float
+) -> float:
+    """The leader's bank rate [rad/s] at which no slot of a rotating formation, |d_y| <= ``reach_y_m`` across the
+    leader's track, asks for more than ACCELERATION_MARGIN of the airframe's along-track authority in a roll ramp:
+    there its speed V_L (1 + d_y / R) changes at d_y omega_L', omega_L' = g phi_rate / V, so
+    phi_rate <= margin a V / (g |d_y|) with a the least of the idle-thrust deceleration and the full-thrust
+    acceleration (:func:`testbed.plan.preflight.slot_authority`) at the slots' speeds V (1 +- |d_y| / R), the path's
+    flight-path angle and load factors 1 (braking) and 1 / cos(35 deg) (accelerating)."""
+    if reach_y_m <= 0.0:
+        return math.inf
+    v = np.array([speed_mps * (1.0 - reach_y_m / radius_m), speed_mps * (1.0 + reach_y_m / radius_m)])
+    gam = math.asin(max(-1.0, min(1.0, climb_mps / speed_mps)))
+    brake, _ = slot_authority(nominal, thrust_max_n, v, gam, 1.0)
+    _, accel = slot_authority(nominal, thrust_max_n, v, gam, 1.0 / math.cos(BANK_LIMIT_RAD))
+    a = float(min(brake.min(), accel.min()))
+    return max(0.0, ACCELERATION_MARGIN * a) * speed_mps / (G * reach_y_m)
 
 
 def slot_spacing(collision_radius_m: float = 1.0) -> float:
@@ -151,10 +205,16 @@ class _PathDraw:
         speed, kind = self.speed, self.kind
         direction: Literal["left", "right"] = "left" if self.left else "right"
         other: Literal["left", "right"] = "right" if self.left else "left"
-        straight = SegmentSpec(kind="straight", duration_s=8.0)
+        roll = speed * (speed / radius) / (G * bank_rate)  # a roll-in's duration [s], centred on its join
+        first_s = CONVERGE_BY_S + 0.5 * roll  # the first roll-in begins after the acceptance's 40 s (module doc)
+        last_s = END_STRAIGHT_S + 0.5 * roll
+        straight = SegmentSpec(kind="straight", duration_s=first_s)
+        after = SegmentSpec(kind="straight", duration_s=last_s)
         segments: tuple[SegmentSpec, ...]
         if kind == "waypoints":  # two 90 deg corners; legs long enough for the fillets and their rolls
-            legs = np.array([radius + 150.0, 2.0 * radius + 150.0, radius + 150.0])
+            legs = np.array(
+                [radius + 150.0 + speed * first_s, 2.0 * radius + 150.0 + speed * roll, radius + 150.0 + speed * last_s]
+            )
             side = 1.0 if self.left else -1.0
             local = np.array([[legs[0], 0.0], [legs[0], side * legs[1]], [legs[0] - legs[2], side * legs[1]]])
             c, s = math.cos(self.course), math.sin(self.course)
@@ -164,21 +224,21 @@ class _PathDraw:
             length = float(legs.sum())
         elif kind == "orbit":
             segments = (straight, SegmentSpec(kind="orbit", radius_m=radius, direction=direction, circles=1))
-            length = 8.0 * speed + 2.0 * math.pi * radius
+            length = first_s * speed + 2.0 * math.pi * radius
         elif kind == "s_turn":
             segments = (
                 straight,
                 SegmentSpec(kind="turn", radius_m=radius, angle_rad=self.angle, direction=direction),
                 SegmentSpec(kind="turn", radius_m=radius, angle_rad=self.angle, direction=other),
-                straight,
+                after,
             )
-            length = 16.0 * speed + 2.0 * self.angle * radius
+            length = (first_s + last_s) * speed + 2.0 * self.angle * radius
         else:
             turn = SegmentSpec(
                 kind="turn", radius_m=radius, angle_rad=self.angle, direction=direction, climb_rate_mps=self.climb
             )
-            segments = (straight, turn, straight)
-            length = 16.0 * speed + self.angle * radius
+            segments = (straight, turn, after)
+            length = (first_s + last_s) * speed + self.angle * radius
         spec = LeaderPathSpec(
             initial_position_m=(0.0, 0.0, 0.0),
             initial_course_rad=self.course,
@@ -227,6 +287,9 @@ def generate_formation_3d(
         raise ConfigError(f"n = {n!r}: must be an integer in 3..16")
     rng = np.random.default_rng(seed)
     spacing = slot_spacing(collision_radius_m)
+    airframe = load_airframe()
+    nominal = nominal_airframe(airframe, environment_at(origin_altitude_m))
+    thrust_max = min(airframe.thrust_max_n, LimitsSpec().thrust_max_n)  # as plan_flight takes it
     for _ in range(_MAX_DRAWS):
         k = kind or str(rng.choice(PATH_KINDS))
         sh = shape or str(rng.choice(SHAPES))
@@ -240,8 +303,13 @@ def generate_formation_3d(
             continue
         path = _PathDraw.draw(rng, k, speed)
         c, s = math.cos(path.course), math.sin(path.course)
-        course = path.course + rng.uniform(-MAX_COURSE_OFFSET_RAD, MAX_COURSE_OFFSET_RAD, count)
+        jitter = course_jitter(speed, spacing, collision_radius_m)
+        common = rng.uniform(-(MAX_COURSE_OFFSET_RAD - jitter), MAX_COURSE_OFFSET_RAD - jitter)
+        course = path.course + common + rng.uniform(-jitter, jitter, count)
         starts = np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1], local[:, 2]])
+        velocity = start_velocities(np.full(count, speed), course, np.zeros(count))
+        if float(closest_approach(starts, velocity, start_horizon_s())[0].min()) < collision_radius_m:
+            continue  # not seen with the derived jitter; the pre-flight start_crossing finding's test, kept exact
         followers = tuple(
             FollowerSpec(
                 position_m=(float(p[0]), float(p[1]), float(p[2])),
@@ -253,17 +321,23 @@ def generate_formation_3d(
         )
         label = name or f"generated3d_{k}_{sh}_n{count}_s{int(seed)}"
         reach = float(np.max(np.linalg.norm(slots[:, :2], axis=1)))
+        reach_y = float(np.max(np.abs(slots[:, 1])))
         rate = min(PathLimits().max_bank_rate_rad_s, ROLL_SHARE * math.tan(BANK_LIMIT_RAD) * speed / reach)
+        step = 1.0
         while radius <= 600.0:  # raised until the formation's widest slot flies the turn (module docstring)
-            spec, duration = path.spec(radius, rate)
+            fit = acceleration_bank_rate(speed, radius, reach_y, path.climb, nominal, thrust_max)
+            if fit <= 0.0:  # no roll is gentle enough (a descent at idle cannot brake): replace the draw
+                break
+            spec, duration = path.spec(radius, step * min(rate, fit))
             try:
                 scenario = _scenario(label, seed, followers, spec, duration, collision_radius_m, origin_altitude_m)
                 plan = plan_flight(scenario, scenario.name)
-            except ConfigError:
-                break
+            except ConfigError:  # a segment too short for its (gentle) rolls: a wider turn is a longer one
+                radius *= 1.1
+                continue
             if not any(f.level == "risky" and f.code.startswith("turn") for f in plan.findings):
                 return scenario
-            radius, rate = 1.1 * radius, 0.9 * rate
+            radius, step = 1.1 * radius, 0.9 * step
     raise ConfigError(f"seed = {seed!r}: no 3-D formation out of {_MAX_DRAWS} draws fits (kind {kind}, shape {shape})")
 
 
