@@ -88,10 +88,14 @@ def _with_bank_rate(s, rate):
 
 
 def test_the_measured_s_turn_at_15_deg_s_is_flagged_and_its_remedy_clears_it():
-    # seed 1's S-turn with 13 line abreast (slots +-30 m across, R = 578 m at 28.7 m/s) rolled at the path's default
+    # seed 1 (an S-turn on R = 578 m at 23.9 m/s, 13 line abreast: slots +-30 m across) rolled at the path's default
     # 15 deg/s, as the generator drew it before it derived the bank rate: the outer slot must change speed at about
-    # d_y g phi_rate / V = 30 x 9.81 x 0.2618 / 28.7 = 2.7 m/s^2 in the reversal, against ~1 m/s^2 of idle-thrust drag
-    s = _with_bank_rate(generate_formation_3d(1, kind="s_turn", shape="line_abreast", n=13), math.radians(15.0))
+    # d_y g phi_rate / V = 30 x 9.81 x 0.2618 / 23.9 = 3.2 m/s^2 in the reversal (its follower fell 4 m behind in
+    # flight), against ~0.7 m/s^2 of idle-thrust drag
+    generated = generate_formation_3d(1)
+    assert generated.name == "generated3d_s_turn_line_abreast_n13_s1"
+    assert all(f.level == "ok" for f in _codes(plan_flight(generated), "turn_acceleration"))
+    s = _with_bank_rate(generated, math.radians(15.0))
     risky = [f for f in _codes(plan_flight(s), "turn_acceleration") if f.level == "risky"]
     assert risky, "the 15 deg/s S-turn should ask more than the airframe's along-track authority"
     worst = max(float(re.search(r"must \w+ ([\d.]+) m/s\^2", f.message).group(1)) for f in risky)
