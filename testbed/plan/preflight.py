@@ -22,6 +22,11 @@ informational ``"ok"``, each with its numbers and, when risky, a remedy.  The ch
    envelope's floor c_i varpi_inf; reports the graph's depth.
 5. ``start``: every start at least the collision radius from every other follower's path and slot.
 
+In 3-D (:func:`check_plan_3d`, ``docs/three-d.md``) also: the turn findings (:func:`check_turns`), ``turn_acceleration``
+(a slot's along-track speed change, e.g. d_y omega_L' in a roll ramp, against half the airframe's idle-thrust
+deceleration or full-thrust acceleration) and ``start_crossing`` (starts whose straight-line motion meets within the
+collision radius before the lateral loop turns them, :func:`start_horizon_s`).
+
 Run once per flight by :func:`testbed.plan.flight_plan.plan_flight`; ``formation check SCENARIO`` prints the
 findings, and a flight keeps them in ``summary.json`` under ``"preflight"`` (the risky ones also on stderr).
 """
@@ -84,7 +89,7 @@ class Finding:
     Attributes:
         level: ``"risky"`` (the flight may break a guarantee) or ``"ok"`` (informational).
         code: which check: ``clearance``, ``collinear``, ``braking``, ``acceleration``, ``envelope``,
-            ``transit``, ``observer``, ``start``, ``timing``.
+            ``transit``, ``observer``, ``start``, ``timing``; in 3-D also ``turn*`` and ``start_crossing``.
         message: one line with the numbers (SI units named) and, when risky, a remedy.
     """
 
