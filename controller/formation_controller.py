@@ -939,7 +939,14 @@ def lateral_channel(
     coordinated = coordinated_bank(V_h, rate, G.gravity_mps2)
     # the roll response's lag tau_phi inverted: phi_d = phi + tau_phi phi' (its rate from the differentiator)
     coordinated_rate = _differentiate(primed, coordinated, diff[BANK], L.bank_rate)
-    bank_desired = coordinated + G.roll_time_constant_s * coordinated_rate
+    # the plant's roll loop may hold a steady bank error (JSBSim's PD: 0.6 deg short at 14 deg), which the course
+    # loop would see as a course-rate deficit and the cross-track error as a drift that flips with every turn's
+    # side: integrate the steady bank error (conditional: not while the bank is meant to move) into the command
+    bank_error = coordinated - optional_field(m, "phi")
+    if abs(coordinated_rate) < G.bank_integral_window:
+        held = G.bank_integral_limit * G.bank_integral_time_s
+        lat["bank_integral"] = min(max(lat["bank_integral"] + dt * bank_error, -held), held)
+    bank_desired = coordinated + G.roll_time_constant_s * coordinated_rate + lat["bank_integral"] / G.bank_integral_time_s
     ch = B.bank_channel[i]
     target = bank_desired
     if L.bank_channel.holds_feasible:

@@ -135,6 +135,9 @@ class LateralRecord(NamedTuple):
     gravity_mps2: float
     bank_limit_rad: float
     roll_time_constant_s: float  #: tau_phi [s], the roll response the bank command leads
+    bank_integral_time_s: float  #: T_b, the integral time of the steady bank error [s]
+    bank_integral_limit: float  #: the integral's share of the bank command is held within this [rad]
+    bank_integral_window: float  #: it integrates only while |phi_d'| is below this [rad/s]
     course_gain: float  #: k_chi [1/s]
     course_integral_gain: float  #: k_I [1/s^2]
     course_integral_limit: float  #: |k_I int(e_chi)| <= this [rad/s]
@@ -212,6 +215,9 @@ class LateralParams:
             gravity_mps2=float(gravity_mps2),
             bank_limit_rad=float(self.bank_limit_rad),
             roll_time_constant_s=float(self.roll_time_constant_s),
+            bank_integral_time_s=float(4.0 / k_chi),
+            bank_integral_limit=math.radians(3.0),
+            bank_integral_window=0.05,
             course_gain=float(k_chi),
             course_integral_gain=float(k_i),
             course_integral_limit=0.1,
@@ -239,6 +245,7 @@ LATERAL_STATE_DTYPE = np.dtype(
         ("course_integral", np.float64),  # int(e_chi) dt [rad s]
         ("chi_hat", np.float64),  # the RBF estimate's scalar (ppc)
         ("drift_hat", np.float64),  # d_hat, the unmodelled cross-track drift (ppc) [m/s]
+        ("bank_integral", np.float64),  # int(phi_d - phi) dt, the plant's steady bank error [rad s]
     ]
 )
 """Follower i's lateral state besides its differentiators and its bank channel."""
