@@ -18,7 +18,11 @@ ratios hold on a noisy machine):
 * assignment time (:func:`controller.assignment.assign`, ``ray_scan`` and ``hungarian``) on generated
   formations (:func:`testbed.studies.formation_generator.formation_points`, LFRF) of n = 100 and 1000;
 * peak memory of one n = 256 JSBSim run in a subprocess (``python -c``), read from
-  ``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss`` (KiB on Linux).
+  ``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss`` (KiB on Linux);
+* the 3-D loop against the 2-D loop (:func:`measure_three_d`): ``scenarios/paper_diamond.yaml`` and its y = 0
+  twin ``scenarios/3d/diamond_in_3d.yaml`` (the like-for-like pair), and ``scenarios/3d/orbit.yaml`` (a V that
+  turns, after 10 s straight) against the same 2-D flight, on each plant, the same duration, the repetitions
+  interleaved: microseconds per follower-tick of the loop and of each phase, and the 3-D / 2-D ratio.
 
 ``formation bench --animate`` measures only the replay's render time (:func:`measure_animation`):
 ``formation animate`` of a 60 s paper_diamond log at 10x to MP4 and to GIF, each a subprocess timed whole.
@@ -62,7 +66,9 @@ __all__ = [
     "measure_assignment",
     "measure_memory",
     "measure_animation",
+    "measure_three_d",
     "format_animation",
+    "format_three_d",
     "paper_scenario_path",
     "without_preflight_lines",
 ]
@@ -95,6 +101,8 @@ class BenchPlan:
     campaign_runs: int = 0
     campaign_s: float = 60.0
     campaign_rounds: int = 3
+    three_d_s: float = 60.0
+    three_d_repetitions: int = 5
 
 
 QUICK = BenchPlan(
@@ -105,6 +113,8 @@ QUICK = BenchPlan(
     memory_s=1.0,
     variants_s=2.0,
     variants_repetitions=3,
+    three_d_s=2.0,
+    three_d_repetitions=3,
 )
 """``--quick``: short flights, a check that every figure is produced (n = 256: one repetition, since building
 and trimming 256 JSBSim instances is much of its time)."""
@@ -144,6 +154,15 @@ GOALS = (
     ("conditions_ratio", "paper on JSBSim in light turbulence with RTK noise: loop / the still-air loop", "<=", 1.2),
     ("campaign_speedup", "sweep of 60 s paper runs on JSBSim: 2 workers' runs/s / serial runs/s", ">=", 1.7),
     ("campaign_scheduling", "sweep, 1 worker: scheduling per run / a 60 s paper run's time", "<", 0.05),
+    *(
+        (
+            f"three_d_ratio_{plant}",
+            f"3-D loop / 2-D loop per follower-tick, paper diamond and its y = 0 twin on {plant}",
+            "<=",
+            1.3,
+        )
+        for plant in ("jsbsim", "simplified")
+    ),
 )
 ANIMATION_GOAL = ("animation_mp4_s", "animation of paper_diamond, 60 s at 10x, render time [s]", "<", 60.0)
 """The animation's speed goal, judged by ``formation bench --animate`` on the MP4 (the default output)."""
@@ -434,6 +453,135 @@ def measure_conditions(scenario, pairs: int, progress: Callable[[str], None] | N
     }
 
 
+THREE_D_PAIRS = (
+    # (label, 2-D scenario, 3-D scenario, like for like): relative to the scenarios folder
+    ("diamond, y = 0 twin", "paper_diamond.yaml", "3d/diamond_in_3d.yaml", True),
+    ("turning: orbit (V of 4) against the diamond", "paper_diamond.yaml", "3d/orbit.yaml", False),
+)
+"""The 2-D / 3-D pairs of :func:`measure_three_d`.  The first is the like-for-like comparison: the paper's diamond
+(n = 4) and the same diamond written in 3-D with y = 0 (the twin's leader is straight and level, the paper's
+climbs and descends 0.1 sin(0.2 t) m/s: a difference in the flight, not in the loop's work per tick).  The second
+turns (10 s straight, then an orbit of radius 300 m): the same n and duration, but another formation, so it shows
+what turning costs on top, not a like-for-like ratio."""
+
+
+def _per_follower_tick(timings: list[dict], n: int) -> dict:
+    """Medians over ``timings`` (each a ``RunResult.timing``) of the loop and of each phase, in us per
+    follower-tick (``other`` = loop minus the four phases)."""
+    out = {}
+    for key in ("loop", *PHASES, "other"):
+        values = []
+        for tm in timings:
+            if key == "other":
+                value = max(0.0, float(tm["loop_s"]) - sum(float(tm.get(f"{p}_s", 0.0)) for p in PHASES))
+            else:
+                value = float(tm.get(f"{key}_s", 0.0))
+            values.append(1e6 * value / (int(tm["ticks"]) * n))
+        out[key] = _median(values)
+    return out
+
+
+def measure_three_d(duration_s: float, repetitions: int, progress: Callable[[str], None] | None = None) -> dict:
+    """The 3-D loop's cost per follower-tick against the 2-D loop's, on each registered plant (:data:`THREE_D_PAIRS`).
+
+    Per plant, ``repetitions`` rounds; each round flies the 2-D scenario and every 3-D one, ``duration_s`` each
+    (the order rotated round by round, so that neither side always flies first on a machine whose speed drifts);
+    the 2-D flight of a round is shared by the pairs.  Per flight: loop / ticks / n, and plant, bridge,
+    controller, logging and other the same way (:data:`PHASES`, as the bench's rows).  Per pair and plant:
+    the medians of each side, ``ratio`` = the median of the rounds' loop ratios (3-D / 2-D, per follower-tick),
+    ``phase_ratios`` = the ratios of the phases' medians.  The goal (:data:`GOALS`, ``three_d_ratio_<plant>``)
+    is judged on the first pair's ratio.
+    """
+    from testbed.scenario.loading import load_scenario
+
+    folder = paper_scenario_path().parent
+    scenarios = {name: load_scenario(folder / name) for _, a, b, _ in THREE_D_PAIRS for name in (a, b)}
+    names = list(scenarios)
+    out: dict = {"duration_s": float(duration_s), "repetitions": int(repetitions), "pairs": []}
+    timings: dict[str, dict[str, list[dict]]] = {}
+    flew: dict[str, dict[str, bool]] = {}
+    for plant in plant_names():
+        _say(
+            progress,
+            f"bench: 3-D against 2-D on {plant}: {', '.join(Path(nm).stem for nm in names)}, "
+            f"{duration_s:g} s x {repetitions}, interleaved",
+        )
+        timings[plant] = {nm: [] for nm in names}
+        flew[plant] = {nm: True for nm in names}
+        for nm in names:  # a warm-up of each (the 3-D code's first call), not counted
+            _fly(scenarios[nm], plant=plant, duration_s=0.1, out_dir=None, plots=False)
+        for k in range(repetitions):
+            for nm in names[k % len(names) :] + names[: k % len(names)]:
+                result = _fly(scenarios[nm], plant=plant, duration_s=duration_s, out_dir=None, plots=False)
+                timings[plant][nm].append(dict(result.timing))
+                flew[plant][nm] = flew[plant][nm] and bool(result.success)
+                del result
+    for label, name_2d, name_3d, like in THREE_D_PAIRS:
+        pair: dict = {
+            "pair": label,
+            "scenario_2d": scenarios[name_2d].name,
+            "scenario_3d": scenarios[name_3d].name,
+            "n_2d": scenarios[name_2d].n,
+            "n_3d": scenarios[name_3d].n,
+            "like_for_like": like,
+            "plants": {},
+        }
+        for plant in plant_names():
+            a, b = timings[plant][name_2d], timings[plant][name_3d]
+            two, three = _per_follower_tick(a, scenarios[name_2d].n), _per_follower_tick(b, scenarios[name_3d].n)
+            rounds = [
+                (float(t3["loop_s"]) / (int(t3["ticks"]) * scenarios[name_3d].n))
+                / (float(t2["loop_s"]) / (int(t2["ticks"]) * scenarios[name_2d].n))
+                for t2, t3 in zip(a, b)
+            ]
+            pair["plants"][plant] = {
+                "us_per_follower_tick_2d": two,
+                "us_per_follower_tick_3d": three,
+                "ratio": _median(rounds),
+                "round_ratios": rounds,
+                "phase_ratios": {p: (three[p] / two[p] if two[p] > 0 else None) for p in two},
+                "fused_2d": any(bool(t.get("fused")) for t in a),
+                "fused_3d": any(bool(t.get("fused")) for t in b),
+                "ticks": int(b[0]["ticks"]) if b else 0,
+                "flew": flew[plant][name_2d] and flew[plant][name_3d],
+            }
+        out["pairs"].append(pair)
+    return out
+
+
+def format_three_d(three_d: dict) -> list[str]:
+    """The 3-D / 2-D table (:func:`measure_three_d`) as lines."""
+    lines = [
+        "",
+        f"3-D loop against the 2-D loop ({three_d['duration_s']:g} s flights, {three_d['repetitions']} rounds "
+        "interleaved; us per follower-tick, medians; ratio = median of the rounds' loop ratios):",
+        "",
+        "| pair | plant | side | loop | plant | bridge | controller | logging | other | 3-D / 2-D |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for pair in three_d["pairs"]:
+        for plant, r in pair["plants"].items():
+            for side in ("2d", "3d"):
+                pf = r[f"us_per_follower_tick_{side}"]
+                fused = r[f"fused_{side}"]
+                cells = [
+                    pair["pair"],
+                    plant,
+                    f"{'2-D' if side == '2d' else '3-D'} {pair[f'scenario_{side}']}",
+                    _num(pf["loop"]),
+                    *("(in controller)" if p == "plant" and fused else _num(pf[p]) for p in (*PHASES, "other")),
+                    _num(r["ratio"], ".3f") if side == "3d" else "",
+                ]
+                lines.append("| " + " | ".join(cells) + " |" + ("" if r["flew"] else "  (did not fly to the end)"))
+            ratios = [_num(r["phase_ratios"][p], ".2f") for p in ("loop", *PHASES, "other")]
+            lines.append("| | | 3-D / 2-D of the medians | " + " | ".join(ratios) + " | |")
+    lines.append(
+        "the diamond pair is the like-for-like comparison (the same diamond, y = 0; the goal is judged on it); "
+        "the turning pair flies another formation (a V that orbits after 10 s straight) against the same 2-D flight"
+    )
+    return lines
+
+
 def measure_campaign(
     runs: int, duration_s: float, rounds: int = 3, progress: Callable[[str], None] | None = None
 ) -> dict:
@@ -698,7 +846,8 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
 
     ``progress`` receives one line per measurement (e.g. ``lambda s: print(s, file=sys.stderr)``).
     Returns the figures as a JSON-ready dict: machine, quick, plan, paper {jsbsim, simplified},
-    scaling [rows], assignment {ray_scan, hungarian: {str(n): s}}, memory, bench_wall_s.
+    scaling [rows], variants, conditions, three_d (:func:`measure_three_d`), assignment {ray_scan, hungarian:
+    {str(n): s}}, memory, goals, bench_wall_s.
     """
     from testbed.scenario.loading import load_scenario
     from testbed.studies.formation_generator import generate_formation
@@ -731,6 +880,7 @@ def run_bench(quick: bool, progress: Callable[[str], None] | None = None, plan: 
 
     results["variants"] = measure_variants(paper, plan.variants_s, plan.variants_repetitions, progress)
     results["conditions"] = measure_conditions(paper, 3 * plan.repetitions, progress)
+    results["three_d"] = measure_three_d(plan.three_d_s, plan.three_d_repetitions, progress)
     if plan.campaign_runs:
         results["campaign"] = measure_campaign(plan.campaign_runs, plan.campaign_s, plan.campaign_rounds, progress)
 
@@ -782,6 +932,10 @@ def evaluate_goals(results: dict) -> dict:
         "campaign_speedup": camp["speedup_2_workers"] if camp else None,
         "campaign_scheduling": camp["scheduling_fraction"] if camp else None,
     }
+    three_d = results.get("three_d")
+    for plant in ("jsbsim", "simplified"):
+        like = three_d["pairs"][0]["plants"].get(plant) if three_d else None
+        values[f"three_d_ratio_{plant}"] = like["ratio"] if like else None
     return {goal[0]: _judge(goal, values[goal[0]]) for goal in GOALS}
 
 
@@ -892,6 +1046,8 @@ def format_table(results: dict) -> str:
             f"the pairs; loops {_num(cond['wall_s'])} s and {_num(cond['still_air_wall_s'])} s); the field and "
             f"streams built in {_num(cond['build_s'])} s before the loop",
         ]
+    if results.get("three_d"):
+        lines += format_three_d(results["three_d"])
     if results.get("campaign"):
         lines += ["", format_campaign(results["campaign"])]
     lines += [

@@ -47,6 +47,42 @@ def _check_run(r, plant, where):
         assert r["floor_s"] is None and r["overhead"] is None, where
 
 
+def _check_three_d(res, stdout):
+    """The 3-D / 2-D figures (measure_three_d): both pairs on both plants, each side's phases per follower-tick,
+    the ratio the median of the rounds' ratios, the goal judged on the like-for-like pair."""
+    three_d = res["three_d"]
+    reps = res["plan"]["three_d_repetitions"]
+    assert three_d["repetitions"] == reps and three_d["duration_s"] == res["plan"]["three_d_s"]
+    pairs = three_d["pairs"]
+    assert [(p["scenario_2d"], p["scenario_3d"], p["like_for_like"]) for p in pairs] == [
+        ("paper_diamond", "diamond_in_3d", True),
+        ("paper_diamond", "orbit", False),
+    ]
+    for pair in pairs:
+        assert pair["n_2d"] == pair["n_3d"] == 4
+        assert set(pair["plants"]) == {"jsbsim", "simplified"}
+        for plant, r in pair["plants"].items():
+            where = (pair["scenario_3d"], plant)
+            assert r["flew"] is True and r["ticks"] > 0, where
+            for side in ("2d", "3d"):
+                pf = r[f"us_per_follower_tick_{side}"]
+                assert all(isinstance(pf[k], float) and math.isfinite(pf[k]) and pf[k] >= 0 for k in pf), where
+                assert _positive(pf["loop"]) and _positive(pf["controller"]) and _positive(pf["logging"]), where
+                fused = r[f"fused_{side}"]
+                assert fused == (plant == "simplified"), where  # the simplified plant steps in the compiled loop
+                assert (pf["plant"] == 0.0) if fused else _positive(pf["plant"]), where
+            assert len(r["round_ratios"]) == reps and all(_positive(x) for x in r["round_ratios"]), where
+            assert r["ratio"] == pytest.approx(float(np.median(r["round_ratios"]))), where
+            assert _positive(r["phase_ratios"]["loop"]), where
+    for plant in ("jsbsim", "simplified"):
+        goal = res["goals"][f"three_d_ratio_{plant}"]
+        assert goal["value"] == pairs[0]["plants"][plant]["ratio"] and goal["threshold"] == 1.3
+        assert goal["comparison"] == "<=" and goal["met"] == (goal["value"] <= 1.3)
+    assert (
+        "3-D loop against the 2-D loop" in stdout and "| diamond, y = 0 twin | jsbsim | 3-D diamond_in_3d |" in stdout
+    )
+
+
 @pytest.mark.slow
 def test_bench_quick_produces_its_figures(tmp_path):
     out = tmp_path / "bench.json"
@@ -84,6 +120,8 @@ def test_bench_quick_produces_its_figures(tmp_path):
     for method in ("ray_scan", "hungarian"):
         assert set(res["assignment"][method]) == {"100", "1000"}
         assert all(_positive(v) for v in res["assignment"][method].values()), method
+
+    _check_three_d(res, proc.stdout)
 
     mem = res["memory"]
     assert mem["n"] == 256 and _positive(mem["duration_s"]) and _positive(mem["peak_mib"])
