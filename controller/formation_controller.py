@@ -532,7 +532,9 @@ class ControllerBuffers(NamedTuple):
     ticks: np.ndarray  #: (1,) int64, ticks since reset (0 = the next tick primes the filters)
     diagnostics: np.ndarray  #: (n,) DIAGNOSTICS_DTYPE
     lateral: np.ndarray  #: (n,) LATERAL_STATE_DTYPE, the lateral channel's own states (3-D)
-    lateral_differentiators: np.ndarray  #: (n, 5) DIFFERENTIATOR_DTYPE: LEADER_VX, LEADER_VY, OFFSET, BANK, LEADER_OMEGA
+    lateral_differentiators: (
+        np.ndarray
+    )  #: (n, 5) DIFFERENTIATOR_DTYPE: LEADER_VX, LEADER_VY, OFFSET, BANK, LEADER_OMEGA
     bank_channel: np.ndarray  #: (n,) CHANNEL_DTYPE, the bank's input channel (3-D)
 
 
@@ -869,7 +871,9 @@ def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerCons
     vx, vy = est[1, 0, i], est[1, AXIS_Y, i]
     ax = _differentiate(primed, vx, diff[LEADER_VX], L.leader_acceleration)
     ay = _differentiate(primed, vy, diff[LEADER_VY], L.leader_acceleration)
-    omega_rate = _differentiate(primed, course_rate_of(vx, vy, ax, ay), diff[LEADER_OMEGA], L.leader_course_acceleration)
+    omega_rate = _differentiate(
+        primed, course_rate_of(vx, vy, ax, ay), diff[LEADER_OMEGA], L.leader_course_acceleration
+    )
     track = slot_track(
         est[0, 0, i],
         est[0, AXIS_Y, i],
@@ -946,7 +950,9 @@ def lateral_channel(
     if abs(coordinated_rate) < G.bank_integral_window:
         held = G.bank_integral_limit * G.bank_integral_time_s
         lat["bank_integral"] = min(max(lat["bank_integral"] + dt * bank_error, -held), held)
-    bank_desired = coordinated + G.roll_time_constant_s * coordinated_rate + lat["bank_integral"] / G.bank_integral_time_s
+    bank_desired = (
+        coordinated + G.roll_time_constant_s * coordinated_rate + lat["bank_integral"] / G.bank_integral_time_s
+    )
     ch = B.bank_channel[i]
     target = bank_desired
     if L.bank_channel.holds_feasible:

@@ -37,10 +37,12 @@ and hold the course off for tens of seconds after (measured: 0.02 rad for 25 s).
 
 Gains derived from the roll loop's time constant tau_phi (``LateralParams.record``; docs/three-d.md): a
 first-order bank response under a proportional course loop is critically damped at k_chi = 1 / (4 tau_phi)
-(0.83 rad/s at 0.3 s); the integral is five times slower than the course loop (k_I = k_chi^2 / 5); the
-cross-track loop closes four times slower than the course loop (k_c = k_chi / 4, 0.21 1/s), the bandwidth
-separation of successive loop closure (Beard and McLain, *Small Unmanned Aircraft*, 2012, ch. 6).  The vector
-field's k is set per tick so that its linearised cross-track rate, 2 chi_inf k V_h / pi, equals k_c.
+(0.83 rad/s at 0.3 s); the cross-track loop closes three times slower than the course loop (k_c = k_chi / 3,
+0.28 1/s), the bandwidth separation of successive loop closure (Beard and McLain, *Small Unmanned Aircraft*, 2012,
+ch. 6); the plant's steady bank error is integrated with twice the course loop's time constant (T_b = 2 / k_chi).
+Measured on the JSBSim S-turn (scenarios/3d/s_turn.yaml, the largest slot error in its turns after 40 s): 0.61 m
+with T_b = 4 / k_chi and k_c = k_chi / 4, 0.26 m with T_b = 1 / k_chi, 0.24 m with these.  The
+vector field's k is set per tick so that its linearised cross-track rate, 2 chi_inf k V_h / pi, equals k_c.
 """
 
 from __future__ import annotations
@@ -208,14 +210,14 @@ class LateralParams:
             k_i = self.course_integral_gain
         else:  # the ppc law's drift estimate is its integral action; the vector field's is the course loop's
             k_i = 0.0 if lateral_law(self.law).code == PPC else k_chi * k_chi / 20.0
-        k_c = self.cross_track_gain if self.cross_track_gain is not None else k_chi / 4.0
+        k_c = self.cross_track_gain if self.cross_track_gain is not None else k_chi / 3.0
         return LateralRecord(
             law=lateral_law(self.law).code,
             rotating=bool(rotating),
             gravity_mps2=float(gravity_mps2),
             bank_limit_rad=float(self.bank_limit_rad),
             roll_time_constant_s=float(self.roll_time_constant_s),
-            bank_integral_time_s=float(4.0 / k_chi),
+            bank_integral_time_s=float(2.0 / k_chi),
             bank_integral_limit=math.radians(3.0),
             bank_integral_window=0.05,
             course_gain=float(k_chi),

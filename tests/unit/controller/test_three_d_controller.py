@@ -102,7 +102,8 @@ def test_the_envelope_decays_from_rho_0_to_rho_inf():
 
 def test_derived_gains_follow_the_roll_time_constant():
     rec = LateralParams(roll_time_constant_s=0.4).record(rotating=True, gravity_mps2=G, envelope_decay=0.2)
-    assert rec.course_gain == pytest.approx(1 / 1.6) and rec.cross_track_gain == pytest.approx(1 / 6.4)
+    assert rec.course_gain == pytest.approx(1 / 1.6) and rec.cross_track_gain == pytest.approx(1 / 4.8)
+    assert rec.bank_integral_time_s == pytest.approx(3.2)
     assert rec.course_integral_gain == 0.0  # the ppc law integrates the cross-track error instead
 
 
