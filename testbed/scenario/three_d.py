@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from controller.law_registry import position_law
+from testbed.conditions.disturbances_block import DisturbancesSpec
 from testbed.scenario.leader_path import LeaderPath, LeaderPathSpec
 from testbed.scenario.spec import PLANAR_ASSIGNMENT_METHODS, LeaderSpec, Scenario, xyz
 
@@ -131,6 +133,21 @@ def check_three_d(s: Scenario, fail: Fail) -> None:
                 "a 3-D scenario's straight leader has no sine (the default is the paper's 0.2 rad/s): write "
                 "sine_omega_rad_s: 0, or give a leader.path",
             )
+    if s.disturbances != DisturbancesSpec():
+        fail(
+            "disturbances",
+            "{...}",
+            "a 3-D flight flies in still air with perfect sensors and links and no faults for now: the lateral "
+            "plants have no wind terms yet (docs/three-d.md, 'What is left'); leave disturbances out, or fly 2-D",
+        )
+    law = position_law(s.controller.position_law)
+    if not law.compiled or law.name == "apf":
+        fail(
+            "controller.position_law",
+            s.controller.position_law,
+            "a 3-D flight takes a compiled law, 'paper' or 'backstepping' (a per-tick law sees the x-z plane, the "
+            "potential field senses the others in it)",
+        )
     if s.assignment in PLANAR_ASSIGNMENT_METHODS:
         off = [
             (f"followers[{i}].{name}", list(point))

@@ -95,6 +95,11 @@ def test_refusals_one_line_each():
     bad = _base()
     bad["followers"][0]["slot_m"] = [1.0, 2.0, 3.0, 4.0]
     _refused(bad, "followers[0].slot_m")
+    # what 3-D does not fly yet: wind and the other conditions, the per-tick laws and the potential field
+    _refused(_base(disturbances={"wind": {"steady_mps": [2.0, 0.0]}}), "disturbances", "still air")
+    _refused(_base(controller={"position_law": "apf"}), "controller.position_law = 'apf'", "'paper'")
+    _refused(_base(lateral={"law": "l1"}), "lateral.law = 'l1'", "'ppc'", "'vector_field'")
+    _refused(_base(lateral={"bank_limit_rad": 2.0}), "lateral.bank_limit_rad")
 
 
 def test_2d_refuses_the_3d_only_fields():
