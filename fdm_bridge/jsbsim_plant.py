@@ -105,6 +105,36 @@ def gusts_fps(wind: np.ndarray, h: float, out: np.ndarray) -> None:
             out[i, j, 1] = -wz * M_TO_FT
 
 
+@jit
+def lateral_rows(
+    raw: np.ndarray, x0: np.ndarray, y0: np.ndarray, origin_altitude_m: float, chi: np.ndarray, out: np.ndarray
+) -> None:
+    """The lateral JSBSim plant's 16 rows (:data:`~fdm_bridge.plant.STATE_3D_FIELDS`) into ``out`` (16, n) from
+    ``raw`` (n, 16), each follower's 8 :meth:`JSBSimFollower.read` properties then its 8 lateral ones (its
+    ``_lateral_nodes``: longitude, phi, p, r, beta, ground track, aileron, rudder): rows 0..7 the arithmetic of
+    :meth:`JSBSimFollower.read` (still air), rows 8..15 that of :meth:`JSBSimFollower.read_lateral` (x axis due
+    north: y = -E, chi = -psi_gt) plus each follower's start x_i(0), y_i(0) (``x0``, ``y0``), with the course
+    unwrapped towards the last one read, ``chi`` (n,), updated in place (continuous: a period turns far less
+    than pi).  The same operations in the same order as the numpy rows they replace, so the same bits."""
+    radius_x = MERIDIAN_RADIUS_EQUATOR_M + origin_altitude_m
+    radius_y = WGS84_A_M + origin_altitude_m
+    for i in range(raw.shape[0]):
+        out[0, i] = x0[i] + radius_x * raw[i, 0]
+        out[1, i] = raw[i, 1] * FT_TO_M - origin_altitude_m
+        out[2, i] = raw[i, 2] * FT_TO_M
+        for k in range(3, 8):
+            out[k, i] = raw[i, k]
+        out[8, i] = y0[i] - radius_y * raw[i, 8]  # y_from_east(E, 0, psi_0 = 0) = -E
+        wrapped = X_AXIS_HEADING_RAD - raw[i, 13]
+        chi[i] = chi[i] + np.remainder(wrapped - chi[i] + math.pi, 2.0 * math.pi) - math.pi
+        out[9, i] = chi[i]
+        out[10, i] = BANK_SIGN * raw[i, 9]
+        for k in range(11, 14):  # p, r, beta
+            out[k, i] = raw[i, k - 1]
+        out[14, i] = raw[i, 14]  # aileron
+        out[15, i] = raw[i, 15]  # rudder
+
+
 class JSBSimFollower:
     """One follower's JSBSim instance with SI accessors for the plant and the trim."""
 
@@ -434,12 +464,16 @@ class JSBSimPlant(Plant):
         """A fresh JSBSim instance per follower, and the bound methods the loop calls."""
         self.followers = [JSBSimFollower(self.aircraft, self.realism, dt_s=self.rates.fdm_dt_s) for _ in range(self.n)]
         self._runs = [f.session.fdm.run for f in self.followers]
-        # Bound methods, follower-major: 8 getters (JSBSimFollower.read's order) and 2 setters each.
-        self._getters = [node.get_double_value for f in self.followers for node in f._state_nodes]
+        # Bound methods, follower-major: 8 getters (JSBSimFollower.read's order) and 2 setters each; the lateral
+        # plant's 8 lateral getters follow each follower's 8 (16 each: read_state reads them in one comprehension).
+        self._getters = [
+            node.get_double_value
+            for f in self.followers
+            for node in (f._state_nodes + f._lateral_nodes if self.lateral else f._state_nodes)
+        ]
         self._setters = [(f._n_thrust_cmd.set_double_value, f._n_elevator_cmd.set_double_value) for f in self.followers]
         if self.lateral:
             self._bank_setters = [f._n_bank_cmd.set_double_value for f in self.followers]
-            self._lateral_getters = [node.get_double_value for f in self.followers for node in f._lateral_nodes]
         if self.wind_enabled:
             self._enable_wind()
 
@@ -557,8 +591,14 @@ class JSBSimPlant(Plant):
 
     def read_state(self, out: np.ndarray) -> None:
         """:meth:`JSBSimFollower.read` of every follower into ``out`` (8, n), the same arithmetic (in wind
-        gamma is the air-relative one, theta - alpha: :meth:`JSBSimFollower.air_gamma_rad`)."""
+        gamma is the air-relative one, theta - alpha: :meth:`JSBSimFollower.air_gamma_rad`); the lateral plant's
+        16 rows (16, n) in one compiled call, :func:`lateral_rows`."""
         t0 = perf_counter()
+        if self.lateral:
+            raw = np.array([get() for get in self._getters]).reshape(self.n, len(STATE_3D_FIELDS))
+            lateral_rows(raw, self._x0, self._y0, self.origin_altitude_m, self._chi, out)
+            self.timing["bridge_s"] += perf_counter() - t0
+            return
         raw = np.array([get() for get in self._getters]).reshape(self.n, 8).T
         h0 = self.origin_altitude_m
         out[0] = self._x0 + (MERIDIAN_RADIUS_EQUATOR_M + h0) * raw[0]
@@ -567,24 +607,7 @@ class JSBSimPlant(Plant):
         out[3:8] = raw[3:]
         if self.wind_enabled:
             out[3] = raw[3] - raw[4]  # theta - alpha
-        if self.lateral:
-            self._read_lateral(out)
         self.timing["bridge_s"] += perf_counter() - t0
-
-    def _read_lateral(self, out: np.ndarray) -> None:
-        """Rows 8..15 of ``out`` (16, n), :data:`~fdm_bridge.plant.LATERAL_FIELDS`, the arithmetic of
-        :meth:`JSBSimFollower.read_lateral` (x axis due north: y = -E, chi = -psi_gt) plus each follower's start
-        y_i(0), with the course unwrapped towards the last one read (continuous: a period turns far less than pi)."""
-        lon, phi, p, r, beta, track, aileron, rudder = (
-            np.array([get() for get in self._lateral_getters]).reshape(self.n, len(LATERAL_FIELDS)).T
-        )
-        east = (WGS84_A_M + self.origin_altitude_m) * lon
-        out[8] = self._y0 - east  # y_from_east(E, 0, psi_0 = 0) = -E
-        wrapped = X_AXIS_HEADING_RAD - track
-        self._chi = self._chi + np.remainder(wrapped - self._chi + math.pi, 2.0 * math.pi) - math.pi
-        out[9] = self._chi
-        out[10] = BANK_SIGN * phi
-        out[11], out[12], out[13], out[14], out[15] = p, r, beta, aileron, rudder
 
     def state(self) -> PlantState:
         b = np.empty((len(self.state_fields), self.n))
