@@ -26,13 +26,14 @@ velocity V_h (cos(chi), sin(chi)) turns at V_h chi_dot = (its acceleration) . n_
 minus: a right turn (phi > 0) decreases chi, chi_dot = -g tan(phi) / V in a level turn, as docs/three-d.md fixes.
 (In NED, chi clockwise, the same physics reads chi_NED_dot = +N sin(phi) / (m V cos(gamma)), Beard and McLain's.)
 
-**One source per equation.**  Eqs. (2) (the horizontal speed V cos(gamma)), (3), (4), (7) and the realism rows
-(servo, thrust lag) are the 2-D kernel's :func:`fdm_bridge.simplified_kernel.derivatives`, called on the
-x-z-plane part of the state; the lift, drag and moment are :func:`fdm_bridge.aero.longitudinal_forces` (the
-function that kernel calls) at the same acting thrust and elevator (the clipped commands, or the lag's and the
-servo's states, chosen as the 2-D kernel chooses them: a test checks the two agree bit for bit).  Only (2'),
-(2''), (5'), (5''), (6) with the 3-D gamma_dot, and the roll row are written here.  The price is one second
-evaluation of the forces per call (the 2-D kernel does not return them).
+**One source per equation.**  The 2-D kernel's :func:`fdm_bridge.simplified_kernel.derivatives` is two halves:
+:func:`~fdm_bridge.simplified_kernel.forces` (the commands clipped, the thrust and elevator acting, and the lift,
+drag and moment of :func:`fdm_bridge.aero.longitudinal_forces` at them) and
+:func:`~fdm_bridge.simplified_kernel.derivatives_of_forces` (eqs. 2-7 and the realism rows of those).  The 3-D model
+evaluates the forces once on the x-z-plane part of the state and takes eqs. (2) (the horizontal speed
+V cos(gamma)), (3), (4), (7) and the realism rows (servo, thrust lag) from the second half, the lift and the
+thrust acting for (5') and (5'') from the first.  Only (2'), (2''), (5'), (5'') (:func:`course_rate`), (6) with
+the 3-D gamma_dot, and the roll row (:func:`roll_rate`) are written here.
 
 With phi = 0 every x-z-plane derivative is the 2-D kernel's bit for bit: cos(0) = 1 and sin(0) = 0 exactly, and
 (5') is evaluated in the 2-D kernel's order of operations, (L cos(phi) - m g cos(gamma)) + T sin(alpha) cos(phi),
@@ -55,13 +56,20 @@ from scipy.optimize import brentq
 
 from aircraft import DEFAULT_AIRCRAFT
 from controller.errors import ConfigError
-from controller.jit import jit
+from controller.jit import jit, jit_inline
 from controller.saturation_none import clip_to_interval
 from fdm_bridge.aero import longitudinal_forces
 from fdm_bridge.airframe import Airframe, Environment, environment_at, load_airframe
 from fdm_bridge.errors import TrimError
 from fdm_bridge.options import RealismOptions
-from fdm_bridge.simplified_kernel import FollowerState, SimplifiedPlantRecord, derivatives, simplified_record
+from fdm_bridge.simplified_kernel import (
+    FollowerState,
+    Forces,
+    SimplifiedPlantRecord,
+    derivatives_of_forces,
+    forces,
+    simplified_record,
+)
 from fdm_bridge.trim import check_trim_request, solve_trim
 
 __all__ = [
@@ -71,8 +79,9 @@ __all__ = [
     "Inputs3D",
     "Simplified3DRecord",
     "simplified_3d_record",
-    "acting_inputs",
     "planar_state",
+    "course_rate",
+    "roll_rate",
     "derivatives_3d",
     "rk4_step_3d",
     "TurnTrim",
@@ -146,30 +155,34 @@ def planar_state(s: FollowerState3D) -> FollowerState:
     return FollowerState(s.x, s.z, s.V, s.gamma, s.alpha, s.q, s.thrust, s.elevator)
 
 
-@jit
-def acting_inputs(s: FollowerState3D, u: Inputs3D, P: SimplifiedPlantRecord) -> tuple[float, float]:
-    """(thrust [N], elevator [rad]) acting: the lag's and the servo's states when on, else the commands clipped to
-    the airframe's limits (as :func:`fdm_bridge.simplified_kernel.derivatives` chooses them)."""
-    af = P.airframe
-    thrust = s.thrust if P.thrust_lag else clip_to_interval(u.thrust, af.thrust_min_n, af.thrust_max_n)
-    elevator = s.elevator if P.servo else clip_to_interval(u.elevator, -af.elevator_limit_rad, af.elevator_limit_rad)
-    return thrust, elevator
+@jit_inline
+def course_rate(s: FollowerState3D, f: Forces, P: SimplifiedPlantRecord) -> float:
+    """chi_dot, eq. (5''), of ``s`` under the inputs and forces ``f`` (:func:`~fdm_bridge.simplified_kernel.forces`
+    at the x-z-plane part of ``s``; the sign: module docstring)."""
+    thrust_normal = f.thrust * math.sin(s.alpha)
+    return -(f.lift + thrust_normal) * math.sin(s.phi) / (P.airframe.mass_kg * s.V * math.cos(s.gamma))
+
+
+@jit_inline
+def roll_rate(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> float:
+    """phi_dot, the roll response: (clip(phi_c, +-phi_max) - phi) / tau_phi."""
+    bank_cmd = clip_to_interval(u.bank, -P.bank_limit_rad, P.bank_limit_rad)
+    return (bank_cmd - s.phi) / P.roll_tau_s
 
 
 @jit
 def derivatives_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> FollowerState3D:
     """d/dt of one follower's 3-D state ``s`` under the held commands ``u`` (module docstring's equations)."""
     p = P.plant
-    planar = derivatives(planar_state(s), u.thrust, u.elevator, p)  # (2) as V cos(gamma), (3), (4), (7), realism
-    thrust, elevator = acting_inputs(s, u, p)
-    lift, _, _ = longitudinal_forces(s.V, s.alpha, s.q, elevator, p.density_kg_m3, p.airframe, p.stall)
+    planar_s = planar_state(s)
+    f = forces(planar_s, u.thrust, u.elevator, p)  # the inputs acting and L, D, M: once per call
+    planar = derivatives_of_forces(planar_s, f, p)  # (2) as V cos(gamma), (3), (4), (7), realism
     m, g, V, gamma = p.airframe.mass_kg, p.gravity_mps2, s.V, s.gamma
     cos_phi, sin_phi = math.cos(s.phi), math.sin(s.phi)
-    thrust_normal = thrust * math.sin(s.alpha)
+    lift, thrust_normal = f.lift, f.thrust * math.sin(s.alpha)
     # (5'), in the 2-D kernel's order of operations (module docstring: bit for bit at phi = 0)
     gamma_dot = (lift * cos_phi - m * g * math.cos(gamma) + thrust_normal * cos_phi) / (m * V)
-    chi_dot = -(lift + thrust_normal) * sin_phi / (m * V * math.cos(gamma))  # (5''), the sign: module docstring
-    bank_cmd = clip_to_interval(u.bank, -P.bank_limit_rad, P.bank_limit_rad)
+    chi_dot = course_rate(s, f, p)  # (5'')
     return FollowerState3D(
         planar.x * math.cos(s.chi),  # (2')
         planar.x * math.sin(s.chi),  # (2'')
@@ -181,7 +194,7 @@ def derivatives_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> Fo
         # banked turn pitches at q = q_w (module docstring; + 0.0 wings level, so (6) bit for bit there)
         s.q - gamma_dot + chi_dot * math.cos(gamma) * sin_phi,
         planar.q,  # (7)
-        (bank_cmd - s.phi) / P.roll_tau_s,  # the roll response
+        roll_rate(s, u, P),  # the roll response
         planar.thrust,
         planar.elevator,
     )

@@ -41,10 +41,12 @@ from fdm_bridge.simplified_3d import (
     FollowerState3D,
     Inputs3D,
     Simplified3DRecord,
-    acting_inputs,
-    derivatives_3d,
+    course_rate,
+    planar_state,
     rk4_step_3d,
+    roll_rate,
 )
+from fdm_bridge.simplified_kernel import forces
 
 __all__ = [
     "STATE_ROWS_3D",
@@ -142,12 +144,14 @@ def read_state_3d(
     out: np.ndarray,
 ) -> None:
     """The plant state of y (11, n) flown under the commands (n,) into ``out`` (16, n), rows
-    :data:`fdm_bridge.plant.STATE_3D_FIELDS` (module docstring: p, r from the derivatives under the commands)."""
+    :data:`fdm_bridge.plant.STATE_3D_FIELDS` (module docstring: p, r from the derivatives under the commands, by the
+    functions :func:`~fdm_bridge.simplified_3d.derivatives_3d` takes them from: one force evaluation each)."""
     for i in range(y.shape[1]):
         s = load_follower_3d(y, i)
         u = Inputs3D(thrust_cmd[i], elevator_cmd[i], bank_cmd[i])
-        thrust, elevator = acting_inputs(s, u, P.plant)
-        d = derivatives_3d(s, u, P)
+        f = forces(planar_state(s), u.thrust, u.elevator, P.plant)  # the inputs acting and the lift, once
+        thrust, elevator = f.thrust, f.elevator
+        chi_dot = course_rate(s, f, P.plant)
         out[_X, i] = s.x
         out[_Z, i] = s.z
         out[_V, i] = s.V
@@ -159,8 +163,8 @@ def read_state_3d(
         out[_Y, i] = s.y
         out[_CHI, i] = s.chi
         out[_PHI, i] = s.phi
-        out[_P, i] = d.phi
-        out[_R, i] = -d.chi * math.cos(s.phi) * math.cos(s.gamma + s.alpha)
+        out[_P, i] = roll_rate(s, u, P)
+        out[_R, i] = -chi_dot * math.cos(s.phi) * math.cos(s.gamma + s.alpha)
         out[_BETA, i] = 0.0
         out[_AILERON, i] = math.nan
         out[_RUDDER, i] = math.nan

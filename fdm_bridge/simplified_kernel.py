@@ -57,7 +57,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.jit import jit
+from controller.jit import jit, jit_inline
 from controller.saturation_none import clip_to_interval
 from fdm_bridge.aero import AirframeRecord, StallRecord, airframe_record, longitudinal_forces, stall_record
 from fdm_bridge.airframe import Airframe, Environment
@@ -78,6 +78,9 @@ __all__ = [
     "SimplifiedPlantRecord",
     "SimplifiedStep",
     "simplified_record",
+    "Forces",
+    "forces",
+    "derivatives_of_forces",
     "derivatives",
     "rk4_step",
     "integrate_period",
@@ -175,17 +178,40 @@ class WindSample(NamedTuple):
     q_gust: float  #: the rotational gust's pitch rate q_g [rad/s]: the aerodynamics see q - q_g
 
 
-@jit
-def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord) -> FollowerState:
-    """d/dt of one follower's state ``s`` under held commands thrust_cmd [N], elevator_cmd [rad]
-    (eqs. 2-7 with the realism options, module docstring)."""
+class Forces(NamedTuple):
+    """What the derivatives of one follower's state take from its inputs: the commands clipped, the thrust and
+    elevator acting (the lag's and the servo's states when on, else the clipped commands) and the aerodynamic
+    forces at them (:func:`fdm_bridge.aero.longitudinal_forces`)."""
+
+    thrust_cmd: float  #: the thrust command clipped to [T_min, T_max] [N]
+    elevator_cmd: float  #: the elevator command clipped to +-delta_max [rad]
+    thrust: float  #: the thrust acting [N]
+    elevator: float  #: the elevator acting [rad]
+    lift: float  #: L [N]
+    drag: float  #: D [N]
+    moment: float  #: M [N m]
+
+
+@jit_inline
+def forces(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord) -> Forces:
+    """The inputs acting on one follower's state ``s`` under held commands thrust_cmd [N], elevator_cmd [rad], and
+    the lift, drag and moment they give (the first half of :func:`derivatives`)."""
     af = P.airframe
     elevator_cmd = clip_to_interval(elevator_cmd, -af.elevator_limit_rad, af.elevator_limit_rad)
     thrust_cmd = clip_to_interval(thrust_cmd, af.thrust_min_n, af.thrust_max_n)
     elevator = s.elevator if P.servo else elevator_cmd
     thrust = s.thrust if P.thrust_lag else thrust_cmd
+    lift, drag, moment = longitudinal_forces(s.V, s.alpha, s.q, elevator, P.density_kg_m3, af, P.stall)
+    return Forces(thrust_cmd, elevator_cmd, thrust, elevator, lift, drag, moment)
+
+
+@jit_inline
+def derivatives_of_forces(s: FollowerState, f: Forces, P: SimplifiedPlantRecord) -> FollowerState:
+    """d/dt of one follower's state ``s`` under the inputs and forces ``f`` (:func:`forces` at ``s``): eqs. 2-7
+    with the realism options (module docstring; the second half of :func:`derivatives`)."""
+    af = P.airframe
+    thrust, lift, drag, moment = f.thrust, f.lift, f.drag, f.moment
     V, gamma, alpha = s.V, s.gamma, s.alpha
-    lift, drag, moment = longitudinal_forces(V, alpha, s.q, elevator, P.density_kg_m3, af, P.stall)
     m, g = af.mass_kg, P.gravity_mps2
     x_dot = V * math.cos(gamma)  # (2)
     V_dot = (thrust * math.cos(alpha) - drag) / m - g * math.sin(gamma)  # (3)
@@ -195,11 +221,18 @@ def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: Sim
     q_dot = moment / af.iyy_kg_m2  # (7)
     if P.servo:
         rate = P.servo_rate_limit_rad_s
-        elevator_dot = clip_to_interval((elevator_cmd - s.elevator) / P.servo_tau_s, -rate, rate)
+        elevator_dot = clip_to_interval((f.elevator_cmd - s.elevator) / P.servo_tau_s, -rate, rate)
     else:
         elevator_dot = 0.0
-    thrust_dot = (thrust_cmd - s.thrust) / P.thrust_tau_s if P.thrust_lag else 0.0
+    thrust_dot = (f.thrust_cmd - s.thrust) / P.thrust_tau_s if P.thrust_lag else 0.0
     return FollowerState(x_dot, z_dot, V_dot, gamma_dot, alpha_dot, q_dot, thrust_dot, elevator_dot)
+
+
+@jit
+def derivatives(s: FollowerState, thrust_cmd: float, elevator_cmd: float, P: SimplifiedPlantRecord) -> FollowerState:
+    """d/dt of one follower's state ``s`` under held commands thrust_cmd [N], elevator_cmd [rad]
+    (eqs. 2-7 with the realism options, module docstring): :func:`derivatives_of_forces` of :func:`forces`."""
+    return derivatives_of_forces(s, forces(s, thrust_cmd, elevator_cmd, P), P)
 
 
 @jit

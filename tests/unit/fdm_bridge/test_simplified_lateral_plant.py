@@ -162,3 +162,27 @@ def test_the_factory_and_the_refusals(xml_airframe, isa_300m):
         InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0], chi=[math.nan])
     ic = InitialConditions(x=[0.0], z=[0.0], V=[30.0], gamma=[0.0])
     assert ic.y.tolist() == [0.0] and ic.chi.tolist() == [0.0]
+
+
+def test_the_read_out_p_r_are_derivatives_3d_s_bit_for_bit(xml_airframe, isa_300m):
+    """read_state_3d takes p and r from one force evaluation (fdm_bridge.simplified_3d.roll_rate, course_rate):
+    the same bits as a whole derivatives_3d under the commands, in a bank and with the bank command clipped."""
+    from fdm_bridge.simplified_3d import Inputs3D, derivatives_3d, simplified_3d_record
+    from fdm_bridge.simplified_3d_step import load_follower_3d, read_state_3d
+
+    for realism in (RealismOptions.off(), RealismOptions()):
+        P = simplified_3d_record(xml_airframe, isa_300m, realism)
+        rng = np.random.default_rng(3)
+        y = np.empty((11, 5))
+        y[:] = np.array([[0.0], [0.0], [0.0], [30.0], [0.02], [0.4], [0.05], [0.01], [0.0], [12.0], [-0.05]])
+        y[8] = [-0.5, -0.1, 0.0, 0.2, 0.6]  # phi
+        y[4] += rng.normal(0.0, 0.02, 5)
+        thrust, elevator = rng.uniform(5.0, 20.0, 5), rng.uniform(-0.1, 0.0, 5)
+        bank = np.array([-1.0, -0.2, 0.0, 0.3, 1.0])  # beyond the limit at both ends
+        out = np.empty((16, 5))
+        read_state_3d(y, thrust, elevator, bank, P, out)
+        for i in range(5):
+            s = load_follower_3d(y, i)
+            d = derivatives_3d(s, Inputs3D(thrust[i], elevator[i], bank[i]), P)
+            assert out[STATE_3D_FIELDS.index("p"), i] == d.phi
+            assert out[STATE_3D_FIELDS.index("r"), i] == -d.chi * math.cos(s.phi) * math.cos(s.gamma + s.alpha)
