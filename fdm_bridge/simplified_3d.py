@@ -170,7 +170,7 @@ def roll_rate(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> float:
     return (bank_cmd - s.phi) / P.roll_tau_s
 
 
-@jit
+@jit_inline
 def derivatives_3d(s: FollowerState3D, u: Inputs3D, P: Simplified3DRecord) -> FollowerState3D:
     """d/dt of one follower's 3-D state ``s`` under the held commands ``u`` (module docstring's equations)."""
     p = P.plant
