@@ -419,7 +419,7 @@ class ThreeDSetup:
             leader_acceleration=_linear(20.0, 20.0).record(dt),
             leader_course_acceleration=_linear(20.0, 0.5).record(dt),
             offset_rate=_linear(10.0, 2.0).record(dt),
-            bank_rate=_linear(20.0, 0.5).record(dt),
+            bank_rate=_linear(20.0, 3.0).record(dt),
             bank_feasible_limit=p.bank_limit_rad * (1.0 - 2.0 * params.input_margin),
         )
 

@@ -41,6 +41,7 @@ from typing import Literal
 import numpy as np
 
 from controller.assignment import segment_distances
+from controller.lateral_guidance import LateralParams
 from controller.nominal_model import NominalAirframe
 from testbed.plan.derived_defaults import (  # E: varpi(t) at its floor after E / kappa
     ENVELOPE_E_FOLDINGS,
@@ -686,6 +687,13 @@ def _roll_rate_fix(path, slot: np.ndarray, t: float, bank_limit: float, g: float
     return f * path.limits.max_bank_rate_rad_s if math.isfinite(f) else 0.0
 
 
+CONTROL_COURSE_ERROR_RAD = 0.02
+"""The course error the lateral law must be able to correct at a slot's steady bank [rad]: a roll-in leaves the
+followers' course 0.015-0.025 rad off their command (measured on both plants); a slot that banks so steeply that its
+course loop has no bank left to correct with drifts out of its slot (measured: a slot 45 m out banking 34 deg
+against the 35 deg limit, 0.53 m across the track for the whole turn)."""
+
+
 def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg_m3: float) -> list[Finding]:
     """Each slot's speed and bank along the 3-D path against the speed band, the stall speed and the bank limit.
 
@@ -705,6 +713,7 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
     path = three.path
     t = np.linspace(0.0, scenario.duration_s, max(1001, int(math.ceil(10.0 * scenario.duration_s)) + 1))
     omega = path.course_rate(t)
+    course_gain = (scenario.lateral or LateralParams()).derived_course_gain
     if not np.any(omega != 0.0):
         return [Finding("ok", "turn", "the leader's path does not turn during the flight")]
     tracks = slot_tracks(path, three.slots_m, three.rotating, t)
@@ -765,25 +774,30 @@ def check_turns(scenario, three, band: tuple[float, float], airframe, density_kg
                     f"(V_L (1 - d_in / R)) {where}, {what}; remedy: {fix}{frame}",
                 )
             )
-        if bank[kb, j] >= bank_limit:
+        # the lateral channel's room: a slot banked at the limit leaves its course loop no bank to correct with; keep
+        # tan(phi) a course correction k_chi CONTROL_COURSE_ERROR_RAD (V / g) below the limit's
+        room = float(speed[kb, j]) * course_gain * CONTROL_COURSE_ERROR_RAD / G
+        flyable = math.atan(max(math.tan(bank_limit) - room, 0.0))
+        if bank[kb, j] >= flyable:
             in_roll = three.rotating and str(path.segment_kind(t[kb])) == "roll"
             if in_roll:  # the roll ramp's omega_L' x R d term (independent of R: omega_L' = g phi_rate / V)
-                rate = _roll_rate_fix(path, three.slots_m[j], float(t[kb]), bank_limit, G)
+                rate = _roll_rate_fix(path, three.slots_m[j], float(t[kb]), flyable, G)
                 fix = (
                     f"a gentler roll, leader.path.limits.max_bank_rate_rad_s at most {rate:.3g} rad/s (the slot, "
                     f"{float(np.linalg.norm(three.slots_m[j, :2])):.3g} m from the leader, feels omega_L' |d| across "
                     "its track in the roll ramp), or the slot nearer the leader"
                 )
             else:
-                fix = _remedies(slot, radius, v_h, lambda sl, r, v: sl.bank(r, v, G) < bank_limit)
+                fix = _remedies(slot, radius, v_h, lambda sl, r, v, limit=flyable: sl.bank(r, v, G) < limit)
             law = "in a roll ramp" if in_roll else "(atan(omega_L V_i / g))"
             out.append(
                 Finding(
                     "risky",
                     "turn_bank",
                     f"{who}, {d_out:.3g} m outside the turn) banks {math.degrees(bank[kb, j]):.3g} deg at "
-                    f"t = {t[kb]:.4g} s {law} {where}, beyond the bank limit "
-                    f"{math.degrees(bank_limit):.3g} deg; remedy: {fix}{frame}",
+                    f"t = {t[kb]:.4g} s {law} {where}, beyond the {math.degrees(flyable):.3g} deg the lateral law can "
+                    f"hold and still correct (the bank limit {math.degrees(bank_limit):.3g} deg less a course "
+                    f"correction of {course_gain:.3g} rad/s x {CONTROL_COURSE_ERROR_RAD:g} rad); remedy: {fix}{frame}",
                 )
             )
     if not out:

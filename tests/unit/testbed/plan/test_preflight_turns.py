@@ -74,19 +74,28 @@ def test_a_wide_formation_in_a_tight_turn_is_risky_and_the_remedies_clear_it():
         assert not any(f.code == finding.code and f.message[:12] == finding.message[:12] for f in again.findings)
     cleared = plan_flight(load_scenario(_scenario(max(radii))))
     assert all(f.level == "ok" for f in _turn_findings(cleared)), [f.line() for f in _turn_findings(cleared)]
+    # inertial slots fly the leader's own bank: at 140 m that is 33.3 deg, beyond the 33.0 deg the lateral law can
+    # hold and still correct at 30 m/s (tan 35 deg - 30 m/s x 0.83 rad/s x 0.02 rad / g = 0.649), which no frame
+    # clears; at 150 m (31.4 deg) the inertial frame clears every rotating slot's finding
     inertial = plan_flight(load_scenario(_scenario(140.0, frame="inertial")))
-    assert all(f.level == "ok" for f in _turn_findings(inertial))
+    assert {f.code for f in _turn_findings(inertial) if f.level == "risky"} == {"turn_bank"}
+    assert "the lateral law can hold" in next(f for f in _turn_findings(inertial) if f.level == "risky").message
+    rotating = plan_flight(load_scenario(_scenario(150.0)))
+    assert any(f.level == "risky" for f in _turn_findings(rotating))
+    inertial = plan_flight(load_scenario(_scenario(150.0, frame="inertial")))
+    assert all(f.level == "ok" for f in _turn_findings(inertial)), [f.line() for f in _turn_findings(inertial)]
 
 
 def test_the_slower_leader_and_narrower_formation_remedies_clear_the_bank():
-    plan = plan_flight(load_scenario(_scenario(140.0)))
+    # at 150 m (at 140 m the leader's own bank leaves no width that clears: the previous test)
+    plan = plan_flight(load_scenario(_scenario(150.0)))
     bank = next(f for f in plan.findings if f.code == "turn_bank")
     v_max = float(re.search(r"a leader slower than ([0-9.]+) m/s", bank.message).group(1))
     width = float(re.search(r"the slot within ([0-9.]+) m outside", bank.message).group(1))
     # printed to 4 and 3 significant digits: a step of 0.1 below them clears the rounding
-    slower = plan_flight(load_scenario(_scenario(140.0, speed=math.floor(v_max * 10) / 10 - 0.1)))
+    slower = plan_flight(load_scenario(_scenario(150.0, speed=math.floor(v_max * 10) / 10 - 0.1)))
     assert not any(f.code == "turn_bank" for f in slower.findings)
-    narrower = plan_flight(load_scenario(_scenario(140.0, width=math.floor(width * 10) / 10 - 0.1)))
+    narrower = plan_flight(load_scenario(_scenario(150.0, width=math.floor(width * 10) / 10 - 0.1)))
     assert not any(f.code == "turn_bank" for f in narrower.findings)
 
 
