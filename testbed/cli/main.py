@@ -56,13 +56,13 @@ def _path(name: str):
     return parse
 
 
-def _count(text: str, name: str = "random", low: int = 1) -> int:
+def _count(text: str, name: str = "random", low: int = 1, high: int = 1000) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. 1000") from None
-    if not low <= value <= 1000:
-        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. 1000")
+        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. {high}") from None
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in {low} .. {high}")
     return value
 
 
@@ -715,7 +715,10 @@ def build_parser() -> argparse.ArgumentParser:
         "them by the 3-D acceptance (testbed/studies/acceptance_3d.py)",
     )
     p.add_argument(
-        "--seed0", type=lambda text: _count(text, "seed0", 0), default=0, help="first seed of --3d (default 0)"
+        "--seed0",
+        type=lambda text: _count(text, "seed0", 0, 2**31 - 1),
+        default=0,
+        help="first seed of --3d (default 0)",
     )
     p.add_argument(
         "--lateral-law",
