@@ -233,7 +233,7 @@ class LateralParams:
             rbf_h=float(self.rbf_h),
             rbf_leak=float(self.rbf_leak),
             drift_gain=float(k_c * k_c / 4.0),
-            drift_leak=float(k_c / 4.0),
+            drift_leak=0.0,
             drift_limit=0.5,
             max_course_offset_from_slot=math.radians(60.0),
         )
@@ -332,10 +332,11 @@ def step_drift_estimate(drift: float, e_c: float, rho_inf: float, dt: float, rec
     near the slot (an integral of the cross-track error); the error is clipped to the final envelope's half-width
     so that the join's large errors do not wind it up (the drift it is for is a few cm/s: a course bias of 2 mrad
     at 30 m/s is 0.06 m/s).  g_d = k_c^2 / 4 puts its pole at half the cross-track loop's rate (a critically
-    damped PI).  The leak sigma_d = k_c / 4 (the sigma-modification of adaptive control) lets it forget in about
-    14 s: the drifts it meets depend on the turn's side, and an estimate learnt in a right turn pushed the wrong way
-    through the next left turn (measured: an S-turn's stack of 16, 0.57 m across the track after the reversal
-    without the leak, 0.45 m with it; with no drift estimate at all a steady orbit kept 0.38 m across, with it
-    0.18 m)."""
+    damped PI).  It does not leak (sigma_d = 0): the drifts it meets depend on the turn's side, and an estimate
+    learnt in a right turn pushes the wrong way through the next left turn (an S-turn's stack of 16: 0.57 m across
+    the track after the reversal), but a leak sigma_d leaves a steady error d / (k_c + g_d / sigma_d), and at
+    sigma_d = k_c / 4 the deep slots of steady orbits, whose drift is the lever arm of the course estimate's lag,
+    failed more often than the reversals gained (30 held-out formations, seeds 2000-2029: 25 of 30 on each plant
+    with it; docs/three-d-acceptance.md)."""
     d = drift + dt * (rec.drift_gain * min(max(e_c, -rho_inf), rho_inf) - rec.drift_leak * drift)
     return min(max(d, -rec.drift_limit), rec.drift_limit)
