@@ -26,9 +26,7 @@ def test_the_orbit_flies_and_passes(plant: str, tmp_path: Path) -> None:
     assert code == 0
     log = pd.read_csv(out / "log.csv")
     summary = json.loads((out / "summary.json").read_text())
-    verdict = judge_3d(
-        log, summary, thrust_limits=(0.0, 120.0), elevator_max_rad=0.8, bank_max_rad=math.radians(35.0)
-    )
+    verdict = judge_3d(log, summary, thrust_limits=(0.0, 120.0), elevator_max_rad=0.8, bank_max_rad=math.radians(35.0))
     assert verdict["broken"] == [], verdict
     assert verdict["turn_samples"] > 0  # the orbit is judged after 40 s: it turns from 10 s to 73 s
     # the figures and the replay of a 3-D flight
