@@ -1,6 +1,7 @@
-"""Formation slots in the leader's frame that turns with its course, and their feed-forward (not flown yet).
+"""Formation slots in the leader's frame that turns with its course, and their feed-forward, vectorised.
 
-Nothing flies this yet: it is a foundation of the 3-D flight (``docs/three-d.md``).  The 2-D law keeps its slots
+The plan's turn findings and the figures read these (``docs/three-d.md``); the kernel computes the same per follower
+from its own leader estimate (:mod:`controller.slot_track`, tested against this).  The 2-D law keeps its slots
 d_il fixed in the inertial frame, which is the same thing for a leader that does not turn.
 
 Frames (``docs/three-d.md``, "Frames and signs"): inertial x forward, y left, z up; the leader's frame is the inertial

@@ -1,6 +1,8 @@
 """The simplified plant in 3-D: the paper's eqs. (2)-(7) with y, course chi, bank phi and a roll response.
 
-A FOUNDATION: no plant, scenario or log uses this module yet (docs/three-d.md, "The simplified model in 3-D").
+The lateral simplified plant (:class:`fdm_bridge.simplified.SimplifiedLateralPlant`,
+:mod:`fdm_bridge.simplified_3d_step`) flies this model in every 3-D flight (docs/three-d.md, "The simplified model
+in 3-D").
 
 Frame and signs are docs/three-d.md's: x forward, y to the LEFT, z up; the course chi is counter-clockwise seen
 from above (from +x towards +y); the bank phi is positive right wing down.  For one follower:

@@ -15,7 +15,7 @@ The lateral rows read out (docs/three-d.md's frame and signs, :data:`fdm_bridge.
 
 * y, chi, phi: the integrated states (chi continuous, never wrapped);
 * p = phi_dot = (clip(phi_c, +-phi_max) - phi) / tau_phi, the roll response's rate under the bank command held
-  (the contract's p; a rigid body's roll rate would add chi_dot sin(theta), the heading rate's part along the
+  (the log's p; a rigid body's roll rate would add chi_dot sin(theta), the heading rate's part along the
   body x axis: 0.005 rad/s in a 250 m turn at 30 m/s, theta = 0.04 rad);
 * r = -chi_dot cos(phi) cos(gamma + alpha): the body yaw rate of a coordinated turn (zero sideslip, no wind, so
   the heading rate is the course rate; NED sign, + nose right, hence the minus: chi is counter-clockwise), from

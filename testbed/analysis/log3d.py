@@ -1,4 +1,4 @@
-"""What the figures and the replays need of a 3-D log (/work/contract3d.md, docs/log-format.md "A 3-D flight").
+"""What the figures and the replays need of a 3-D log (docs/log-format.md, "A 3-D flight").
 
 A log is **3-D** when it has the columns :data:`THREE_D_MARKERS` (``y`` and ``chi``); every other log takes the 2-D
 code paths, unchanged.  Here: that test, the lateral limits the figures draw, and the pairwise separation in 3-D

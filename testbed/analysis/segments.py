@@ -1,7 +1,7 @@
 """Per-segment figures of a 3-D flight's log: each follower's slot error on straights, turns and roll ramps after
 it converged, the time it took, and how it kept its cross-track envelope (docs/log-format.md, "3-D figures").
 
-Only a log with the 3-D columns of the contract (``segment_kind``, ``e_slot``) has them; a 2-D log has none, and
+Only a log with the 3-D columns (docs/log-format.md) (``segment_kind``, ``e_slot``) has them; a 2-D log has none, and
 :func:`testbed.analysis.metrics.summarize` then writes no ``three_d`` key (a 2-D ``summary.json`` is unchanged).
 
 Definitions (per follower i, over its logged ticks t_k, e_slot = |p_i - p_i*| the distance to its true moving slot):

@@ -1,5 +1,6 @@
-"""The 3-D part of a flight plan (``/work/contract3d.md``): the leader's path, the slots after a 3-D assignment, the
-starts, and the cross-track envelope; and the longitudinal geometry the paper's law reads (b_i, c_i) from it.
+"""The 3-D part of a flight plan (docs/three-d.md, "The 3-D plan"): the leader's path, the slots after a 3-D
+assignment, the starts, and the cross-track envelope; and the longitudinal geometry the paper's law reads (b_i,
+c_i) from it.
 
 Built once per 3-D flight by :func:`testbed.plan.flight_plan.plan_flight` (``FlightPlan.three_d``; None in 2-D,
 where nothing here runs).  Frames and signs: ``docs/three-d.md`` (x forward, y LEFT, z up; course chi CCW from
@@ -41,7 +42,7 @@ __all__ = [
 
 @dataclass(frozen=True, eq=False)
 class ThreeDPlan:
-    """What a 3-D flight decides before it flies (the contract's fields, in its order).
+    """What a 3-D flight decides before it flies (the fields the flight reads).
 
     Attributes:
         path: the leader's path (a straight one when the scenario gives no ``leader.path``).
@@ -53,8 +54,8 @@ class ThreeDPlan:
         lateral_bound_m: (n,) [m] initial half-width of follower i's cross-track envelope: its cross-track offset
             from its slot's track at t = 0 plus :func:`course_drift` of its course offset.
         lateral_bound_final_m: (n,) [m] its final half-width (the scenario's convergence threshold).
-        slot_numbers: (n,) 1-based slot of each follower (``followers[slot - 1].slot_m``); beyond the contract, with
-            ``eps_bar_3d``, and optional so that the contract's seven fields build one.
+        slot_numbers: (n,) 1-based slot of each follower (``followers[slot - 1].slot_m``); with ``eps_bar_3d``
+            besides the fields the flight reads, and optional so that the seven others build one.
         eps_bar_3d: (n,) [m] smallest 3-D distance from follower i's segment start -> slot (leader's frame at t = 0)
             to every other follower's.
     """

@@ -1,7 +1,7 @@
-"""A 3-D leader path: straights, coordinated turns, orbits and waypoint lists, flown in order (not flown yet).
+"""A 3-D leader path: straights, coordinated turns, orbits and waypoint lists, flown in order.
 
-Nothing flies this path yet: it is the foundation the 3-D flight will use (``docs/three-d.md``).  Every 2-D scenario
-still uses :class:`testbed.scenario.spec.LeaderSpec`.
+A scenario's ``leader.path`` (``docs/three-d.md``): every 3-D flight's leader flies one (a straight one when the
+scenario gives none).  Every 2-D scenario still uses :class:`testbed.scenario.spec.LeaderSpec`'s integrator.
 
 Frames and signs (``docs/three-d.md``, "Frames and signs"): x forward (the paper's), z up, y = z cross x (to the LEFT
 looking along +x); the course chi is measured from +x towards +y (counter-clockwise seen from above); the bank phi is

@@ -346,7 +346,7 @@ class Scenario:
     @property
     def three_d(self) -> bool:
         """A 3-D scenario: ``leader.path`` is given or some follower point has three components
-        (``/work/contract3d.md``, docs/three-d.md).  Every 2-D code path is taken only when this is False."""
+        (docs/three-d.md).  Every 2-D code path is taken only when this is False."""
         return self.leader.path is not None or any(f.three_d for f in self.followers)
 
     @property

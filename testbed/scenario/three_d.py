@@ -1,7 +1,7 @@
 """The 3-D fields of a scenario: its leader's path, the leader's frame at t = 0, and their one-line refusals.
 
 A scenario is 3-D when ``leader.path`` is given or some follower point has three components
-(:attr:`testbed.scenario.spec.Scenario.three_d`, ``/work/contract3d.md``).  Nothing here runs for a 2-D scenario
+(:attr:`testbed.scenario.spec.Scenario.three_d`, docs/three-d.md).  Nothing here runs for a 2-D scenario
 except :func:`check_two_d`, which refuses the 3-D-only fields there.  Frames and signs: ``docs/three-d.md`` (x
 forward, y LEFT, z up, course chi counter-clockwise from +x seen from above).
 """

@@ -1,5 +1,5 @@
 """A synthetic log of a 3-D flight (no 3-D flight exists yet): every column of docs/log-format.md's 2-D log, then
-the 3-D columns of /work/contract3d.md in their order, from closed forms.
+the 3-D columns of docs/log-format.md ("A 3-D flight") in their order, from closed forms.
 
 The leader flies a level left circle of radius :data:`RADIUS_M` at :data:`SPEED_MPS` from (0, 0, 100) on course 0
 (docs/three-d.md: a left turn has chi' = V / R > 0, its centre on the +y side at (0, R), phi_L = -atan(V^2 / (g R))).
@@ -29,7 +29,7 @@ COLUMNS_3D = (
     "e_y", "e_slot",
     "y_des", "chi_slot", "e_along", "e_cross", "cross_bound", "chi_cmd", "bank_cmd_rad",
 )  # fmt: skip
-"""The contract's 3-D columns, in its order, after the 2-D ones."""
+"""The 3-D columns (docs/log-format.md), in their order, after the 2-D ones."""
 
 
 def rot(chi: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The 3-D fields of a scenario (issue 23, /work/contract3d.md): leader.path, [x, y, z] points, course_rad,
+"""The 3-D fields of a scenario (issue 23, docs/three-d.md): leader.path, [x, y, z] points, course_rad,
 formation_frame; their one-line refusals; the resolved dump's round trip; 2-D scenarios untouched."""
 
 from pathlib import Path
