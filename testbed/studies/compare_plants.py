@@ -12,9 +12,12 @@ from fdm_bridge.registry import plant_names
 from testbed.files.writing import clear_previous_run, output_error, prepare_output_dir, run_files, write_json_atomic
 
 COMPARED = ("x", "z", "V", "gamma", "alpha", "q", "thrust_n", "elevator_rad", "e_x", "e_z", "l")
+"""The columns compared, each where both logs have it; a 3-D flight's logs add :data:`COMPARED_3D` (a 2-D log has
+none of them, so a 2-D comparison is what it was)."""
+COMPARED_3D = ("y", "chi", "phi", "e_y", "e_slot", "e_cross", "bank_cmd_rad")
 
 
-def log_differences(a: pd.DataFrame, b: pd.DataFrame, columns=COMPARED) -> dict:
+def log_differences(a: pd.DataFrame, b: pd.DataFrame, columns=COMPARED + COMPARED_3D) -> dict:
     """Per-column RMS and max |difference| over the (t, uav) rows both logs have."""
     merged = a.merge(b, on=["t", "uav"], suffixes=("_a", "_b"))
     if merged.empty:
