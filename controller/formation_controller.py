@@ -871,9 +871,8 @@ def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerCons
     vx, vy = est[1, 0, i], est[1, AXIS_Y, i]
     ax = _differentiate(primed, vx, diff[LEADER_VX], L.leader_acceleration)
     ay = _differentiate(primed, vy, diff[LEADER_VY], L.leader_acceleration)
-    omega_rate = _differentiate(
-        primed, course_rate_of(vx, vy, ax, ay), diff[LEADER_OMEGA], L.leader_course_acceleration
-    )
+    omega = course_rate_of(vx, vy, ax, ay)
+    omega_rate = _differentiate(primed, omega, diff[LEADER_OMEGA], L.leader_course_acceleration)
     track = slot_track(
         est[0, 0, i],
         est[0, AXIS_Y, i],
@@ -883,6 +882,7 @@ def follower_slot_track(i: int, primed: bool, est: np.ndarray, K: ControllerCons
         est[1, 1, i],
         ax,
         ay,
+        omega,
         omega_rate,
         K.slots[i, 0],
         K.slots[i, 1],

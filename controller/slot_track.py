@@ -67,6 +67,7 @@ def slot_track(
     vz: float,
     ax: float,
     ay: float,
+    omega: float,
     omega_rate: float,
     dx: float,
     dy: float,
@@ -74,9 +75,9 @@ def slot_track(
     rotating: bool,
 ) -> SlotTrack:
     """The slot d = (dx, dy, dz) [m] of a leader at (px, py, pz) [m] with velocity (vx, vy, vz) [m/s],
-    horizontal acceleration (ax, ay) [m/s^2] and course acceleration ``omega_rate`` = omega_L' [rad/s^2] (module
-    docstring)."""
-    omega = course_rate_of(vx, vy, ax, ay)
+    horizontal acceleration (ax, ay) [m/s^2], course rate ``omega`` = omega_L [rad/s] (:func:`course_rate_of` of
+    that velocity and acceleration: the caller has it already) and course acceleration ``omega_rate`` = omega_L'
+    [rad/s^2] (module docstring)."""
     if rotating:
         chi_l = math.atan2(vy, vx)
         c, s = math.cos(chi_l), math.sin(chi_l)

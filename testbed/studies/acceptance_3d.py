@@ -40,16 +40,6 @@ def _max(values: np.ndarray) -> float | None:
     return float(v.max()) if v.size else None
 
 
-def _within_from(rows: pd.DataFrame) -> float:
-    """The first logged time from which one follower's e_slot stays within CONVERGED_M to the end (a NaN sample
-    is outside); inf if its last sample is outside."""
-    t, outside = rows["t"].to_numpy(float), ~(rows["e_slot"].to_numpy(float) <= CONVERGED_M)
-    if not outside.any():
-        return float(t[0])
-    last = int(np.flatnonzero(outside)[-1])
-    return math.inf if last == len(t) - 1 else float(t[last + 1])
-
-
 def judge_3d(
     log: pd.DataFrame,
     summary: Any,
@@ -68,7 +58,12 @@ def judge_3d(
     t = log["t"].to_numpy(float)
     e = log["e_slot"].to_numpy(float)
     kind = log["segment_kind"].to_numpy(float)
-    converged_s = max((_within_from(rows) for _, rows in log.groupby("uav")), default=math.inf)
+    # each follower's first logged time from which it stays within 1 m: the summary's per-segment figures have it
+    three_d = summary["three_d"]
+    if three_d["convergence_m"] != CONVERGED_M:
+        raise ValueError(f"the summary's 3-D figures converge at {three_d['convergence_m']} m, not {CONVERGED_M} m")
+    since = [f["converged_from_s"] for f in three_d["per_follower"]]
+    converged_s = max((math.inf if s is None else s for s in since), default=math.inf)
     if not converged_s <= CONVERGE_BY_S:
         broken.append(f"not within {CONVERGED_M:g} m by {CONVERGE_BY_S:g} s")
     after = t >= CONVERGE_BY_S

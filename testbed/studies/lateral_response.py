@@ -28,6 +28,7 @@ import pandas as pd
 from fdm_bridge import InitialConditions, RealismOptions, make_plant
 from fdm_bridge.plant import STATE_3D_FIELDS
 from fdm_bridge.simplified_3d import DEFAULT_BANK_LIMIT_RAD
+from testbed.studies.response_plots import plot_plant_panels
 
 __all__ = [
     "LATERAL_INPUTS",
@@ -148,11 +149,6 @@ def lateral_step_metrics(log: pd.DataFrame, kind: str, amplitude: float, t_step:
 
 def plot_lateral_response(log: pd.DataFrame, path, title: str) -> None:
     """The lateral panels (bank and its command, course, p, r, sideslip, y, the surfaces, height) per plant."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     panels = (
         ("phi", "phi [rad]"),
         ("chi", "chi [rad]"),
@@ -163,24 +159,5 @@ def plot_lateral_response(log: pd.DataFrame, path, title: str) -> None:
         ("aileron_rad", "aileron, rudder [rad]"),
         ("z", "z [m]"),
     )
-    fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
-    for ax, (col, label) in zip(axes.flat, panels):
-        for plant, style in (("jsbsim", "-"), ("simplified", "--")):
-            part = log[log.plant == plant]
-            if not len(part):
-                continue
-            ax.plot(part.t, part[col], style, label=plant)
-            if col == "phi":
-                ax.plot(part.t, part.bank_cmd_rad, ":", label=f"{plant} command")
-            if col == "aileron_rad" and np.isfinite(part.rudder_rad).any():
-                ax.plot(part.t, part.rudder_rad, "-.", label=f"{plant} rudder")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        if col in ("phi", "aileron_rad"):
-            ax.legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    overlays = {"phi": (("bank_cmd_rad", ":", "command"),), "aileron_rad": (("rudder_rad", "-.", "rudder"),)}
+    plot_plant_panels(log, panels, path, title, overlays, legends=("phi", "aileron_rad"))

@@ -30,6 +30,7 @@ from testbed.studies.lateral_response import (
     lateral_step_metrics,
     plot_lateral_response,
 )
+from testbed.studies.response_plots import plot_plant_panels
 
 LONGITUDINAL_INPUTS = ("doublet", "thrust-step")
 INPUTS = LONGITUDINAL_INPUTS + LATERAL_INPUTS
@@ -150,11 +151,6 @@ def compare_plants(log: pd.DataFrame, states=LONGITUDINAL_STATES) -> dict:
 
 
 def plot_response(log: pd.DataFrame, path: Path, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     panels = (
         ("V", "V [m/s]"),
         ("gamma", "gamma [rad]"),
@@ -164,22 +160,7 @@ def plot_response(log: pd.DataFrame, path: Path, title: str) -> None:
         ("elevator_rad", "elevator [rad]"),
         ("thrust_n", "thrust [N]"),
     )
-    fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
-    for ax, (col, label) in zip(axes.flat, panels):
-        for plant, style in (("jsbsim", "-"), ("simplified", "--")):
-            part = log[log.plant == plant]
-            if len(part):
-                ax.plot(part.t, part[col], style, label=plant)
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-    axes.flat[-1].axis("off")
-    axes.flat[0].legend()
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plot_plant_panels(log, panels, path, title)
 
 
 def run_response(spec: ResponseSpec, plants: tuple[str, ...], out_dir: Path, realism: str = "default") -> dict:

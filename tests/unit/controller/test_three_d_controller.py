@@ -26,7 +26,7 @@ from controller.lateral_guidance import (
 )
 from controller.position_error import SlotGeometry
 from controller.slot_frame import slot_states
-from controller.slot_track import slot_track
+from controller.slot_track import course_rate_of, slot_track
 from fdm_bridge.plant import STATE_3D_DTYPE
 from tests.unit.controller.test_distributed import DT, GRAPH, LEADER0, NOMINAL, SLOTS, STARTS, leader
 
@@ -52,7 +52,7 @@ def test_the_slot_track_is_the_vectorised_slot_kinematics(rotating):
         d = rng.uniform(-30, 30, 3)
         ref = slot_states(p[None], v[None], a[None], np.array([chi]), np.array([omega]), np.array([omega_rate]),
                           d[None], rotating=rotating)  # fmt: skip
-        tr = slot_track(*p, *v, a[0], a[1], omega_rate, *d, rotating)
+        tr = slot_track(*p, *v, a[0], a[1], course_rate_of(v[0], v[1], a[0], a[1]), omega_rate, *d, rotating)
         np.testing.assert_allclose([tr.x, tr.y, tr.z], ref.position[0, 0], rtol=1e-12, atol=1e-9)
         vs = ref.velocity[0, 0]
         assert tr.speed_h == pytest.approx(math.hypot(vs[0], vs[1]), rel=1e-12)
